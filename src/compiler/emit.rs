@@ -1,0 +1,210 @@
+//! Ordered equations → [`Program`].
+
+use super::graph::Graph;
+use super::lower::{lower, slot_of, Lowered};
+use super::order::{cycle, order, Block};
+use super::{Compiled, LoopInfo, PotInfo};
+use crate::diagnostic::Diagnostic;
+use crate::elements::Kind;
+use crate::ir::{Def, Term};
+use crate::program::{LoopBlock, Op, Program, NO_PARAM};
+
+#[derive(Default)]
+struct Terms {
+    src: Vec<u32>,
+    base: Vec<f64>,
+    param_of: Vec<u32>,
+}
+
+impl Terms {
+    fn push(&mut self, terms: &[Term]) -> (u32, u32) {
+        let start = self.src.len() as u32;
+        for t in terms {
+            self.src.push(t.slot);
+            self.base.push(t.coef);
+            self.param_of.push(t.param.unwrap_or(NO_PARAM));
+        }
+        (start, self.src.len() as u32)
+    }
+}
+
+pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, Vec<Diagnostic>> {
+    let lowered = lower(&graph);
+    let blocks = order(&lowered.equations, lowered.n_states, lowered.n_slots);
+    let owner_name = |eq: usize| match lowered.equations[eq].owner {
+        Some(i) => graph.elements[i].id.clone(),
+        None => "REF".to_string(),
+    };
+    let mut terms = Terms::default();
+    let mut ops = Vec::with_capacity(lowered.equations.len());
+    let mut loops = Vec::new();
+    let mut loop_infos = Vec::new();
+    let mut sources = Vec::new();
+    for block in &blocks {
+        match block {
+            Block::Single(i) => {
+                let eq = &lowered.equations[*i];
+                let out = eq.out;
+                let op = match &eq.def {
+                    Def::Linear(t) => {
+                        let (start, end) = terms.push(t);
+                        Op::Linear { out, start, end }
+                    }
+                    Def::Const(value) => Op::Const { out, value: *value },
+                    Def::Sine {
+                        amplitude,
+                        omega,
+                        phase,
+                    } => Op::Sine {
+                        out,
+                        amplitude: *amplitude,
+                        omega: *omega,
+                        phase: *phase,
+                    },
+                    Def::Step { time, level } => Op::Step {
+                        out,
+                        time: *time,
+                        level: *level,
+                    },
+                    Def::Ramp { time, slope } => Op::Ramp {
+                        out,
+                        time: *time,
+                        slope: *slope,
+                    },
+                };
+                if let (Some(owner), Def::Sine { .. }) = (eq.owner, &eq.def) {
+                    sources.push((graph.elements[owner].id.clone(), ops.len()));
+                }
+                ops.push(op);
+            }
+            Block::Loop(members) => {
+                let path: Vec<String> = dedup(
+                    cycle(&lowered.equations, members, lowered.n_states)
+                        .into_iter()
+                        .map(owner_name)
+                        .collect(),
+                );
+                let nonlinear = members
+                    .iter()
+                    .any(|&m| !matches!(lowered.equations[m].def, Def::Linear(_)));
+                if nonlinear {
+                    let first = lowered.equations[members[0]].owner.unwrap_or(0);
+                    diagnostics.push(
+                        Diagnostic::error(
+                            "algebraic-loop",
+                            graph.spans[first],
+                            format!("algebraic loop through a nonlinear element: {}", path.join(" -> ")),
+                        )
+                        .with_hint("put an integrator in the loop, or break it"),
+                    );
+                    continue;
+                }
+                let outs: Vec<u32> = members.iter().map(|&m| lowered.equations[m].out).collect();
+                let mut ins: Vec<u32> = Vec::new();
+                let mut rows = Vec::new();
+                for &m in members {
+                    let Def::Linear(t) = &lowered.equations[m].def else { unreachable!() };
+                    for term in t {
+                        if !outs.contains(&term.slot) && !ins.contains(&term.slot) {
+                            ins.push(term.slot);
+                        }
+                    }
+                    rows.push(terms.push(t));
+                }
+                ops.push(Op::Loop {
+                    block: loops.len() as u32,
+                });
+                loops.push(LoopBlock {
+                    outs,
+                    ins,
+                    rows,
+                    k: Vec::new(),
+                });
+                loop_infos.push(LoopInfo { path });
+            }
+        }
+    }
+    let derivs = lowered.derivatives.iter().map(|t| terms.push(t)).collect();
+    let pots: Vec<PotInfo> = lowered
+        .pots
+        .iter()
+        .enumerate()
+        .map(|(param, &i)| {
+            let el = &graph.elements[i];
+            debug_assert_eq!(el.kind, Kind::Pot);
+            PotInfo {
+                id: el.id.clone(),
+                label: el.label.clone(),
+                param,
+                setting: el.param("setting"),
+                span: graph.spans[i],
+            }
+        })
+        .collect();
+    let mut breakpoints = lowered.breakpoints.clone();
+    breakpoints.sort_by(f64::total_cmp);
+    breakpoints.dedup();
+    let probes = graph
+        .channels
+        .iter()
+        .map(|c| (slot_of(&lowered, c.source), c.scale))
+        .collect();
+    let Lowered {
+        n_states,
+        n_slots,
+        initial,
+        monitors,
+        ..
+    } = lowered;
+    let n_terms = terms.src.len();
+    let program = Program {
+        n_states,
+        n_slots,
+        initial,
+        params: pots.iter().map(|p| p.setting).collect(),
+        ops,
+        derivs,
+        src: terms.src,
+        base: terms.base,
+        param_of: terms.param_of,
+        coef: vec![0.0; n_terms],
+        loops,
+        monitors: monitors.iter().map(|m| m.0).collect(),
+        probes,
+        breakpoints,
+        reference: graph.machine.reference,
+    };
+    if diagnostics.iter().any(|d| d.is_error()) {
+        return Err(diagnostics);
+    }
+    let mut compiled = Compiled {
+        amplifiers: monitors.into_iter().map(|m| m.1).collect(),
+        graph,
+        program,
+        pots,
+        loops: loop_infos,
+        sources,
+        warnings: diagnostics,
+    };
+    if let Err(e) = compiled.program.prepare() {
+        let path = &compiled.loops[e.block].path;
+        let first = compiled
+            .graph
+            .elements
+            .iter()
+            .position(|el| el.id == path[0])
+            .unwrap_or(0);
+        return Err(vec![Diagnostic::error(
+            "algebraic-loop",
+            compiled.graph.spans[first],
+            format!("algebraic loop with no unique solution: {}", path.join(" -> ")),
+        )
+        .with_hint("the loop gain is exactly 1, so the amplifiers would saturate; change a pot or add an integrator")]);
+    }
+    Ok(compiled)
+}
+
+fn dedup(mut v: Vec<String>) -> Vec<String> {
+    v.dedup();
+    v
+}

@@ -1,0 +1,100 @@
+//! Resolved graph → flat program: resolve names, check the machine, lower elements to
+//! equations, order them, solve linear algebraic loops, emit ops over numbered slots.
+
+mod emit;
+pub mod graph;
+mod lower;
+mod order;
+mod resolve;
+mod suggest;
+
+pub use graph::{Channel, Graph, RunDefaults};
+pub use suggest::did_you_mean;
+
+use crate::diagnostic::Diagnostic;
+use crate::error::Error;
+use crate::program::Program;
+use crate::source::SourceFile;
+use crate::span::Span;
+
+/// A pot of the patch: its ID, parameter slot and default setting.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PotInfo {
+    pub id: String,
+    pub label: Option<String>,
+    pub param: usize,
+    pub setting: f64,
+    pub span: Span,
+}
+
+/// An algebraic loop the compiler solves exactly; `path` is the cycle in signal order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopInfo {
+    pub path: Vec<String>,
+}
+
+/// Everything the later stages need: the program to run and the names to report it with.
+#[derive(Clone, Debug)]
+pub struct Compiled {
+    pub graph: Graph,
+    pub program: Program,
+    pub pots: Vec<PotInfo>,
+    /// Amplifier ID of each overload monitor (parallel to `program.monitors`).
+    pub amplifiers: Vec<String>,
+    pub loops: Vec<LoopInfo>,
+    /// Index into `program.ops` of each element's source op (sine generators), by element ID.
+    pub sources: Vec<(String, usize)>,
+    pub warnings: Vec<Diagnostic>,
+}
+
+/// Parses and compiles a patch. On failure every diagnostic found is returned.
+pub fn compile(file: &SourceFile) -> Result<Compiled, Error> {
+    let fail = |diagnostics| Error::Patch {
+        file: file.name.clone(),
+        diagnostics,
+    };
+    let (ast, mut diagnostics) = crate::parser::parse(&file.text);
+    let (graph, resolve_diags) = resolve::resolve(&ast);
+    diagnostics.extend(resolve_diags);
+    let graph = match graph {
+        Some(g) if diagnostics.iter().all(|d| !d.is_error()) => g,
+        _ => return Err(fail(diagnostics)),
+    };
+    emit::emit(graph, diagnostics).map_err(fail)
+}
+
+impl Compiled {
+    pub fn pot(&self, id: &str) -> Option<&PotInfo> {
+        self.pots.iter().find(|p| p.id == id)
+    }
+
+    /// Sets a pot for the next run (the program must be prepared again).
+    pub fn set_pot(&mut self, id: &str, value: f64) -> Result<(), Error> {
+        let Some(p) = self.pots.iter().position(|p| p.id == id) else {
+            let names: Vec<&str> = self.pots.iter().map(|p| p.id.as_str()).collect();
+            let hint = did_you_mean(id, names.iter().copied()).map(|h| format!(" ({h})")).unwrap_or_default();
+            return Err(Error::Input(format!(
+                "--pot: this patch has no pot `{id}`{hint}; its pots are: {}",
+                if names.is_empty() { "(none)".to_string() } else { names.join(", ") }
+            )));
+        };
+        if !(0.0..=1.0).contains(&value) {
+            return Err(Error::Input(format!(
+                "--pot {id}={value}: a pot setting must be between 0.0000 and 1.0000"
+            )));
+        }
+        let param = self.pots[p].param;
+        self.program.params[param] = value;
+        Ok(())
+    }
+
+    /// Folds the pot settings into the program; a loop with no unique solution is an error.
+    pub fn prepare(&mut self) -> Result<(), Error> {
+        self.program.prepare().map_err(|e| {
+            Error::Input(format!(
+                "the algebraic loop {} has no unique solution at these pot settings (its loop gain is 1)",
+                self.loops[e.block].path.join(" -> ")
+            ))
+        })
+    }
+}

@@ -1,0 +1,571 @@
+//! AST → [`Graph`]: look up kinds and names, check every value against the element specs
+//! and the machine. Collects every error it finds.
+
+use super::graph::{Channel, Graph, RunDefaults};
+use super::suggest::did_you_mean;
+use crate::diagnostic::Diagnostic;
+use crate::elements::{Element, IdForm, Kind, ParamType, Range, Signal, Wire, SPECS};
+use crate::machine::{self, Machine};
+use crate::parser::{ElementDecl, Patch, Statement, Value};
+use crate::solver::Method;
+use crate::span::{Span, Spanned};
+use std::collections::HashMap;
+
+const RECORD: &str = "record";
+
+struct Resolver {
+    errors: Vec<Diagnostic>,
+    machine: &'static Machine,
+    /// Element IDs (and amplifiers occupied through `aux`) → element index and span.
+    names: HashMap<String, (Option<usize>, Span)>,
+}
+
+pub fn resolve(patch: &Patch) -> (Option<Graph>, Vec<Diagnostic>) {
+    let mut r = Resolver {
+        errors: Vec::new(),
+        machine: &machine::PACE_231R,
+        names: HashMap::new(),
+    };
+    let mut title = None;
+    let mut machine_seen: Option<Span> = None;
+    let mut run = RunDefaults::default();
+    let mut run_seen: Option<Span> = None;
+    let mut decls: Vec<(&ElementDecl, Kind)> = Vec::new();
+    let mut records: Vec<&ElementDecl> = Vec::new();
+
+    for stmt in &patch.statements {
+        match stmt {
+            Statement::Title { text, span } => {
+                if title.is_some() {
+                    r.errors.push(Diagnostic::error("duplicate", *span, "a second `title` line"));
+                }
+                title = Some(text.node.clone());
+            }
+            Statement::Machine { name, span } => {
+                if let Some(prev) = machine_seen {
+                    r.errors.push(
+                        Diagnostic::error("duplicate", *span, "a second `machine` line")
+                            .with_label(prev, "the machine is already set here"),
+                    );
+                }
+                machine_seen = Some(*span);
+                match machine::lookup(&name.node) {
+                    Some(m) => r.machine = m,
+                    None => {
+                        let names: Vec<&str> = machine::MACHINES.iter().map(|m| m.name).collect();
+                        let d = Diagnostic::error(
+                            "unknown-machine",
+                            name.span,
+                            format!("unknown machine `{}`", name.node),
+                        );
+                        r.errors.push(d.with_hint(
+                            did_you_mean(&name.node, names.iter().copied())
+                                .unwrap_or_else(|| format!("known machines: {}", names.join(", "))),
+                        ));
+                    }
+                }
+            }
+            Statement::Run { args, span } => {
+                if let Some(prev) = run_seen {
+                    r.errors.push(
+                        Diagnostic::error("duplicate", *span, "a second `run` line")
+                            .with_label(prev, "run settings are already given here"),
+                    );
+                }
+                run_seen = Some(*span);
+                r.run_settings(args, &mut run);
+            }
+            Statement::Element(decl) if decl.kind.node == RECORD => records.push(decl),
+            Statement::Element(decl) => match Kind::from_keyword(&decl.kind.node) {
+                Some(kind) => {
+                    if r.check_id(decl, kind) {
+                        let index = decls.len();
+                        r.declare(&decl.id, Some(index));
+                        decls.push((decl, kind));
+                    }
+                }
+                None => {
+                    let mut keywords: Vec<&str> = SPECS.iter().map(|s| s.keyword).collect();
+                    keywords.push(RECORD);
+                    let d = Diagnostic::error(
+                        "unknown-kind",
+                        decl.kind.span,
+                        format!("unknown element kind `{}`", decl.kind.node),
+                    );
+                    r.errors.push(d.with_hint(
+                        did_you_mean(&decl.kind.node, keywords.iter().copied())
+                            .unwrap_or_else(|| format!("element kinds: {}", keywords.join(", "))),
+                    ));
+                }
+            },
+        }
+    }
+    // Amplifiers occupied through `aux` are names too, so a second use is a duplicate.
+    for (decl, kind) in &decls {
+        for (spec, arg) in kind.spec().params.iter().zip(params_of(decl, *kind)) {
+            if let (ParamType::Amplifier, Some(Spanned { node: Value::Word(w), span })) = (spec.ty, arg) {
+                if parse_id(w, IdForm::Amplifier) {
+                    r.declare(&Spanned::new(w.clone(), *span), None);
+                }
+            }
+        }
+    }
+
+    let mut elements = Vec::with_capacity(decls.len());
+    let mut spans = Vec::with_capacity(decls.len());
+    for (decl, kind) in &decls {
+        if let Some(el) = r.element(decl, *kind) {
+            elements.push(el);
+        }
+        spans.push(decl.span);
+    }
+    let mut channels: Vec<Channel> = Vec::new();
+    for decl in records {
+        if let Some(prev) = channels.iter().find(|c| c.name == decl.id.node) {
+            r.errors.push(
+                Diagnostic::error(
+                    "duplicate",
+                    decl.id.span,
+                    format!("recorder channel `{}` is declared twice", decl.id.node),
+                )
+                .with_label(prev.span, "first declared here"),
+            );
+            continue;
+        }
+        if let Some(c) = r.channel(decl) {
+            channels.push(c);
+        }
+    }
+    if decls.is_empty() && r.errors.is_empty() {
+        r.errors.push(
+            Diagnostic::error("empty-patch", Span::new(0, 0), "this patch declares no computing elements")
+                .with_hint("declare elements like `integrator A01 <- A02` or `pot Q01 0.5 <- +REF`"),
+        );
+    }
+    if !r.errors.is_empty() {
+        return (None, r.errors);
+    }
+    let graph = Graph {
+        title,
+        machine: r.machine,
+        run,
+        elements,
+        spans,
+        channels,
+    };
+    (Some(graph), r.errors)
+}
+
+/// Whether `id` has the form `form` asks for: `A` + digits, `P`/`Q` + digits, or a name.
+fn parse_id(id: &str, form: IdForm) -> bool {
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    match form {
+        IdForm::Amplifier => id.strip_prefix('A').is_some_and(digits),
+        IdForm::Pot => id.strip_prefix(['P', 'Q']).is_some_and(digits),
+        IdForm::Free => !id.starts_with(['+', '-']),
+    }
+}
+
+/// The argument given for each parameter of the spec, positional or keyed (no checks).
+fn params_of(decl: &ElementDecl, kind: Kind) -> Vec<Option<&Spanned<Value>>> {
+    let spec = kind.spec();
+    spec.params
+        .iter()
+        .map(|p| {
+            decl.args.iter().rev().find_map(|a| match &a.key {
+                Some(k) if k.node == p.name => Some(&a.value),
+                None if spec.positional == Some(p.name) => Some(&a.value),
+                _ => None,
+            })
+        })
+        .collect()
+}
+
+impl Resolver {
+    fn declare(&mut self, id: &Spanned<String>, index: Option<usize>) {
+        if let Some(&(_, prev)) = self.names.get(&id.node) {
+            self.errors.push(
+                Diagnostic::error("duplicate", id.span, format!("`{}` is declared twice", id.node))
+                    .with_label(prev, "first declared here")
+                    .with_hint("every amplifier and pot on the panel has one use; pick a free number"),
+            );
+        } else {
+            self.names.insert(id.node.clone(), (index, id.span));
+        }
+    }
+
+    fn check_id(&mut self, decl: &ElementDecl, kind: Kind) -> bool {
+        let spec = kind.spec();
+        if parse_id(&decl.id.node, spec.id) {
+            return true;
+        }
+        let want = match spec.id {
+            IdForm::Amplifier => "an amplifier number such as `A06`",
+            IdForm::Pot => "a pot such as `Q15` or `P03`",
+            IdForm::Free => "a name that does not start with + or -",
+        };
+        self.errors.push(Diagnostic::error(
+            "bad-id",
+            decl.id.span,
+            format!("a {} needs {want}, not `{}`", spec.keyword, decl.id.node),
+        ));
+        false
+    }
+
+    fn run_settings(&mut self, args: &[crate::parser::Arg], run: &mut RunDefaults) {
+        for arg in args {
+            let key = arg.key.as_ref().expect("run arguments are keyed");
+            match (key.node.as_str(), &arg.value.node) {
+                ("method", Value::Word(w)) => match Method::from_name(w) {
+                    Some(m) => run.method = m,
+                    None => self.errors.push(
+                        Diagnostic::error("bad-value", arg.value.span, format!("unknown method `{w}`"))
+                            .with_hint("methods: rk4, heun, euler"),
+                    ),
+                },
+                (k @ ("time" | "dt" | "interval"), Value::Number(n)) => {
+                    if *n <= 0.0 {
+                        self.errors.push(Diagnostic::error(
+                            "bad-value",
+                            arg.value.span,
+                            format!("`{k}` must be a positive number of seconds, not {n}"),
+                        ));
+                    } else {
+                        match k {
+                            "time" => run.time = *n,
+                            "dt" => run.dt = *n,
+                            _ => run.interval = Some(*n),
+                        }
+                    }
+                }
+                ("time" | "dt" | "interval" | "method", v) => self.errors.push(Diagnostic::error(
+                    "bad-value",
+                    arg.value.span,
+                    format!("`{}` cannot be {}", key.node, v.describe()),
+                )),
+                (k, _) => {
+                    let keys = ["time", "dt", "interval", "method"];
+                    self.errors.push(
+                        Diagnostic::error("unknown-setting", key.span, format!("unknown run setting `{k}`"))
+                            .with_hint(did_you_mean(k, keys).unwrap_or_else(|| format!("run settings: {}", keys.join(", ")))),
+                    )
+                }
+            }
+        }
+        if let Some(i) = run.interval {
+            if i < run.dt {
+                run.interval = Some(run.dt);
+            }
+        }
+    }
+
+    fn signal(&mut self, name: &Spanned<String>) -> Option<Signal> {
+        match name.node.as_str() {
+            "+REF" => return Some(Signal::Reference(1)),
+            "-REF" => return Some(Signal::Reference(-1)),
+            _ => {}
+        }
+        match self.names.get(name.node.as_str()) {
+            Some(&(Some(i), _)) => Some(Signal::Element(i)),
+            Some(&(None, span)) => {
+                self.errors.push(
+                    Diagnostic::error(
+                        "unknown-name",
+                        name.span,
+                        format!("`{}` is the internal amplifier of a network and has no output to patch", name.node),
+                    )
+                    .with_label(span, "occupied here"),
+                );
+                None
+            }
+            None => {
+                let hint = did_you_mean(
+                    &name.node,
+                    self.names
+                        .iter()
+                        .filter(|(_, v)| v.0.is_some())
+                        .map(|(k, _)| k.as_str())
+                        .chain(["+REF", "-REF"]),
+                )
+                .unwrap_or_else(|| "sources are element IDs (A06, Q15, F01) or the reference +REF / -REF".into());
+                self.errors.push(
+                    Diagnostic::error("unknown-name", name.span, format!("unknown name `{}`", name.node))
+                        .with_hint(hint),
+                );
+                None
+            }
+        }
+    }
+
+    fn element(&mut self, decl: &ElementDecl, kind: Kind) -> Option<Element> {
+        let spec = kind.spec();
+        let errors_before = self.errors.len();
+        // Unknown or repeated keys, and bare values where none is taken.
+        let mut seen: Vec<&str> = Vec::new();
+        for arg in &decl.args {
+            match &arg.key {
+                Some(k) => {
+                    if !spec.params.iter().any(|p| p.name == k.node) {
+                        let names: Vec<&str> = spec.params.iter().map(|p| p.name).collect();
+                        let hint = did_you_mean(&k.node, names.iter().copied()).unwrap_or_else(|| {
+                            if names.is_empty() {
+                                format!("a {} takes no settings", spec.keyword)
+                            } else {
+                                format!("a {} takes: {}", spec.keyword, names.join(", "))
+                            }
+                        });
+                        self.errors.push(
+                            Diagnostic::error(
+                                "unknown-setting",
+                                k.span,
+                                format!("a {} has no setting `{}`", spec.keyword, k.node),
+                            )
+                            .with_hint(hint),
+                        );
+                    } else if seen.contains(&k.node.as_str()) {
+                        self.errors.push(Diagnostic::error(
+                            "duplicate",
+                            k.span,
+                            format!("`{}` is set twice", k.node),
+                        ));
+                    } else {
+                        seen.push(&k.node);
+                    }
+                }
+                None if spec.positional.is_none() => self.errors.push(
+                    Diagnostic::error(
+                        "syntax",
+                        arg.value.span,
+                        format!("a {} takes no bare value; write it as `key=value`", spec.keyword),
+                    )
+                    .with_hint(format!(
+                        "a {} takes: {}",
+                        spec.keyword,
+                        spec.params.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                    )),
+                ),
+                None => {}
+            }
+        }
+        let given = params_of(decl, kind);
+        let mut params = Vec::with_capacity(spec.params.len());
+        let mut aux = Vec::new();
+        for (p, arg) in spec.params.iter().zip(given) {
+            match (p.ty, arg) {
+                (ParamType::Number { default, .. }, None) => match default {
+                    Some(d) => params.push(d),
+                    None => {
+                        self.errors.push(
+                            Diagnostic::error(
+                                "missing-setting",
+                                decl.id.span,
+                                format!("{} `{}` needs `{}` ({})", spec.keyword, decl.id.node, p.name, p.doc),
+                            )
+                            .with_hint(match spec.positional {
+                                Some(name) if name == p.name => format!("e.g. `{} {} 0.5000 <- ...`", spec.keyword, decl.id.node),
+                                _ => format!("add `{}=...` to the line", p.name),
+                            }),
+                        );
+                        params.push(f64::NAN);
+                    }
+                },
+                (ParamType::Number { range, .. }, Some(v)) => {
+                    let n = self.number_in(&v.node, v.span, p.name, range);
+                    params.push(n.unwrap_or(f64::NAN));
+                }
+                (ParamType::Amplifier, None) => {
+                    self.errors.push(
+                        Diagnostic::error(
+                            "missing-setting",
+                            decl.id.span,
+                            format!("{} `{}` needs `{}` ({})", spec.keyword, decl.id.node, p.name, p.doc),
+                        )
+                        .with_hint(format!("add `{}=A..` naming a free amplifier", p.name)),
+                    );
+                    params.push(f64::NAN);
+                }
+                (ParamType::Amplifier, Some(v)) => {
+                    match &v.node {
+                        Value::Word(w) if parse_id(w, IdForm::Amplifier) => aux.push(w.clone()),
+                        other => self.errors.push(Diagnostic::error(
+                            "bad-value",
+                            v.span,
+                            format!("`{}` must name an amplifier such as `A21`, not {}", p.name, other.describe()),
+                        )),
+                    }
+                    params.push(f64::NAN);
+                }
+            }
+        }
+        let n = decl.inputs.len();
+        if n < spec.min_inputs {
+            let d = Diagnostic::error(
+                "missing-input",
+                decl.id.span,
+                format!(
+                    "{} `{}` has {} input(s) but needs at least {}",
+                    spec.keyword, decl.id.node, n, spec.min_inputs
+                ),
+            );
+            self.errors.push(d.with_hint("patch its input after `<-`, e.g. `<- A22` or `<- Q06*10`"));
+        } else if n > spec.max_inputs {
+            let extra = decl.inputs[spec.max_inputs].span().to(decl.inputs[n - 1].span());
+            self.errors.push(Diagnostic::error(
+                "too-many-inputs",
+                extra,
+                format!("a {} takes at most {} input(s)", spec.keyword, spec.max_inputs),
+            ));
+        }
+        let mut inputs = Vec::with_capacity(n);
+        for input in &decl.inputs {
+            let gain = match &input.gain {
+                None => 1.0,
+                Some(g) if !spec.input_gains => {
+                    self.errors.push(
+                        Diagnostic::error(
+                            "bad-gain",
+                            g.span,
+                            format!("a {}'s input has no gain resistor", spec.keyword),
+                        )
+                        .with_hint(match kind {
+                            Kind::Pot => "a pot only attenuates; put the gain on the amplifier it feeds".to_string(),
+                            _ => "use a summer for a weighted input".to_string(),
+                        }),
+                    );
+                    1.0
+                }
+                Some(g) if !self.machine.offers_gain(g.node) => {
+                    self.errors.push(
+                        Diagnostic::error(
+                            "bad-gain",
+                            g.span,
+                            format!("the {} has no input gain {}", self.machine.name, g.node),
+                        )
+                        .with_hint(format!(
+                            "input gains: {}; make other coefficients with a pot ahead of the input",
+                            self.machine.gain_list()
+                        )),
+                    );
+                    1.0
+                }
+                Some(g) => g.node,
+            };
+            if let Some(from) = self.signal(&input.source) {
+                inputs.push(Wire { from, gain });
+            }
+        }
+        if self.errors.len() > errors_before {
+            return None;
+        }
+        Some(Element {
+            kind,
+            id: decl.id.node.clone(),
+            label: decl.label.as_ref().map(|l| l.node.clone()),
+            params,
+            aux,
+            inputs,
+        })
+    }
+
+    fn number_in(&mut self, v: &Value, span: Span, name: &str, range: Range) -> Option<f64> {
+        let Value::Number(n) = *v else {
+            self.errors.push(Diagnostic::error(
+                "bad-value",
+                span,
+                format!("`{name}` must be a number, not {}", v.describe()),
+            ));
+            return None;
+        };
+        let reference = self.machine.reference;
+        let (ok, want) = match range {
+            Range::Volts => (n.abs() <= reference, format!("within ±{reference} V (the machine reference)")),
+            Range::Unit => ((0.0..=1.0).contains(&n), "between 0.0000 and 1.0000".to_string()),
+            Range::Positive => (n > 0.0, "greater than 0".to_string()),
+            Range::NonNegative => (n >= 0.0, "0 or more".to_string()),
+            Range::Any => (true, String::new()),
+        };
+        if ok {
+            return Some(n);
+        }
+        let mut d = Diagnostic::error("out-of-range", span, format!("`{name}` = {n} is out of range: it must be {want}"));
+        if range == Range::Unit {
+            d = d.with_hint("a pot never amplifies: for a coefficient above 1 use a pot into an input of gain 10");
+        }
+        self.errors.push(d);
+        None
+    }
+
+    fn channel(&mut self, decl: &ElementDecl) -> Option<Channel> {
+        let errors_before = self.errors.len();
+        let mut scale = 1.0;
+        let mut unit = "V".to_string();
+        for arg in &decl.args {
+            let Some(key) = &arg.key else {
+                self.errors.push(Diagnostic::error(
+                    "syntax",
+                    arg.value.span,
+                    "a recorder channel takes `scale=` and `unit=`, not a bare value",
+                ));
+                continue;
+            };
+            match (key.node.as_str(), &arg.value.node) {
+                ("scale", Value::Number(n)) if *n != 0.0 => scale = *n,
+                ("scale", v) => self.errors.push(Diagnostic::error(
+                    "bad-value",
+                    arg.value.span,
+                    format!("`scale` must be a non-zero number of units per volt, not {}", v.describe()),
+                )),
+                ("unit", Value::Word(u) | Value::Text(u)) => unit = u.clone(),
+                ("unit", v) => self.errors.push(Diagnostic::error(
+                    "bad-value",
+                    arg.value.span,
+                    format!("`unit` must be a unit name such as `g` or `in/s`, not {}", v.describe()),
+                )),
+                (k, _) => self.errors.push(
+                    Diagnostic::error("unknown-setting", key.span, format!("a recorder channel has no setting `{k}`"))
+                        .with_hint(did_you_mean(k, ["scale", "unit"]).unwrap_or_else(|| "a recorder channel takes: scale, unit".into())),
+                ),
+            }
+        }
+        let source = match decl.inputs.as_slice() {
+            [one] if one.gain.is_none() => self.signal(&one.source),
+            [] => {
+                self.errors.push(
+                    Diagnostic::error(
+                        "missing-input",
+                        decl.id.span,
+                        format!("recorder channel `{}` has no source", decl.id.node),
+                    )
+                    .with_hint(format!("e.g. `record {} <- A22 scale=0.01 unit=g`", decl.id.node)),
+                );
+                None
+            }
+            [one] => {
+                self.errors.push(
+                    Diagnostic::error("bad-gain", one.span(), "a recorder channel has no input gain")
+                        .with_hint("express the conversion to physical units with `scale=`"),
+                );
+                None
+            }
+            [_, second, ..] => {
+                self.errors.push(Diagnostic::error(
+                    "too-many-inputs",
+                    second.span().to(decl.inputs.last().expect("non-empty").span()),
+                    "a recorder channel records one signal",
+                ));
+                None
+            }
+        };
+        if self.errors.len() > errors_before {
+            return None;
+        }
+        Some(Channel {
+            name: decl.id.node.clone(),
+            label: decl.label.as_ref().map(|l| l.node.clone()),
+            source: source?,
+            scale,
+            unit,
+            span: decl.span,
+        })
+    }
+}

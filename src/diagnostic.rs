@@ -1,0 +1,95 @@
+//! Diagnostics as data: the core returns them, only the edge renders them.
+
+use crate::source::SourceFile;
+use crate::span::Span;
+use codespan_reporting::diagnostic::{Diagnostic as CsDiagnostic, Label};
+use codespan_reporting::files::SimpleFile;
+use codespan_reporting::term::{self, termcolor::Buffer};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Severity {
+    Error,
+    Warning,
+}
+
+/// One located message. `code` names the error class (stable, used by tests and the docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Diagnostic {
+    pub severity: Severity,
+    pub code: &'static str,
+    pub message: String,
+    pub span: Span,
+    /// Secondary locations, e.g. the earlier declaration of a duplicate.
+    pub labels: Vec<(Span, String)>,
+    pub hint: Option<String>,
+}
+
+impl Diagnostic {
+    pub fn error(code: &'static str, span: Span, message: impl Into<String>) -> Self {
+        Diagnostic {
+            severity: Severity::Error,
+            code,
+            message: message.into(),
+            span,
+            labels: Vec::new(),
+            hint: None,
+        }
+    }
+
+    pub fn warning(code: &'static str, span: Span, message: impl Into<String>) -> Self {
+        Diagnostic {
+            severity: Severity::Warning,
+            ..Diagnostic::error(code, span, message)
+        }
+    }
+
+    pub fn with_hint(mut self, hint: impl Into<String>) -> Self {
+        self.hint = Some(hint.into());
+        self
+    }
+
+    pub fn with_label(mut self, span: Span, text: impl Into<String>) -> Self {
+        self.labels.push((span, text.into()));
+        self
+    }
+
+    pub fn is_error(&self) -> bool {
+        self.severity == Severity::Error
+    }
+}
+
+/// Renders diagnostics as `file:line:col`, the source line and a caret under the span.
+pub fn render(file: &SourceFile, diagnostics: &[Diagnostic], color: bool) -> String {
+    let files = SimpleFile::new(file.name.as_str(), file.text.as_str());
+    let mut buffer = if color {
+        Buffer::ansi()
+    } else {
+        Buffer::no_color()
+    };
+    let config = term::Config::default();
+    for d in diagnostics {
+        let clamp = |s: Span| {
+            let end = s.end.min(file.text.len());
+            s.start.min(end)..end
+        };
+        let mut labels = vec![Label::primary((), clamp(d.span))];
+        labels.extend(
+            d.labels
+                .iter()
+                .map(|(s, t)| Label::secondary((), clamp(*s)).with_message(t.clone())),
+        );
+        let base = match d.severity {
+            Severity::Error => CsDiagnostic::error(),
+            Severity::Warning => CsDiagnostic::warning(),
+        };
+        let notes = d.hint.iter().map(|h| format!("hint: {h}")).collect();
+        let cs = base
+            .with_code(d.code)
+            .with_message(d.message.clone())
+            .with_labels(labels)
+            .with_notes(notes);
+        // Writing into an in-memory buffer cannot fail for a well-formed span.
+        let _ = term::emit(&mut buffer, &config, &files, &cs);
+    }
+    String::from_utf8_lossy(buffer.as_slice()).into_owned()
+}

@@ -1,0 +1,86 @@
+//! Signal sources: sine function generator, step and ramp. Levels are in volts.
+
+use super::*;
+
+const fn num(name: &'static str, default: Option<f64>, range: Range, doc: &'static str) -> ParamSpec {
+    ParamSpec {
+        name,
+        ty: ParamType::Number { default, range },
+        doc,
+    }
+}
+
+const fn source(kind: Kind, keyword: &'static str, params: &'static [ParamSpec], doc: &'static str) -> Spec {
+    Spec {
+        kind,
+        keyword,
+        id: IdForm::Free,
+        params,
+        positional: None,
+        min_inputs: 0,
+        max_inputs: 0,
+        input_gains: false,
+        states: 0,
+        output: Output::Signal,
+        amplifier: false,
+        doc,
+    }
+}
+
+pub const SINE: Spec = source(
+    Kind::Sine,
+    "sine",
+    &[
+        num("amplitude", None, Range::Volts, "peak volts"),
+        num("freq", None, Range::NonNegative, "frequency in Hz"),
+        num("phase", Some(0.0), Range::Any, "phase in degrees"),
+    ],
+    "sine function generator: out = amplitude · sin(2π·freq·t + phase)",
+);
+
+pub const STEP: Spec = source(
+    Kind::Step,
+    "step",
+    &[
+        num("time", Some(0.0), Range::NonNegative, "switching time in seconds"),
+        num("level", None, Range::Volts, "volts from the switching time on (0 before)"),
+    ],
+    "step: out = level for t ≥ time, 0 before",
+);
+
+pub const RAMP: Spec = source(
+    Kind::Ramp,
+    "ramp",
+    &[
+        num("time", Some(0.0), Range::NonNegative, "start time in seconds"),
+        num("slope", None, Range::Any, "volts per second after the start"),
+    ],
+    "ramp: out = slope · (t − time) for t ≥ time, 0 before",
+);
+
+pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
+    let def = match el.kind {
+        Kind::Sine => Def::Sine {
+            amplitude: el.param("amplitude"),
+            omega: 2.0 * std::f64::consts::PI * el.param("freq"),
+            phase: el.param("phase").to_radians(),
+        },
+        Kind::Step => {
+            cx.breakpoint(el.param("time"));
+            Def::Step {
+                time: el.param("time"),
+                level: el.param("level"),
+            }
+        }
+        Kind::Ramp => {
+            cx.breakpoint(el.param("time"));
+            Def::Ramp {
+                time: el.param("time"),
+                slope: el.param("slope"),
+            }
+        }
+        _ => unreachable!("sources::lower is only called for sources"),
+    };
+    let out = cx.out();
+    cx.equation(out, def);
+}

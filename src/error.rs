@@ -1,0 +1,38 @@
+//! The errors the library returns to its edge, each with the exit code the CLI uses.
+
+use crate::diagnostic::Diagnostic;
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum Error {
+    /// The patch has errors; the diagnostics say where.
+    #[error("{count} error(s) in {file}", count = .diagnostics.iter().filter(|d| d.is_error()).count())]
+    Patch {
+        file: String,
+        diagnostics: Vec<Diagnostic>,
+    },
+    /// A bad command-line value or an unreadable input.
+    #[error("{0}")]
+    Input(String),
+    /// An output could not be written.
+    #[error("{0}")]
+    Output(String),
+    /// The simulation went non-finite or diverged.
+    #[error("{0}")]
+    Diverged(String),
+}
+
+impl Error {
+    pub fn io(path: &str, e: std::io::Error) -> Self {
+        Error::Input(format!("{path}: {e}"))
+    }
+
+    /// Exit codes: 2 bad input, 3 simulation fault, 4 output failure (1 is a failed `--expect`).
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Patch { .. } | Error::Input(_) => 2,
+            Error::Diverged(_) => 3,
+            Error::Output(_) => 4,
+        }
+    }
+}

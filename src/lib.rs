@@ -1,0 +1,16 @@
+//! analog: a virtual PACE 231R analog computer.
+//!
+//! Text → [`parser`] (AST with spans) → [`compiler`] (resolved graph, ordered equations)
+//! → [`program::Program`] (flat ops over slots) → [`solver`] (fixed-step run) → traces.
+
+pub mod compiler;
+pub mod diagnostic;
+pub mod elements;
+pub mod error;
+pub mod ir;
+pub mod machine;
+pub mod parser;
+pub mod program;
+pub mod solver;
+pub mod source;
+pub mod span;

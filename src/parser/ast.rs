@@ -1,0 +1,71 @@
+//! The patch as written: names are still strings, every node carries its span.
+
+use crate::span::{Span, Spanned};
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Patch {
+    pub statements: Vec<Statement>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Statement {
+    /// `title "text"`
+    Title { text: Spanned<String>, span: Span },
+    /// `machine pace231r`
+    Machine { name: Spanned<String>, span: Span },
+    /// `run time=6 dt=1e-4 ...`
+    Run { args: Vec<Arg>, span: Span },
+    /// `kind ID ["label"] [value] [key=value]... [<- source[*gain]...]`;
+    /// recorder channels (`record NAME <- SOURCE ...`) have this shape too.
+    Element(ElementDecl),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct ElementDecl {
+    pub kind: Spanned<String>,
+    pub id: Spanned<String>,
+    pub label: Option<Spanned<String>>,
+    pub args: Vec<Arg>,
+    pub inputs: Vec<Input>,
+    pub span: Span,
+}
+
+/// `key=value`, or a bare value (`pot Q15 0.0231`) when `key` is `None`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Arg {
+    pub key: Option<Spanned<String>>,
+    pub value: Spanned<Value>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    Number(f64),
+    Word(String),
+    Text(String),
+}
+
+/// One patch cord into an element: `A22` or `Q06*10`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Input {
+    pub source: Spanned<String>,
+    pub gain: Option<Spanned<f64>>,
+}
+
+impl Input {
+    pub fn span(&self) -> Span {
+        match &self.gain {
+            Some(g) => self.source.span.to(g.span),
+            None => self.source.span,
+        }
+    }
+}
+
+impl Value {
+    pub fn describe(&self) -> String {
+        match self {
+            Value::Number(n) => format!("the number {n}"),
+            Value::Word(w) => format!("`{w}`"),
+            Value::Text(t) => format!("the text \"{t}\""),
+        }
+    }
+}

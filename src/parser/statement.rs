@@ -1,0 +1,188 @@
+//! One line's tokens → one statement.
+
+use super::ast::*;
+use super::token::{Tok, Token};
+use crate::diagnostic::Diagnostic;
+use crate::span::{Span, Spanned};
+
+const SHAPE: &str = "a patch line is `kind ID [\"label\"] [value] [key=value]... [<- SOURCE[*GAIN], ...]`";
+
+fn unexpected(t: &Token, wanted: &str) -> Diagnostic {
+    Diagnostic::error(
+        "syntax",
+        t.span,
+        format!("expected {wanted}, found {}", t.tok.describe()),
+    )
+}
+
+fn end_of(toks: &[Token]) -> Span {
+    let e = toks.last().map_or(0, |t| t.span.end);
+    Span::new(e, e)
+}
+
+struct Cursor<'a> {
+    toks: &'a [Token],
+    pos: usize,
+}
+
+impl<'a> Cursor<'a> {
+    fn peek(&self) -> Option<&'a Token> {
+        self.toks.get(self.pos)
+    }
+    fn peek2(&self) -> Option<&'a Token> {
+        self.toks.get(self.pos + 1)
+    }
+    fn next(&mut self) -> Option<&'a Token> {
+        let t = self.toks.get(self.pos);
+        self.pos += t.is_some() as usize;
+        t
+    }
+    fn missing(&self, wanted: &str) -> Diagnostic {
+        Diagnostic::error(
+            "syntax",
+            end_of(self.toks),
+            format!("expected {wanted} here, at the end of the line"),
+        )
+    }
+    fn value(&mut self) -> Result<Spanned<Value>, Diagnostic> {
+        let t = self.next().ok_or_else(|| self.missing("a value"))?;
+        let v = match &t.tok {
+            Tok::Number(n) => Value::Number(*n),
+            Tok::Word(w) => Value::Word(w.clone()),
+            Tok::Text(s) => Value::Text(s.clone()),
+            _ => return Err(unexpected(t, "a value (a number, a name or \"text\")")),
+        };
+        Ok(Spanned::new(v, t.span))
+    }
+}
+
+pub fn parse_line(toks: &[Token]) -> Result<Option<Statement>, Diagnostic> {
+    let Some(first) = toks.first() else {
+        return Ok(None);
+    };
+    let span = first.span.to(end_of(toks));
+    let Tok::Word(keyword) = &first.tok else {
+        return Err(unexpected(first, "a keyword such as `integrator`, `pot` or `record`").with_hint(SHAPE));
+    };
+    let mut c = Cursor { toks, pos: 1 };
+    let stmt = match keyword.as_str() {
+        "title" => {
+            let t = c.next().ok_or_else(|| c.missing("the title in double quotes"))?;
+            let Tok::Text(text) = &t.tok else {
+                return Err(unexpected(t, "the title in double quotes"));
+            };
+            Statement::Title {
+                text: Spanned::new(text.clone(), t.span),
+                span,
+            }
+        }
+        "machine" => {
+            let t = c.next().ok_or_else(|| c.missing("a machine name such as `pace231r`"))?;
+            let Tok::Word(name) = &t.tok else {
+                return Err(unexpected(t, "a machine name such as `pace231r`"));
+            };
+            Statement::Machine {
+                name: Spanned::new(name.clone(), t.span),
+                span,
+            }
+        }
+        "run" => {
+            let mut args = Vec::new();
+            while c.peek().is_some() {
+                args.push(keyed_arg(&mut c)?);
+            }
+            Statement::Run { args, span }
+        }
+        _ => Statement::Element(element(&mut c, first, span)?),
+    };
+    if let Some(t) = c.peek() {
+        return Err(unexpected(t, "the end of the line"));
+    }
+    Ok(Some(stmt))
+}
+
+fn keyed_arg(c: &mut Cursor) -> Result<Arg, Diagnostic> {
+    let t = c.next().expect("caller checked");
+    let Tok::Word(key) = &t.tok else {
+        return Err(unexpected(t, "a setting `key=value`"));
+    };
+    match c.next() {
+        Some(Token { tok: Tok::Eq, .. }) => {}
+        Some(other) => return Err(unexpected(other, &format!("`=` after `{key}`"))),
+        None => return Err(c.missing(&format!("`=` and a value after `{key}`"))),
+    }
+    Ok(Arg {
+        key: Some(Spanned::new(key.clone(), t.span)),
+        value: c.value()?,
+    })
+}
+
+fn element(c: &mut Cursor, kind: &Token, span: Span) -> Result<ElementDecl, Diagnostic> {
+    let Tok::Word(kind_name) = &kind.tok else { unreachable!("checked by caller") };
+    let id_tok = c
+        .next()
+        .ok_or_else(|| c.missing(&format!("the ID of this {kind_name} (e.g. A06, Q15)")))?;
+    let Tok::Word(id) = &id_tok.tok else {
+        return Err(unexpected(id_tok, &format!("the ID of this {kind_name} (e.g. A06, Q15)")));
+    };
+    let mut decl = ElementDecl {
+        kind: Spanned::new(kind_name.clone(), kind.span),
+        id: Spanned::new(id.clone(), id_tok.span),
+        label: None,
+        args: Vec::new(),
+        inputs: Vec::new(),
+        span,
+    };
+    let mut after_arrow = false;
+    while let Some(t) = c.peek() {
+        match &t.tok {
+            Tok::Text(s) => {
+                if let Some(prev) = &decl.label {
+                    return Err(Diagnostic::error("syntax", t.span, "a second label on one line")
+                        .with_label(prev.span, "the first label"));
+                }
+                decl.label = Some(Spanned::new(s.clone(), t.span));
+                c.next();
+            }
+            Tok::Word(_) if matches!(c.peek2(), Some(Token { tok: Tok::Eq, .. })) => {
+                decl.args.push(keyed_arg(c)?)
+            }
+            Tok::Arrow if !after_arrow => {
+                after_arrow = true;
+                c.next();
+                if c.peek().is_none() {
+                    return Err(c.missing("a source after `<-`"));
+                }
+            }
+            Tok::Word(w) if after_arrow => {
+                c.next();
+                let mut input = Input {
+                    source: Spanned::new(w.clone(), t.span),
+                    gain: None,
+                };
+                if matches!(c.peek(), Some(Token { tok: Tok::Star, .. })) {
+                    c.next();
+                    let g = c.next().ok_or_else(|| c.missing("an input gain after `*`"))?;
+                    let Tok::Number(n) = g.tok else {
+                        return Err(unexpected(g, "an input gain (a number) after `*`"));
+                    };
+                    input.gain = Some(Spanned::new(n, g.span));
+                }
+                decl.inputs.push(input);
+            }
+            Tok::Comma if after_arrow => {
+                c.next();
+            }
+            Tok::Number(_) if after_arrow => {
+                return Err(unexpected(t, "a source such as `A22` or `Q06*10`")
+                    .with_hint("input gains follow the source: `Q06*10`"))
+            }
+            Tok::Number(_) | Tok::Word(_) if !after_arrow => {
+                let value = c.value()?;
+                decl.args.push(Arg { key: None, value });
+            }
+            _ => return Err(unexpected(t, "a setting, a label or `<-` and the inputs").with_hint(SHAPE)),
+        }
+    }
+    Ok(decl)
+}

@@ -1,0 +1,151 @@
+//! The lexer: one line of patch text into tokens (nom), each with its span.
+
+use crate::diagnostic::Diagnostic;
+use crate::span::Span;
+use nom::branch::alt;
+use nom::bytes::complete::{tag, take_while, take_while1};
+use nom::character::complete::{char, digit0, digit1, one_of};
+use nom::combinator::{opt, recognize};
+use nom::{IResult, Parser};
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Tok {
+    Word(String),
+    Number(f64),
+    Text(String),
+    Eq,
+    Arrow,
+    Comma,
+    Star,
+}
+
+impl Tok {
+    pub fn describe(&self) -> String {
+        match self {
+            Tok::Word(w) => format!("`{w}`"),
+            Tok::Number(n) => format!("the number {n}"),
+            Tok::Text(t) => format!("\"{t}\""),
+            Tok::Eq => "`=`".into(),
+            Tok::Arrow => "`<-`".into(),
+            Tok::Comma => "`,`".into(),
+            Tok::Star => "`*`".into(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Token {
+    pub tok: Tok,
+    pub span: Span,
+}
+
+fn is_word_start(c: char) -> bool {
+    c.is_ascii_alphabetic() || c == '_'
+}
+
+fn is_word_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '/' | '^' | '%')
+}
+
+/// `A22`, `xdd_g`, `in/s`, and the reference terminals `+REF` / `-REF`.
+fn word(i: &str) -> IResult<&str, &str> {
+    recognize((
+        opt(one_of("+-")),
+        take_while1(is_word_start),
+        take_while(is_word_char),
+    ))
+    .parse(i)
+}
+
+fn number(i: &str) -> IResult<&str, &str> {
+    recognize((
+        opt(one_of("+-")),
+        alt((recognize((digit1, opt((char('.'), digit0)))), recognize((char('.'), digit1)))),
+        opt((one_of("eE"), opt(one_of("+-")), digit1)),
+    ))
+    .parse(i)
+}
+
+fn punct(i: &str) -> IResult<&str, &str> {
+    alt((tag("<-"), tag("="), tag(","), tag("*"))).parse(i)
+}
+
+/// Tokenises `line`, which starts at byte `base` of the file. Stops at a `#` comment.
+pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
+    let mut out = Vec::new();
+    let mut rest = line;
+    loop {
+        rest = rest.trim_start_matches([' ', '\t', '\r']);
+        let start = base + (line.len() - rest.len());
+        let Some(c) = rest.chars().next() else { break };
+        if c == '#' {
+            break;
+        }
+        let (tok, len) = if c == '"' {
+            match rest[1..].find('"') {
+                Some(close) => (Tok::Text(rest[1..1 + close].to_string()), close + 2),
+                None => {
+                    return Err(Diagnostic::error(
+                        "unterminated-string",
+                        Span::new(start, base + line.len()),
+                        "this text has no closing quote",
+                    )
+                    .with_hint("labels are written between double quotes on one line: \"payload velocity\""))
+                }
+            }
+        } else if let Ok((_, w)) = word(rest) {
+            (Tok::Word(w.to_string()), w.len())
+        } else if let Ok((_, n)) = number(rest) {
+            // A number glued to letters (`10x`, `1.5e`) is one bad token, not two good ones.
+            let glued = rest[n.len()..].chars().next().is_some_and(is_word_char);
+            let len = if glued {
+                n.len() + rest[n.len()..]
+                        .find(|c: char| !is_word_char(c))
+                        .unwrap_or(rest.len() - n.len())
+            } else {
+                n.len()
+            };
+            let span = Span::new(start, start + len);
+            if glued {
+                return Err(Diagnostic::error(
+                    "bad-number",
+                    span,
+                    format!("`{}` is not a number", &rest[..len]),
+                )
+                .with_hint("numbers are written like 0.0231, -50 or 1e-4"));
+            }
+            match n.parse::<f64>() {
+                Ok(v) if v.is_finite() => (Tok::Number(v), n.len()),
+                _ => {
+                    return Err(Diagnostic::error(
+                        "bad-number",
+                        span,
+                        format!("`{n}` is too large to represent"),
+                    ))
+                }
+            }
+        } else if let Ok((_, p)) = punct(rest) {
+            let tok = match p {
+                "<-" => Tok::Arrow,
+                "=" => Tok::Eq,
+                "," => Tok::Comma,
+                _ => Tok::Star,
+            };
+            (tok, p.len())
+        } else {
+            let span = Span::new(start, start + c.len_utf8());
+            return Err(Diagnostic::error(
+                "unexpected-char",
+                span,
+                format!("unexpected character `{}`", c.escape_default()),
+            )
+            .with_hint("a patch line is `kind ID [\"label\"] [key=value]... [<- SOURCE[*GAIN]...]`; comments start with #"));
+        };
+        out.push(Token {
+            tok,
+            span: Span::new(start, start + len),
+        });
+        rest = &rest[len..];
+    }
+    Ok(out)
+}

@@ -1,0 +1,163 @@
+//! The flat program the solver runs: ops over numbered slots, pots as parameter slots.
+//! It holds no names and no spans; `prepare` folds the pot settings in once before a run.
+
+use nalgebra::DMatrix;
+
+/// One step of evaluation, in dependency order.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Op {
+    /// `slots[out] = Σ coef[k] · slots[src[k]]` for `k` in `start..end`.
+    Linear { out: u32, start: u32, end: u32 },
+    Const { out: u32, value: f64 },
+    Sine { out: u32, amplitude: f64, omega: f64, phase: f64 },
+    /// On from `time`: the whole step interval decides, so the jump never smears.
+    Step { out: u32, time: f64, level: f64 },
+    Ramp { out: u32, time: f64, slope: f64 },
+    /// An algebraic loop solved exactly: `outs = K · ins`.
+    Loop { block: u32 },
+}
+
+/// A strongly connected set of linear equations `y = M y + N x`, solved as `y = (I − M)⁻¹ N x`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopBlock {
+    pub outs: Vec<u32>,
+    pub ins: Vec<u32>,
+    /// Term range of each out's equation.
+    pub rows: Vec<(u32, u32)>,
+    /// `outs.len() × ins.len()`, row-major; filled by `prepare`.
+    pub k: Vec<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Program {
+    pub n_states: usize,
+    pub n_slots: usize,
+    pub initial: Vec<f64>,
+    /// Pot settings, indexed by parameter slot.
+    pub params: Vec<f64>,
+    pub ops: Vec<Op>,
+    /// Term range of each state's derivative.
+    pub derivs: Vec<(u32, u32)>,
+    pub src: Vec<u32>,
+    pub base: Vec<f64>,
+    /// Parameter slot of each term, or `NO_PARAM`.
+    pub param_of: Vec<u32>,
+    /// Effective coefficients (`base` times the parameter); filled by `prepare`.
+    pub coef: Vec<f64>,
+    pub loops: Vec<LoopBlock>,
+    /// Amplifier outputs, watched for overload.
+    pub monitors: Vec<u32>,
+    /// Recorder channels: slot and scale to physical units.
+    pub probes: Vec<(u32, f64)>,
+    /// Times where a source jumps, sorted.
+    pub breakpoints: Vec<f64>,
+    /// Overload level in volts.
+    pub reference: f64,
+}
+
+pub const NO_PARAM: u32 = u32::MAX;
+
+/// `prepare` found an algebraic loop with no unique solution at these pot settings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SingularLoop {
+    pub block: usize,
+}
+
+impl Program {
+    /// Folds the parameters into the coefficients and solves the algebraic loops. Call after
+    /// changing `params` and before running.
+    pub fn prepare(&mut self) -> Result<(), SingularLoop> {
+        for k in 0..self.base.len() {
+            let p = self.param_of[k];
+            self.coef[k] = if p == NO_PARAM {
+                self.base[k]
+            } else {
+                self.base[k] * self.params[p as usize]
+            };
+        }
+        for (b, block) in self.loops.iter_mut().enumerate() {
+            let n = block.outs.len();
+            let m = block.ins.len();
+            let mut a = DMatrix::<f64>::identity(n, n);
+            let mut rhs = DMatrix::<f64>::zeros(n, m);
+            for (i, &(s, e)) in block.rows.iter().enumerate() {
+                for k in s as usize..e as usize {
+                    let slot = self.src[k];
+                    if let Some(j) = block.outs.iter().position(|&o| o == slot) {
+                        a[(i, j)] -= self.coef[k];
+                    } else {
+                        let j = block.ins.iter().position(|&x| x == slot).expect("loop input");
+                        rhs[(i, j)] += self.coef[k];
+                    }
+                }
+            }
+            let lu = a.lu();
+            // Reject near-singular systems: a loop gain of one has no finite solution.
+            let det = lu.determinant();
+            if !det.is_finite() || det.abs() < 1e-12 {
+                return Err(SingularLoop { block: b });
+            }
+            let k = lu.solve(&rhs).ok_or(SingularLoop { block: b })?;
+            block.k = (0..n)
+                .flat_map(|i| (0..m).map(move |j| (i, j)))
+                .map(|(i, j)| k[(i, j)])
+                .collect();
+        }
+        Ok(())
+    }
+
+    /// Computes every signal slot from the states in `slots[..n_states]`, then the
+    /// derivatives. `t_left` is the start of the current step interval.
+    #[inline]
+    pub fn eval(&self, t: f64, t_left: f64, slots: &mut [f64], deriv: &mut [f64]) {
+        for op in &self.ops {
+            match *op {
+                Op::Linear { out, start, end } => {
+                    slots[out as usize] = self.dot(start, end, slots);
+                }
+                Op::Const { out, value } => slots[out as usize] = value,
+                Op::Sine {
+                    out,
+                    amplitude,
+                    omega,
+                    phase,
+                } => slots[out as usize] = amplitude * (omega * t + phase).sin(),
+                Op::Step { out, time, level } => {
+                    slots[out as usize] = if t_left >= time { level } else { 0.0 }
+                }
+                Op::Ramp { out, time, slope } => {
+                    slots[out as usize] = if t_left >= time { slope * (t - time) } else { 0.0 }
+                }
+                Op::Loop { block } => self.solve_loop(&self.loops[block as usize], slots),
+            }
+        }
+        for (d, &(s, e)) in deriv.iter_mut().zip(&self.derivs) {
+            *d = self.dot(s, e, slots);
+        }
+    }
+
+    #[inline(always)]
+    fn dot(&self, start: u32, end: u32, slots: &[f64]) -> f64 {
+        let (s, e) = (start as usize, end as usize);
+        self.coef[s..e]
+            .iter()
+            .zip(&self.src[s..e])
+            .map(|(c, &i)| c * slots[i as usize])
+            .sum()
+    }
+
+    fn solve_loop(&self, block: &LoopBlock, slots: &mut [f64]) {
+        let m = block.ins.len();
+        for (i, &out) in block.outs.iter().enumerate() {
+            let row = &block.k[i * m..(i + 1) * m];
+            slots[out as usize] = row.iter().zip(&block.ins).map(|(k, &x)| k * slots[x as usize]).sum();
+        }
+    }
+
+    /// The initial slot vector: states at their initial conditions, signals zero.
+    pub fn initial_slots(&self) -> Vec<f64> {
+        let mut s = vec![0.0; self.n_slots];
+        s[..self.n_states].copy_from_slice(&self.initial);
+        s
+    }
+}
