@@ -4,7 +4,7 @@ use crate::diagnostic::Diagnostic;
 use crate::span::Span;
 use nom::branch::alt;
 use nom::bytes::complete::{tag, take_while, take_while1};
-use nom::character::complete::{char, digit0, digit1, one_of};
+use nom::character::complete::{char, digit1, one_of};
 use nom::combinator::{opt, recognize};
 use nom::{IResult, Parser};
 
@@ -57,10 +57,11 @@ fn word(i: &str) -> IResult<&str, &str> {
     .parse(i)
 }
 
+// `digit0` misreports a match that ends the input in nom 8, hence `opt(digit1)`.
 fn number(i: &str) -> IResult<&str, &str> {
     recognize((
         opt(one_of("+-")),
-        alt((recognize((digit1, opt((char('.'), digit0)))), recognize((char('.'), digit1)))),
+        alt((recognize((digit1, opt((char('.'), opt(digit1))))), recognize((char('.'), digit1)))),
         opt((one_of("eE"), opt(one_of("+-")), digit1)),
     ))
     .parse(i)
@@ -149,3 +150,4 @@ pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
     }
     Ok(out)
 }
+

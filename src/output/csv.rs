@@ -1,0 +1,72 @@
+//! CSV traces: header `t,<channel>,...`, values in physical units, one row per output time.
+
+use super::atomic::write_atomically;
+use crate::error::Error;
+use crate::trace::Trace;
+use std::path::Path;
+
+/// Time printed on the output grid, free of binary noise (0.1 not 0.10000000000000002).
+pub fn format_time(t: f64) -> String {
+    let rounded = (t * 1e9).round() / 1e9;
+    format!("{rounded}")
+}
+
+pub fn write(path: &Path, trace: &Trace) -> Result<(), Error> {
+    write_atomically(path, |w| {
+        let mut out = csv::Writer::from_writer(w);
+        let mut header = vec!["t".to_string()];
+        header.extend(trace.channels.iter().map(|c| c.name.clone()));
+        out.write_record(&header)?;
+        let mut row = Vec::with_capacity(header.len());
+        for (i, &t) in trace.time.iter().enumerate() {
+            row.clear();
+            row.push(format_time(t));
+            row.extend(trace.columns.iter().map(|c| format!("{}", c[i])));
+            out.write_record(&row)?;
+        }
+        out.flush()
+    })
+}
+
+/// A CSV trace read back, for `--expect`: header names and numeric columns.
+pub struct Table {
+    pub names: Vec<String>,
+    pub time: Vec<f64>,
+    pub columns: Vec<Vec<f64>>,
+}
+
+pub fn read(path: &Path) -> Result<Table, Error> {
+    let shown = path.display().to_string();
+    let mut reader = csv::Reader::from_path(path).map_err(|e| Error::Input(format!("{shown}: {e}")))?;
+    let headers = reader
+        .headers()
+        .map_err(|e| Error::Input(format!("{shown}: {e}")))?
+        .clone();
+    if headers.get(0) != Some("t") {
+        return Err(Error::Input(format!(
+            "{shown}:1: the first column must be `t` (a trace written by `analog run --csv`)"
+        )));
+    }
+    let names: Vec<String> = headers.iter().skip(1).map(str::to_string).collect();
+    let mut time = Vec::new();
+    let mut columns = vec![Vec::new(); names.len()];
+    for (row, record) in reader.records().enumerate() {
+        let line = row + 2;
+        let record = record.map_err(|e| Error::Input(format!("{shown}:{line}: {e}")))?;
+        for (col, field) in record.iter().enumerate() {
+            let v: f64 = field.trim().parse().map_err(|_| {
+                Error::Input(format!("{shown}:{line}:{}: `{field}` is not a number", col + 1))
+            })?;
+            if col == 0 {
+                time.push(v);
+            } else {
+                columns[col - 1].push(v);
+            }
+        }
+    }
+    Ok(Table {
+        names,
+        time,
+        columns,
+    })
+}

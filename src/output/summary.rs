@@ -1,0 +1,86 @@
+//! The run summary printed after every run: pots, channels, amplifier peaks, overload lamps.
+
+use crate::compiler::Compiled;
+use crate::simulate::Run;
+use crate::trace::stats;
+use std::fmt::Write;
+
+pub fn summary(compiled: &Compiled, file: &str, run: &Run) -> String {
+    let mut s = String::new();
+    let g = &compiled.graph;
+    let c = &run.config;
+    let _ = writeln!(s, "{}", g.title.as_deref().unwrap_or(file));
+    let _ = writeln!(
+        s,
+        "  {file} on {} · {} · dt {} s · {} s · {} steps",
+        g.machine.name, c.method, c.dt, c.time, run.report.steps
+    );
+    if run.pots.is_empty() {
+        let _ = writeln!(s, "pots: none");
+    } else {
+        let _ = writeln!(s, "pots:");
+        for (id, v) in &run.pots {
+            let label = compiled.pot(id).and_then(|p| p.label.clone()).unwrap_or_default();
+            let _ = writeln!(s, "  {id:<6} {v:.4}  {label}");
+        }
+    }
+    if !run.trace.channels.is_empty() {
+        let _ = writeln!(s, "channels:{:>14}{:>12}{:>12}{:>12}", "unit", "min", "max", "final");
+        for (meta, col) in run.trace.channels.iter().zip(&run.trace.columns) {
+            if let Some(st) = stats(col) {
+                let _ = writeln!(
+                    s,
+                    "  {:<14}{:>8}{:>12}{:>12}{:>12}",
+                    meta.name,
+                    meta.unit,
+                    num(st.min),
+                    num(st.max),
+                    num(st.last)
+                );
+            }
+        }
+    }
+    let _ = writeln!(s, "amplifier peaks |V|:");
+    let mut line = String::new();
+    for (name, a) in compiled.amplifiers.iter().zip(&run.report.amps) {
+        let cell = format!("{name} {:.2}", a.peak);
+        if line.len() + cell.len() > 72 {
+            let _ = writeln!(s, "  {}", line.trim_end());
+            line.clear();
+        }
+        let _ = write!(line, "{cell:<14}");
+    }
+    if !line.is_empty() {
+        let _ = writeln!(s, "  {}", line.trim_end());
+    }
+    let over: Vec<_> = compiled
+        .amplifiers
+        .iter()
+        .zip(&run.report.amps)
+        .filter(|(_, a)| a.overloaded())
+        .collect();
+    if over.is_empty() {
+        let _ = writeln!(s, "overloads: none");
+    } else {
+        let _ = writeln!(s, "overloads: {} amplifier(s) beyond ±{} V", over.len(), compiled.program.reference);
+        for (name, a) in over {
+            let _ = writeln!(
+                s,
+                "  [OVERLOAD] {name:<5} first at {:.4} s, peak {:.2} V at {:.4} s, {:.4} s over",
+                a.first_over.unwrap_or(0.0),
+                a.peak,
+                a.peak_time,
+                a.time_over
+            );
+        }
+    }
+    s
+}
+
+fn num(v: f64) -> String {
+    if v != 0.0 && (v.abs() >= 1e5 || v.abs() < 1e-3) {
+        format!("{v:.4e}")
+    } else {
+        format!("{v:.5}")
+    }
+}
