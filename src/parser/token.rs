@@ -44,7 +44,7 @@ fn is_word_start(c: char) -> bool {
 }
 
 fn is_word_char(c: char) -> bool {
-    c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '/' | '^' | '%')
+    c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '/' | '^' | '%' | '-')
 }
 
 /// `A22`, `xdd_g`, `in/s`, and the reference terminals `+REF` / `-REF`.
@@ -98,7 +98,10 @@ pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
             (Tok::Word(w.to_string()), w.len())
         } else if let Ok((_, n)) = number(rest) {
             // A number glued to letters (`10x`, `1.5e`) is one bad token, not two good ones.
-            let glued = rest[n.len()..].chars().next().is_some_and(is_word_char);
+            let glued = rest[n.len()..]
+                .chars()
+                .next()
+                .is_some_and(|c| is_word_char(c) && c != '-');
             let len = if glued {
                 n.len() + rest[n.len()..]
                         .find(|c: char| !is_word_char(c))
