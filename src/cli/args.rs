@@ -28,16 +28,16 @@ pub struct RunArgs {
     /// The patch file.
     pub patch: PathBuf,
     /// Set a pot for this run: ID=VALUE, VALUE in 0..1 (repeatable).
-    #[arg(long = "pot", value_name = "ID=VALUE")]
+    #[arg(long = "pot", value_name = "ID=VALUE", allow_hyphen_values = true)]
     pub pots: Vec<String>,
     /// Problem time to run, in seconds (default: the patch's `run time=`).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub time: Option<f64>,
     /// Integration step, in seconds (default: the patch's `run dt=`).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub dt: Option<f64>,
     /// Output interval, in seconds (default: the patch's `run interval=`, else every step).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub interval: Option<f64>,
     /// Integration method.
     #[arg(long, value_enum)]
@@ -52,7 +52,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "GOLDEN.csv")]
     pub expect: Option<PathBuf>,
     /// Tolerance for --expect, as a fraction of each channel's peak |value|.
-    #[arg(long, value_name = "X", default_value_t = 1e-3, requires = "expect")]
+    #[arg(long, value_name = "X", default_value_t = 1e-3, requires = "expect", allow_hyphen_values = true)]
     pub tol: f64,
     /// Print nothing but errors.
     #[arg(long, short)]

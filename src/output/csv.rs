@@ -21,7 +21,8 @@ pub fn write(path: &Path, trace: &Trace) -> Result<(), Error> {
         for (i, &t) in trace.time.iter().enumerate() {
             row.clear();
             row.push(format_time(t));
-            row.extend(trace.columns.iter().map(|c| format!("{}", c[i])));
+            // `+ 0.0` turns −0 into 0: a negative scale on a zero signal is still zero.
+            row.extend(trace.columns.iter().map(|c| format!("{}", c[i] + 0.0)));
             out.write_record(&row)?;
         }
         out.flush()
