@@ -8,6 +8,7 @@ pub mod diagnostic;
 pub mod elements;
 pub mod error;
 pub mod golden;
+pub mod analysis;
 pub mod cli;
 pub mod ir;
 pub mod machine;

@@ -17,6 +17,37 @@ pub enum Op {
     Loop { block: u32 },
 }
 
+impl Op {
+    /// The output of a source op at time `t` in a step interval starting at `t_left`.
+    #[inline(always)]
+    pub fn source_value(&self, t: f64, t_left: f64) -> f64 {
+        match *self {
+            Op::Sine {
+                amplitude,
+                omega,
+                phase,
+                ..
+            } => amplitude * (omega * t + phase).sin(),
+            // The whole interval decides, so the jump never smears.
+            Op::Step { time, level, .. } => {
+                if t_left >= time {
+                    level
+                } else {
+                    0.0
+                }
+            }
+            Op::Ramp { time, slope, .. } => {
+                if t_left >= time {
+                    slope * (t - time)
+                } else {
+                    0.0
+                }
+            }
+            _ => 0.0,
+        }
+    }
+}
+
 /// A strongly connected set of linear equations `y = M y + N x`, solved as `y = (I − M)⁻¹ N x`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoopBlock {
@@ -110,29 +141,49 @@ impl Program {
     /// derivatives. `t_left` is the start of the current step interval.
     #[inline]
     pub fn eval(&self, t: f64, t_left: f64, slots: &mut [f64], deriv: &mut [f64]) {
-        for op in &self.ops {
+        self.eval_with(slots, deriv, |_, op| op.source_value(t, t_left));
+    }
+
+    /// As `eval`, with every source op's output taken from `inputs[op index]` instead of time:
+    /// the program as a function of (states, inputs), for linearisation.
+    pub fn eval_frozen(&self, inputs: &[f64], slots: &mut [f64], deriv: &mut [f64]) {
+        self.eval_with(slots, deriv, |i, _| inputs[i]);
+    }
+
+    #[inline(always)]
+    fn eval_with(&self, slots: &mut [f64], deriv: &mut [f64], source: impl Fn(usize, &Op) -> f64) {
+        for (i, op) in self.ops.iter().enumerate() {
             match *op {
                 Op::Linear { out, start, end } => {
                     slots[out as usize] = self.dot(start, end, slots);
                 }
                 Op::Const { out, value } => slots[out as usize] = value,
-                Op::Sine {
-                    out,
-                    amplitude,
-                    omega,
-                    phase,
-                } => slots[out as usize] = amplitude * (omega * t + phase).sin(),
-                Op::Step { out, time, level } => {
-                    slots[out as usize] = if t_left >= time { level } else { 0.0 }
-                }
-                Op::Ramp { out, time, slope } => {
-                    slots[out as usize] = if t_left >= time { slope * (t - time) } else { 0.0 }
-                }
                 Op::Loop { block } => self.solve_loop(&self.loops[block as usize], slots),
+                Op::Sine { out, .. } | Op::Step { out, .. } | Op::Ramp { out, .. } => {
+                    slots[out as usize] = source(i, op)
+                }
             }
         }
         for (d, &(s, e)) in deriv.iter_mut().zip(&self.derivs) {
             *d = self.dot(s, e, slots);
+        }
+    }
+
+    /// Indices of the source ops (the inputs of the linear model), in op order.
+    pub fn source_ops(&self) -> Vec<usize> {
+        (0..self.ops.len())
+            .filter(|&i| matches!(self.ops[i], Op::Sine { .. } | Op::Step { .. } | Op::Ramp { .. }))
+            .collect()
+    }
+
+    /// Retunes a sine generator (the sweeps drive the patch's function generator).
+    pub fn set_sine(&mut self, op: usize, amplitude: f64, freq_hz: f64) {
+        if let Op::Sine {
+            amplitude: a, omega, ..
+        } = &mut self.ops[op]
+        {
+            *a = amplitude;
+            *omega = 2.0 * std::f64::consts::PI * freq_hz;
         }
     }
 

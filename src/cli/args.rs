@@ -14,6 +14,12 @@ pub struct Cli {
 pub enum Command {
     /// Run a patch and print the summary; optionally write CSV, a plot, or compare with a golden trace.
     Run(RunArgs),
+    /// Sine sweep, the way the analog computer did it: gain and phase of one channel to another.
+    Freq(FreqArgs),
+    /// The exact linear model: eigenvalues, stability, exact frequency response.
+    Linear(LinearArgs),
+    /// Root locus over a pot, and the setting where the patch becomes unstable.
+    Roots(RootsArgs),
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -27,7 +33,8 @@ pub enum MethodArg {
 pub struct RunArgs {
     /// The patch file.
     pub patch: PathBuf,
-    /// Set a pot for this run: ID=VALUE, VALUE in 0..1 (repeatable).
+    /// Set a pot: ID=VALUE, VALUE in 0..1 (repeatable). One pot may take a list,
+    /// ID=V1,V2,...: the patch runs once per value and the runs are overlaid.
     #[arg(long = "pot", value_name = "ID=VALUE", allow_hyphen_values = true)]
     pub pots: Vec<String>,
     /// Problem time to run, in seconds (default: the patch's `run time=`).
@@ -54,7 +61,116 @@ pub struct RunArgs {
     /// Tolerance for --expect, as a fraction of each channel's peak |value|.
     #[arg(long, value_name = "X", default_value_t = 1e-3, requires = "expect", allow_hyphen_values = true)]
     pub tol: f64,
+    /// Print transient measures of each channel: peak, overshoot, half-amplitude time, settling.
+    #[arg(long)]
+    pub measure: bool,
+    /// Measure only this channel (the one drawn by --measure-plot).
+    #[arg(long, value_name = "CH", requires = "measure")]
+    pub measure_channel: Option<String>,
+    /// Overshoot relative to this channel's final value (eq. 42 uses the input, e.g. zdd_g).
+    #[arg(long, value_name = "CH", requires = "measure")]
+    pub reference: Option<String>,
+    /// Write the measures (per channel and pot setting) as CSV.
+    #[arg(long, value_name = "FILE", requires = "measure")]
+    pub measure_csv: Option<PathBuf>,
+    /// Plot overshoot and normalised damping time against the swept pot (figure 15).
+    #[arg(long, value_name = "FILE", requires = "measure")]
+    pub measure_plot: Option<PathBuf>,
+    /// Print nothing but errors (and the requested measures).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct FreqArgs {
+    /// The patch file.
+    pub patch: PathBuf,
+    /// The recorder channel of the input sinusoid (the reference of gain and phase).
+    #[arg(long, value_name = "CH")]
+    pub input: String,
+    /// The recorder channel whose response is measured.
+    #[arg(long, value_name = "CH")]
+    pub output: String,
+    /// Lowest frequency, in Hz.
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
+    pub from: f64,
+    /// Highest frequency, in Hz.
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
+    pub to: f64,
+    /// Number of frequencies.
+    #[arg(long, value_name = "N")]
+    pub points: usize,
+    /// Space the frequencies logarithmically (and plot the gain on a log scale).
+    #[arg(long)]
+    pub log: bool,
+    /// The sine generator to sweep, when the patch has several.
+    #[arg(long, value_name = "ID")]
+    pub source: Option<String>,
+    /// Set a pot: ID=VALUE (repeatable).
+    #[arg(long = "pot", value_name = "ID=VALUE", allow_hyphen_values = true)]
+    pub pots: Vec<String>,
+    /// Integration step, in seconds (default: the patch's; shortened so a period is whole steps).
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub dt: Option<f64>,
+    /// Write `freq_hz,gain,phase_deg` as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Plot gain and phase against frequency (.png or .svg).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct LinearArgs {
+    /// The patch file.
+    pub patch: PathBuf,
+    /// Set a pot: ID=VALUE (repeatable).
+    #[arg(long = "pot", value_name = "ID=VALUE", allow_hyphen_values = true)]
+    pub pots: Vec<String>,
+    /// Print the eigenvalues and stability as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// With --output, --from, --to, --points, --csv: the exact frequency response of OUTPUT to INPUT.
+    #[arg(long, value_name = "CH")]
+    pub input: Option<String>,
+    #[arg(long, value_name = "CH", requires = "input")]
+    pub output: Option<String>,
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true, requires = "input")]
+    pub from: Option<f64>,
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true, requires = "input")]
+    pub to: Option<f64>,
+    #[arg(long, value_name = "N", requires = "input")]
+    pub points: Option<usize>,
+    /// Space the frequencies logarithmically.
+    #[arg(long)]
+    pub log: bool,
+    /// The source that drives the response, when the patch has several.
+    #[arg(long, value_name = "ID")]
+    pub source: Option<String>,
+    #[arg(long, value_name = "FILE", requires = "input")]
+    pub csv: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct RootsArgs {
+    /// The patch file.
+    pub patch: PathBuf,
+    /// The pot to vary and its range: ID=FROM:TO:STEP.
+    #[arg(long = "pot", value_name = "ID=FROM:TO:STEP", allow_hyphen_values = true)]
+    pub pot: String,
+    /// Other pots to set first: ID=VALUE (repeatable).
+    #[arg(long = "set", value_name = "ID=VALUE", allow_hyphen_values = true)]
+    pub set: Vec<String>,
+    /// Let the analysis take settings beyond a pot's 0..1 (a real pot cannot; prints a warning).
+    #[arg(long)]
+    pub unbounded: bool,
+    /// Write `pot,re,im` as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Plot the locus in the s-plane (.png or .svg).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
 }

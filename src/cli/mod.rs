@@ -1,10 +1,14 @@
 //! The command-line edge: parse arguments, call the library, render results and errors.
 
 mod args;
+mod freq;
+mod linear;
+mod roots;
 mod run;
 
 use crate::diagnostic;
 use crate::error::Error;
+use crate::compiler::Compiled;
 use crate::source::SourceFile;
 use clap::Parser;
 use std::io::IsTerminal;
@@ -22,6 +26,9 @@ pub fn main() -> i32 {
     };
     let result = match cli.command {
         args::Command::Run(a) => run::run(&a),
+        args::Command::Freq(a) => freq::freq(&a),
+        args::Command::Linear(a) => linear::linear(&a),
+        args::Command::Roots(a) => roots::roots(&a),
     };
     match result {
         Ok(code) => code,
@@ -32,32 +39,39 @@ pub fn main() -> i32 {
     }
 }
 
-/// Prints an error to stderr; patch errors with their source lines.
+/// Prints an error to stderr (a patch's diagnostics were printed by `load`).
 pub fn report(e: &Error) {
-    report_in(e, None)
+    eprintln!("error: {e}");
 }
 
-pub fn report_in(e: &Error, file: Option<&SourceFile>) {
+/// Loads and compiles a patch, printing its diagnostics (errors and warnings) with their
+/// source lines on stderr.
+pub fn load(path: &std::path::Path) -> Result<(SourceFile, Compiled), Error> {
+    let file = SourceFile::load(path)?;
     let color = std::io::stderr().is_terminal();
-    match (e, file) {
-        (Error::Patch { diagnostics, .. }, Some(f)) => {
-            eprint!("{}", diagnostic::render(f, diagnostics, color));
-            eprintln!("error: {e}");
-        }
-        _ => eprintln!("error: {e}"),
-    }
-}
-
-/// Loads and compiles a patch, printing its diagnostics (errors and warnings) on stderr.
-pub fn load(path: &std::path::Path) -> Result<(SourceFile, crate::compiler::Compiled), (Error, Option<SourceFile>)> {
-    let file = SourceFile::load(path).map_err(|e| (e, None))?;
     match crate::compiler::compile(&file) {
         Ok(c) => {
             if !c.warnings.is_empty() {
-                eprint!("{}", diagnostic::render(&file, &c.warnings, std::io::stderr().is_terminal()));
+                eprint!("{}", diagnostic::render(&file, &c.warnings, color));
             }
             Ok((file, c))
         }
-        Err(e) => Err((e, Some(file))),
+        Err(e) => {
+            if let Error::Patch { diagnostics, .. } = &e {
+                eprint!("{}", diagnostic::render(&file, diagnostics, color));
+            }
+            Err(e)
+        }
     }
+}
+
+/// Loads a patch and sets pots from `ID=VALUE` arguments.
+pub fn load_with_pots(path: &std::path::Path, pots: &[String]) -> Result<(SourceFile, Compiled), Error> {
+    let (file, mut c) = load(path)?;
+    for p in pots {
+        let (id, v) = run::parse_pot(p)?;
+        c.set_pot(&id, v)?;
+    }
+    c.prepare()?;
+    Ok((file, c))
 }

@@ -1,8 +1,10 @@
-//! `analog run`.
+//! `analog run`: one run, or one per value of a swept pot, overlaid.
 
 use super::args::{MethodArg, RunArgs};
+use crate::analysis::measure::{measure, Measures};
+use crate::compiler::Compiled;
 use crate::error::Error;
-use crate::output::{csv, plot, summary};
+use crate::output::{chart, csv, plot, summary};
 use crate::simulate::{self, Settings};
 use crate::solver::Method;
 use std::path::Path;
@@ -19,16 +21,32 @@ impl From<MethodArg> for Method {
 
 /// Parses `ID=VALUE` (the ID is checked against the patch later).
 pub fn parse_pot(s: &str) -> Result<(String, f64), Error> {
-    let Some((id, value)) = s.split_once('=') else {
+    let (id, values) = parse_pot_list(s)?;
+    match values.as_slice() {
+        [v] => Ok((id, *v)),
+        _ => Err(Error::Input(format!("--pot {s}: give one value here, e.g. --pot {id}=0.5"))),
+    }
+}
+
+/// Parses `ID=V1[,V2...]`.
+pub fn parse_pot_list(s: &str) -> Result<(String, Vec<f64>), Error> {
+    let Some((id, values)) = s.split_once('=') else {
         return Err(Error::Input(format!("--pot {s}: write it as ID=VALUE, e.g. --pot Q15=0.231")));
     };
-    let v: f64 = value.trim().parse().map_err(|_| {
-        Error::Input(format!("--pot {s}: `{value}` is not a number; a pot setting is 0.0000 to 1.0000"))
-    })?;
-    if !v.is_finite() {
-        return Err(Error::Input(format!("--pot {s}: a pot setting must be a finite number from 0 to 1")));
-    }
-    Ok((id.trim().to_string(), v))
+    let values = values
+        .split(',')
+        .map(|value| {
+            let v: f64 = value.trim().parse().map_err(|_| {
+                Error::Input(format!("--pot {s}: `{value}` is not a number; a pot setting is 0.0000 to 1.0000"))
+            })?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(Error::Input(format!("--pot {s}: a pot setting must be a finite number from 0 to 1")))
+            }
+        })
+        .collect::<Result<Vec<f64>, Error>>()?;
+    Ok((id.trim().to_string(), values))
 }
 
 /// Refuses to write an output over the patch being run.
@@ -48,7 +66,7 @@ pub fn guard_output(out: &Path, input: &Path) -> Result<(), Error> {
 }
 
 /// Fails before the run, not after it, when the plot format is unknown.
-fn check_plot_extension(p: &Path) -> Result<(), Error> {
+pub fn check_plot_extension(p: &Path) -> Result<(), Error> {
     let ext = p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("png" | "svg") => Ok(()),
@@ -59,76 +77,235 @@ fn check_plot_extension(p: &Path) -> Result<(), Error> {
     }
 }
 
-pub fn run(a: &RunArgs) -> Result<i32, Error> {
-    let (file, mut compiled) = match super::load(&a.patch) {
-        Ok(x) => x,
-        Err((e, f)) => {
-            super::report_in(&e, f.as_ref());
-            return Ok(e.exit_code());
+/// The pot settings of each run: the fixed ones, plus one value of the swept pot.
+fn plan(pots: &[String]) -> Result<(Vec<(String, f64)>, Option<(String, Vec<f64>)>), Error> {
+    let mut fixed = Vec::new();
+    let mut swept: Option<(String, Vec<f64>)> = None;
+    for s in pots {
+        let (id, values) = parse_pot_list(s)?;
+        if values.len() == 1 {
+            fixed.push((id, values[0]));
+        } else if let Some((other, _)) = &swept {
+            return Err(Error::Input(format!(
+                "--pot {s}: only one pot can take a list of values (already sweeping {other})"
+            )));
+        } else {
+            swept = Some((id, values));
         }
-    };
-    for out in [&a.csv, &a.plot].into_iter().flatten() {
+    }
+    Ok((fixed, swept))
+}
+
+pub fn run(a: &RunArgs) -> Result<i32, Error> {
+    let (file, mut compiled) = super::load(&a.patch)?;
+    let outputs = [&a.csv, &a.plot, &a.measure_csv, &a.measure_plot];
+    for out in outputs.into_iter().flatten() {
         guard_output(out, &a.patch)?;
     }
-    if let Some(p) = &a.plot {
+    for p in [&a.plot, &a.measure_plot].into_iter().flatten() {
         check_plot_extension(p)?;
     }
     if !(a.tol.is_finite() && a.tol >= 0.0) {
         return Err(Error::Input(format!("--tol {}: the tolerance must be a number ≥ 0", a.tol)));
     }
-    let settings = Settings {
-        pots: a.pots.iter().map(|s| parse_pot(s)).collect::<Result<_, _>>()?,
-        time: a.time,
-        dt: a.dt,
-        interval: a.interval,
-        method: a.method.map(Method::from),
-    };
-    let run = simulate::run(&mut compiled, &settings)?;
-    for w in &run.warnings {
-        eprintln!("warning: {w}");
+    let (fixed, swept) = plan(&a.pots)?;
+    if swept.is_some() && a.expect.is_some() {
+        return Err(Error::Input("--expect compares one run; give every --pot a single value".into()));
     }
-    if !a.quiet {
-        print!("{}", summary::summary(&compiled, &file.name, &run));
+    if a.measure_plot.is_some() && swept.is_none() {
+        return Err(Error::Input(
+            "--measure-plot draws measures against a swept pot: give one --pot a list, e.g. --pot Q15=0,0.0231,0.231".into(),
+        ));
+    }
+    for ch in [&a.measure_channel, &a.reference].into_iter().flatten() {
+        if !compiled.graph.channels.iter().any(|c| &c.name == ch) {
+            let names: Vec<&str> = compiled.graph.channels.iter().map(|c| c.name.as_str()).collect();
+            return Err(Error::Input(format!(
+                "the patch has no recorder channel `{ch}`; its channels are: {}",
+                names.join(", ")
+            )));
+        }
+    }
+    let values: Vec<Option<f64>> = match &swept {
+        Some((_, v)) => v.iter().copied().map(Some).collect(),
+        None => vec![None],
+    };
+    let mut runs = Vec::with_capacity(values.len());
+    for v in &values {
+        let mut pots = fixed.clone();
+        if let (Some((id, _)), Some(v)) = (&swept, v) {
+            pots.push((id.clone(), *v));
+        }
+        let settings = Settings {
+            pots,
+            time: a.time,
+            dt: a.dt,
+            interval: a.interval,
+            method: a.method.map(Method::from),
+        };
+        let run = simulate::run(&mut compiled, &settings)?;
+        if runs.is_empty() {
+            for w in &run.warnings {
+                eprintln!("warning: {w}");
+            }
+        }
+        if !a.quiet {
+            if let (Some((id, _)), Some(v)) = (&swept, v) {
+                println!("── {id} = {v:.4} ──");
+            }
+            print!("{}", summary::summary(&compiled, &file.name, &run));
+        }
+        runs.push(run);
     }
     let title = compiled.graph.title.clone().unwrap_or_else(|| file.name.clone());
+    let legend = |v: &Option<f64>| match (&swept, v) {
+        (Some((id, _)), Some(v)) => format!("{id} = {v:.4}"),
+        _ => String::new(),
+    };
     if let Some(p) = &a.csv {
-        csv::write(p, &run.trace)?;
+        match &swept {
+            None => csv::write(p, &runs[0].trace)?,
+            Some((id, v)) => {
+                let traces: Vec<(f64, &crate::trace::Trace)> = v.iter().copied().zip(runs.iter().map(|r| &r.trace)).collect();
+                csv::write_long(p, id, &traces)?
+            }
+        }
     }
     if let Some(p) = &a.plot {
-        plot::write(
-            p,
-            &title,
-            &[plot::Run {
-                legend: String::new(),
-                trace: &run.trace,
-            }],
-        )?;
+        let overlay: Vec<plot::Run> = values
+            .iter()
+            .zip(&runs)
+            .map(|(v, r)| plot::Run {
+                legend: legend(v),
+                trace: &r.trace,
+            })
+            .collect();
+        plot::write(p, &title, &overlay)?;
     }
-    if let Some(e) = run.divergence(&compiled) {
-        return Err(e);
+    for r in &runs {
+        if let Some(e) = r.divergence(&compiled) {
+            return Err(e);
+        }
+    }
+    if a.measure {
+        report_measures(a, &compiled, &swept, &values, &runs, &title)?;
     }
     if let Some(g) = &a.expect {
-        let table = csv::read(g)?;
-        let cmp = crate::golden::compare(&run.trace, &table, a.tol);
-        println!("comparison with {} (tolerance {} of each channel's peak):", g.display(), a.tol);
-        for p in &cmp.problems {
-            println!("  FAIL  {p}");
-        }
-        for d in &cmp.deviations {
-            println!(
-                "  {}  {:<14} worst deviation {:.4e} at t = {} s ({:.3e} of peak {:.4e})",
-                if d.passed { "ok  " } else { "FAIL" },
-                d.channel,
-                d.worst,
-                csv::format_time(d.at),
-                if d.peak > 0.0 { d.worst / d.peak } else { d.worst },
-                d.peak
-            );
-        }
-        if !cmp.passed() {
-            eprintln!("error: the run differs from {} beyond the tolerance", g.display());
-            return Ok(1);
-        }
+        return expect(g, &runs[0].trace, a.tol);
     }
     Ok(0)
+}
+
+fn report_measures(
+    a: &RunArgs,
+    compiled: &Compiled,
+    swept: &Option<(String, Vec<f64>)>,
+    values: &[Option<f64>],
+    runs: &[simulate::Run],
+    title: &str,
+) -> Result<(), Error> {
+    // The transient starts at the first source discontinuity (the input step), else at 0.
+    let start = compiled.program.breakpoints.first().copied().unwrap_or(0.0);
+    let channels: Vec<&str> = compiled
+        .graph
+        .channels
+        .iter()
+        .map(|c| c.name.as_str())
+        .filter(|c| a.measure_channel.as_deref().is_none_or(|m| m == *c))
+        .collect();
+    let pot = swept.as_ref().map_or("setting", |s| s.0.as_str());
+    // measures[channel][run]
+    let mut table: Vec<Vec<Option<Measures>>> = Vec::new();
+    for ch in &channels {
+        table.push(
+            runs.iter()
+                .map(|r| {
+                    let x = r.trace.column(ch).expect("channel of this patch");
+                    let reference = a
+                        .reference
+                        .as_deref()
+                        .and_then(|c| r.trace.column(c))
+                        .and_then(|c| c.last().copied());
+                    measure(&r.trace.time, x, start, reference)
+                })
+                .collect(),
+        );
+    }
+    // Eq. 41 normalises by the control-off run: the setting 0 if swept, else the first.
+    let base = values.iter().position(|v| *v == Some(0.0)).unwrap_or(0);
+    let fmt = |v: Option<f64>, p: usize| v.map_or("—".to_string(), |x| format!("{x:.prec$}", prec = p));
+    println!("transient measures from t = {} s:", csv::format_time(start));
+    println!(
+        "  {:<12}{:>9}{:>12}{:>12}{:>11}{:>13}{:>9}{:>12}",
+        "channel", pot, "peak", "steady", "overshoot", "t_half (s)", "Δ", "settle (s)"
+    );
+    let mut rows = Vec::new();
+    for (ch, ms) in channels.iter().zip(&table) {
+        let t0 = ms[base].and_then(|m| m.half_time);
+        for (v, m) in values.iter().zip(ms) {
+            let Some(m) = m else { continue };
+            let delta = match (m.half_time, t0) {
+                (Some(t), Some(t0)) if t0 > 0.0 => Some(t / t0),
+                _ => None,
+            };
+            let half = match m.half_time {
+                Some(t) if m.half_extrapolated => format!("{t:.4}*"),
+                other => fmt(other, 4),
+            };
+            println!(
+                "  {:<12}{:>9}{:>12.5}{:>12.5}{:>11}{:>13}{:>9}{:>12}",
+                ch,
+                v.map_or("—".into(), |v| format!("{v:.4}")),
+                m.peak,
+                m.steady,
+                fmt(m.overshoot, 4),
+                half,
+                fmt(delta, 3),
+                fmt(m.settling_time, 3)
+            );
+            rows.push((ch.to_string(), *v, *m, delta));
+        }
+    }
+    if rows.iter().any(|r| r.2.half_extrapolated) {
+        println!("  * extrapolated from the decay rate of the swings: the run ended before the amplitude halved");
+    }
+    if let Some(p) = &a.measure_csv {
+        csv::write_measures(p, pot, &rows)?;
+    }
+    if let Some(p) = &a.measure_plot {
+        let ch = channels[0];
+        let pts: Vec<(f64, Option<f64>, Option<f64>)> = rows
+            .iter()
+            .filter(|r| r.0 == ch)
+            .filter_map(|r| r.1.map(|v| (v, r.2.overshoot, r.3)))
+            .collect();
+        chart::measures(p, &format!("{title}: transient measures of {ch}"), pot, &pts)?;
+    }
+    Ok(())
+}
+
+fn expect(golden: &Path, trace: &crate::trace::Trace, tol: f64) -> Result<i32, Error> {
+    let table = csv::read(golden)?;
+    let cmp = crate::golden::compare(trace, &table, tol);
+    println!("comparison with {} (tolerance {} of each channel's peak):", golden.display(), tol);
+    for p in &cmp.problems {
+        println!("  FAIL  {p}");
+    }
+    for d in &cmp.deviations {
+        println!(
+            "  {}  {:<14} worst deviation {:.4e} at t = {} s ({:.3e} of peak {:.4e})",
+            if d.passed { "ok  " } else { "FAIL" },
+            d.channel,
+            d.worst,
+            csv::format_time(d.at),
+            if d.peak > 0.0 { d.worst / d.peak } else { d.worst },
+            d.peak
+        );
+    }
+    if cmp.passed() {
+        Ok(0)
+    } else {
+        eprintln!("error: the run differs from {} beyond the tolerance", golden.display());
+        Ok(1)
+    }
 }

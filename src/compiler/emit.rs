@@ -72,7 +72,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                         slope: *slope,
                     },
                 };
-                if let (Some(owner), Def::Sine { .. }) = (eq.owner, &eq.def) {
+                if let (Some(owner), Def::Sine { .. } | Def::Step { .. } | Def::Ramp { .. }) = (eq.owner, &eq.def) {
                     sources.push((graph.elements[owner].id.clone(), ops.len()));
                 }
                 ops.push(op);

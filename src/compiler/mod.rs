@@ -42,7 +42,7 @@ pub struct Compiled {
     /// Amplifier ID of each overload monitor (parallel to `program.monitors`).
     pub amplifiers: Vec<String>,
     pub loops: Vec<LoopInfo>,
-    /// Index into `program.ops` of each element's source op (sine generators), by element ID.
+    /// Each source element (sine, step, ramp) and the index of its op in `program.ops`.
     pub sources: Vec<(String, usize)>,
     pub warnings: Vec<Diagnostic>,
 }

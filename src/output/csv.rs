@@ -71,3 +71,85 @@ pub fn read(path: &Path) -> Result<Table, Error> {
         columns,
     })
 }
+
+/// A frequency response: `freq_hz,gain,phase_deg`.
+pub fn write_response(path: &Path, rows: &[(f64, f64, f64)]) -> Result<(), Error> {
+    write_atomically(path, |w| {
+        let mut out = csv::Writer::from_writer(w);
+        out.write_record(["freq_hz", "gain", "phase_deg"])?;
+        for &(f, g, p) in rows {
+            out.write_record([f.to_string(), g.to_string(), p.to_string()])?;
+        }
+        out.flush()
+    })
+}
+
+/// A root locus: `pot,re,im`, one row per eigenvalue per setting.
+pub fn write_locus(path: &Path, pot: &str, rows: &[(f64, f64, f64)]) -> Result<(), Error> {
+    write_atomically(path, |w| {
+        let mut out = csv::Writer::from_writer(w);
+        out.write_record([pot, "re", "im"])?;
+        for &(s, re, im) in rows {
+            out.write_record([s.to_string(), (re + 0.0).to_string(), (im + 0.0).to_string()])?;
+        }
+        out.flush()
+    })
+}
+
+/// Several runs of one patch, one per setting of `pot`, in long format:
+/// `<pot>,t,<channel>,...`, the runs one after another.
+pub fn write_long(path: &Path, pot: &str, runs: &[(f64, &Trace)]) -> Result<(), Error> {
+    write_atomically(path, |w| {
+        let mut out = csv::Writer::from_writer(w);
+        let Some((_, first)) = runs.first() else { return out.flush() };
+        let mut header = vec![pot.to_string(), "t".to_string()];
+        header.extend(first.channels.iter().map(|c| c.name.clone()));
+        out.write_record(&header)?;
+        for (setting, trace) in runs {
+            for (i, &t) in trace.time.iter().enumerate() {
+                let mut row = vec![setting.to_string(), format_time(t)];
+                row.extend(trace.columns.iter().map(|c| format!("{}", c[i] + 0.0)));
+                out.write_record(&row)?;
+            }
+        }
+        out.flush()
+    })
+}
+
+/// Transient measures: `channel,<pot>,peak,steady,overshoot,half_time_s,half_extrapolated,
+/// normalised_damping_time,settling_time_s`; empty cells where a measure is undefined.
+pub fn write_measures(
+    path: &Path,
+    pot: &str,
+    rows: &[(String, Option<f64>, crate::analysis::measure::Measures, Option<f64>)],
+) -> Result<(), Error> {
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+    write_atomically(path, |w| {
+        let mut out = csv::Writer::from_writer(w);
+        out.write_record([
+            "channel",
+            pot,
+            "peak",
+            "steady",
+            "overshoot",
+            "half_time_s",
+            "half_extrapolated",
+            "normalised_damping_time",
+            "settling_time_s",
+        ])?;
+        for (ch, v, m, delta) in rows {
+            out.write_record([
+                ch.clone(),
+                opt(*v),
+                m.peak.to_string(),
+                m.steady.to_string(),
+                opt(m.overshoot),
+                opt(m.half_time),
+                m.half_extrapolated.to_string(),
+                opt(*delta),
+                opt(m.settling_time),
+            ])?;
+        }
+        out.flush()
+    })
+}

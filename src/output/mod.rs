@@ -2,6 +2,7 @@
 //! finished [`Trace`](crate::trace::Trace) and writes it whole or not at all.
 
 pub mod atomic;
+pub mod chart;
 pub mod csv;
 pub mod plot;
 pub mod summary;

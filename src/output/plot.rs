@@ -11,7 +11,8 @@ use crate::trace::Trace;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use plotters::style::FontStyle;
+use plotters::style::{FontStyle, FontTransform};
+use std::cell::RefCell;
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -38,7 +39,7 @@ pub fn write(path: &Path, title: &str, runs: &[Run]) -> Result<(), Error> {
             let mut rgb = vec![255u8; w as usize * h as usize * 3];
             {
                 let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-                figure.draw(&root).map_err(drawn)?;
+                figure.draw(&root, true).map_err(drawn)?;
                 root.present().map_err(|e| drawn(e.to_string()))?;
             }
             png::encode_rgb(&rgb, w, h)
@@ -47,7 +48,7 @@ pub fn write(path: &Path, title: &str, runs: &[Run]) -> Result<(), Error> {
             let mut svg = String::new();
             {
                 let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-                figure.draw(&root).map_err(drawn)?;
+                figure.draw(&root, false).map_err(drawn)?;
                 root.present().map_err(|e| drawn(e.to_string()))?;
             }
             svg.into_bytes()
@@ -216,33 +217,33 @@ impl Figure {
         (WIDTH, h)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    /// Draws the figure. `per_glyph` places bitmap text glyph by glyph (see [`Pen`]).
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        per_glyph: bool,
+    ) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        let pen = Pen::new(per_glyph);
         root.fill(&WHITE).map_err(e)?;
-        let title_style = (FONT, 24).into_font().color(&BLACK);
-        root.draw(&Text::new(
-            self.title.clone(),
-            (WIDTH as i32 / 2, 12),
-            title_style.pos(Pos::new(HPos::Center, VPos::Top)),
-        ))
-        .map_err(e)?;
-        self.draw_legend(root).map_err(e)?;
+        pen.text(root, &self.title, (WIDTH as i32 / 2, 12), 24.0, BLACK, HPos::Center, VPos::Top)
+            .map_err(e)?;
+        self.draw_legend(root, &pen).map_err(e)?;
 
         let top = TITLE_H + self.legend_h();
         let n = self.panels.len();
-        let mut breaks: Vec<u32> = (0..=n).map(|i| top + i as u32 * PANEL_H).collect();
-        // The last band holds the bottom panel's time axis; it is merged into that panel.
-        breaks.pop();
+        // Band 0 is the title and legend, then one band per panel; the last panel's band runs
+        // to the bottom of the figure and so also holds the time axis.
+        let breaks: Vec<u32> = (0..n).map(|i| top + i as u32 * PANEL_H).collect();
         let bands = root.split_by_breakpoints::<u32, u32, _, _>([], &breaks);
-        // bands[0] is the title and legend; then one band per panel.
-        for (i, (panel, area)) in self.panels.iter().zip(bands.iter().skip(1)).enumerate() {
+        for (i, (panel, band)) in self.panels.iter().zip(bands.iter().skip(1)).enumerate() {
             let bottom = i + 1 == n;
-            let area = if bottom {
-                area.margin(0, BOTTOM_MARGIN, 0, 0)
+            let band = if bottom {
+                band.margin(0, BOTTOM_MARGIN, 0, 0)
             } else {
-                area.clone()
+                band.clone()
             };
-            self.draw_panel(panel, &area, bottom).map_err(e)?;
+            self.draw_panel(root, &pen, panel, &band, bottom).map_err(e)?;
         }
         Ok(())
     }
@@ -250,25 +251,21 @@ impl Figure {
     fn draw_legend<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,
+        pen: &Pen,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-        let style = (FONT, 15).into_font().color(&INK);
         let left = (LEFT_MARGIN + Y_LABEL_W) as i32;
         for (r, row) in self.legend_rows.iter().enumerate() {
             let y = (TITLE_H + r as u32 * LEGEND_ROW_H + LEGEND_ROW_H / 2) as i32;
             let mut x = left;
             for &k in row {
-                let c = colour(k);
                 root.draw(&PathElement::new(
                     vec![(x, y), (x + LEGEND_SWATCH as i32, y)],
-                    c.stroke_width(3),
+                    colour(k).stroke_width(3),
                 ))?;
                 x += LEGEND_SWATCH as i32 + 8;
-                root.draw(&Text::new(
-                    self.legends[k].clone(),
-                    (x, y),
-                    style.pos(Pos::new(HPos::Left, VPos::Center)),
-                ))?;
-                x += text_width(&self.legends[k], 15) as i32 + LEGEND_GAP as i32;
+                let text = &self.legends[k];
+                pen.text(root, text, (x, y), LEGEND_PX, INK, HPos::Left, VPos::Center)?;
+                x += text_width(text, LEGEND_PX) as i32 + LEGEND_GAP as i32;
             }
         }
         Ok(())
@@ -276,13 +273,15 @@ impl Figure {
 
     fn draw_panel<DB: DrawingBackend>(
         &self,
+        root: &DrawingArea<DB, Shift>,
+        pen: &Pen,
         panel: &Panel,
-        area: &DrawingArea<DB, Shift>,
+        band: &DrawingArea<DB, Shift>,
         bottom: bool,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         let (x0, x1) = self.x_range;
         let (y0, y1) = panel.y_range;
-        let mut chart = ChartBuilder::on(area)
+        let mut chart = ChartBuilder::on(band)
             .margin_left(LEFT_MARGIN)
             .margin_right(RIGHT_MARGIN)
             .margin_top(CAPTION_H)
@@ -290,22 +289,29 @@ impl Figure {
             .y_label_area_size(Y_LABEL_W)
             .build_cartesian_2d(x0..x1, y0..y1)?;
 
-        let label_style = (FONT, 13).into_font().color(&INK);
-        let desc_style = (FONT, 15).into_font().color(&BLACK);
-        let mut mesh = chart.configure_mesh();
-        mesh.bold_line_style(GRID_BOLD.stroke_width(1))
+        // The mesh draws the chart paper; its labels are only recorded here (the formatters
+        // see each bold grid line's value) and drawn below with the pen.
+        let x_ticks = RefCell::new(Vec::new());
+        let y_ticks = RefCell::new(Vec::new());
+        let record_x = |v: &f64| {
+            x_ticks.borrow_mut().push(*v);
+            String::new()
+        };
+        let record_y = |v: &f64| {
+            y_ticks.borrow_mut().push(*v);
+            String::new()
+        };
+        chart
+            .configure_mesh()
+            .bold_line_style(GRID_BOLD.stroke_width(1))
             .light_line_style(GRID_LIGHT.stroke_width(1))
             .axis_style(FRAME.stroke_width(1))
             .x_labels(12)
             .y_labels(6)
             .max_light_lines(4)
-            .label_style(label_style)
-            .axis_desc_style(desc_style)
-            .y_desc(panel.y_desc.as_str());
-        if bottom {
-            mesh.x_desc("time (s)");
-        }
-        mesh.draw()?;
+            .x_label_formatter(&record_x)
+            .y_label_formatter(&record_y)
+            .draw()?;
 
         if y0 < 0.0 && 0.0 < y1 {
             chart.draw_series(std::iter::once(PathElement::new(
@@ -330,16 +336,165 @@ impl Figure {
             FRAME.stroke_width(1),
         )))?;
 
+        // Text, in the figure's pixel coordinates.
+        let (px, py) = chart.plotting_area().get_pixel_range();
+        let y_ticks = y_ticks.into_inner();
+        for (v, label) in y_ticks.iter().zip(tick_labels(&y_ticks)) {
+            let (_, y) = chart.backend_coord(&(x0, *v));
+            let at = (px.start - 8, y);
+            pen.text(root, &label, at, TICK_PX, INK, HPos::Right, VPos::Center)?;
+        }
+        let mid_y = (py.start + py.end) / 2;
+        let desc_x = band.get_base_pixel().0 + LEFT_MARGIN as i32;
+        pen.vertical(root, &panel.y_desc, (desc_x, mid_y), DESC_PX, BLACK)?;
+        if bottom {
+            let x_ticks = x_ticks.into_inner();
+            for (v, label) in x_ticks.iter().zip(tick_labels(&x_ticks)) {
+                let (x, _) = chart.backend_coord(&(*v, y0));
+                let at = (x, py.end + 7);
+                pen.text(root, &label, at, TICK_PX, INK, HPos::Center, VPos::Top)?;
+            }
+            let at = ((px.start + px.end) / 2, py.end + 30);
+            pen.text(root, "time (s)", at, DESC_PX, BLACK, HPos::Center, VPos::Top)?;
+        }
         if let Some(caption) = &panel.caption {
-            let style = (FONT, 15).into_font().color(&INK);
-            area.draw(&Text::new(
-                caption.clone(),
-                ((LEFT_MARGIN + Y_LABEL_W) as i32, CAPTION_H as i32 / 2 + 1),
-                style.pos(Pos::new(HPos::Left, VPos::Center)),
-            ))?;
+            let at = (px.start, band.get_base_pixel().1 + CAPTION_H as i32 / 2 + 1);
+            pen.text(root, caption, at, DESC_PX, INK, HPos::Left, VPos::Center)?;
         }
         Ok(())
     }
+}
+
+const TICK_PX: f64 = 13.0;
+const DESC_PX: f64 = 15.0;
+const LEGEND_PX: f64 = 15.0;
+
+/// Draws text in the bundled font.
+///
+/// plotters 0.3.7's `ab_glyph` renderer drops each glyph's left side bearing when it
+/// rasterises a string, so bitmap text comes out unevenly spaced ("p ot setting"). For the
+/// bitmap backend the pen therefore draws one glyph at a time, each at its pen position plus
+/// the bearing read from the font's own tables. SVG text is left to the viewer's renderer.
+struct Pen {
+    metrics: Option<&'static ttf::Metrics>,
+}
+
+impl Pen {
+    fn new(per_glyph: bool) -> Self {
+        Pen {
+            metrics: if per_glyph { ttf::dejavu() } else { None },
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn text<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        text: &str,
+        at: (i32, i32),
+        size: f64,
+        color: RGBColor,
+        h: HPos,
+        v: VPos,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        self.draw(area, text, at, size, color, (h, v), false)
+    }
+
+    /// Text reading upwards, its top edge at `at.0`, centred on `at.1`.
+    fn vertical<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        text: &str,
+        at: (i32, i32),
+        size: f64,
+        color: RGBColor,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        self.draw(area, text, at, size, color, (HPos::Center, VPos::Top), true)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        text: &str,
+        (x, y): (i32, i32),
+        size: f64,
+        color: RGBColor,
+        (h, v): (HPos, VPos),
+        upwards: bool,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        if text.is_empty() {
+            return Ok(());
+        }
+        let font = (FONT, size).into_font();
+        let font = if upwards {
+            font.transform(FontTransform::Rotate270)
+        } else {
+            font
+        };
+        let style = font.color(&color);
+        let Some(metrics) = self.metrics else {
+            return area.draw(&Text::new(text.to_string(), (x, y), style.pos(Pos::new(h, v))));
+        };
+        let width = |s: &str| advance(s, size);
+        let start = match h {
+            HPos::Left => 0,
+            HPos::Center => -width(text) / 2,
+            HPos::Right => -width(text),
+        };
+        let style = style.pos(Pos::new(HPos::Left, v));
+        for (i, c) in text.char_indices() {
+            if c.is_whitespace() {
+                continue;
+            }
+            let along = start + width(&text[..i]) + metrics.x_min_px(c, size);
+            let at = if upwards { (x, y - along) } else { (x + along, y) };
+            area.draw(&Text::new(c.to_string(), at, style.clone()))?;
+        }
+        Ok(())
+    }
+}
+
+/// The advance width of `text` in pixels, as plotters lays it out (kerning included).
+fn advance(text: &str, size: f64) -> i32 {
+    match (FONT, size).into_font().layout_box(text) {
+        Ok(((x0, _), (x1, _))) => x1 - x0,
+        Err(_) => (text.chars().count() as f64 * size * 0.6) as i32,
+    }
+}
+
+/// Tick labels for evenly spaced values, all with the same (fewest exact) number of decimals.
+fn tick_labels(values: &[f64]) -> Vec<String> {
+    let step = values
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .filter(|d| *d > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let biggest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let step = if step.is_finite() { step } else { biggest.max(1.0) };
+    if biggest >= 1e6 || (biggest < 1e-3 && biggest > 0.0) {
+        let exp = biggest.log10().floor() as i32;
+        let d = decimals(step / 10f64.powi(exp), values.iter().map(|v| v / 10f64.powi(exp)));
+        return values.iter().map(|v| format!("{:.*e}", d, v)).collect();
+    }
+    let d = decimals(step, values.iter().copied());
+    values
+        .iter()
+        .map(|&v| {
+            let v = if v.abs() < step * 1e-6 { 0.0 } else { v };
+            format!("{v:.d$}")
+        })
+        .collect()
+}
+
+/// The fewest decimals (up to 9) that show every value to within a millionth of the step.
+fn decimals(step: f64, values: impl Iterator<Item = f64> + Clone) -> usize {
+    (0..9)
+        .find(|&d| {
+            let s = 10f64.powi(d as i32);
+            values.clone().all(|v| ((v * s).round() / s - v).abs() <= step * 1e-6)
+        })
+        .unwrap_or(9)
 }
 
 fn run_name(runs: &[Run], k: usize) -> String {
@@ -459,7 +614,7 @@ fn legend_layout(legends: &[String]) -> Vec<Vec<usize>> {
     let mut rows: Vec<Vec<usize>> = Vec::new();
     let mut used = 0;
     for (k, l) in legends.iter().enumerate() {
-        let w = LEGEND_SWATCH + 8 + text_width(l, 15) + LEGEND_GAP;
+        let w = LEGEND_SWATCH + 8 + text_width(l, LEGEND_PX) + LEGEND_GAP;
         match rows.last_mut() {
             Some(row) if used + w <= avail => {
                 row.push(k);
@@ -475,13 +630,138 @@ fn legend_layout(legends: &[String]) -> Vec<Vec<usize>> {
 }
 
 /// Width of `text` in the bundled font, or a generous estimate if it cannot be measured.
-fn text_width(text: &str, size: u32) -> u32 {
+fn text_width(text: &str, size: f64) -> u32 {
     if register_fonts().is_ok() {
         if let Ok((w, _)) = (FONT, size).into_font().box_size(text) {
             return w;
         }
     }
-    text.chars().count() as u32 * size * 2 / 3
+    (text.chars().count() as f64 * size * 0.7) as u32
+}
+
+/// Just enough of the TrueType format to read a glyph's left edge (`glyf` xMin) for the
+/// bundled font, scaled the way `ab_glyph` scales it (pixel height / (ascent - descent)).
+mod ttf {
+    use std::sync::OnceLock;
+
+    pub struct Metrics {
+        data: &'static [u8],
+        cmap: usize,
+        loca: usize,
+        long_loca: bool,
+        glyf: usize,
+        glyphs: u16,
+        height: f32,
+    }
+
+    pub fn dejavu() -> Option<&'static Metrics> {
+        static METRICS: OnceLock<Option<Metrics>> = OnceLock::new();
+        METRICS.get_or_init(|| Metrics::parse(super::DEJAVU)).as_ref()
+    }
+
+    fn u16_at(d: &[u8], o: usize) -> Option<u16> {
+        Some(u16::from_be_bytes(d.get(o..o + 2)?.try_into().ok()?))
+    }
+
+    fn i16_at(d: &[u8], o: usize) -> Option<i16> {
+        u16_at(d, o).map(|v| v as i16)
+    }
+
+    fn u32_at(d: &[u8], o: usize) -> Option<u32> {
+        Some(u32::from_be_bytes(d.get(o..o + 4)?.try_into().ok()?))
+    }
+
+    impl Metrics {
+        pub fn parse(data: &'static [u8]) -> Option<Self> {
+            let tables = u16_at(data, 4)? as usize;
+            let table = |tag: &[u8; 4]| {
+                (0..tables).find_map(|i| {
+                    let rec = 12 + 16 * i;
+                    (data.get(rec..rec + 4)? == tag).then(|| u32_at(data, rec + 8).map(|o| o as usize))?
+                })
+            };
+            let head = table(b"head")?;
+            let hhea = table(b"hhea")?;
+            let (mut ascent, mut descent) = (i16_at(data, hhea + 4)?, i16_at(data, hhea + 6)?);
+            if let Some(os2) = table(b"OS/2") {
+                // USE_TYPO_METRICS (fsSelection bit 7) switches to the typographic values.
+                if u16_at(data, os2 + 62)? & 0x80 != 0 {
+                    ascent = i16_at(data, os2 + 68)?;
+                    descent = i16_at(data, os2 + 70)?;
+                }
+            }
+            let height = ascent as f32 - descent as f32;
+            let cmap = table(b"cmap")?;
+            let subtable = (0..u16_at(data, cmap + 2)? as usize).find_map(|i| {
+                let rec = cmap + 4 + 8 * i;
+                let (platform, encoding) = (u16_at(data, rec)?, u16_at(data, rec + 2)?);
+                let at = cmap + u32_at(data, rec + 4)? as usize;
+                let unicode = platform == 0 || (platform == 3 && encoding == 1);
+                (unicode && u16_at(data, at)? == 4).then_some(at)
+            })?;
+            let m = Metrics {
+                data,
+                cmap: subtable,
+                loca: table(b"loca")?,
+                long_loca: i16_at(data, head + 50)? == 1,
+                glyf: table(b"glyf")?,
+                glyphs: u16_at(data, table(b"maxp")? + 4)?,
+                height,
+            };
+            (height > 0.0).then_some(m)
+        }
+
+        /// The glyph for `c` from the format-4 (BMP) cmap; 0 (.notdef) if none.
+        fn glyph(&self, c: char) -> Option<u16> {
+            let c = u16::try_from(c as u32).ok()?;
+            let d = self.data;
+            let segs2 = u16_at(d, self.cmap + 6)? as usize;
+            let ends = self.cmap + 14;
+            let starts = ends + segs2 + 2;
+            let deltas = starts + segs2;
+            let ranges = deltas + segs2;
+            for i in (0..segs2).step_by(2) {
+                if c > u16_at(d, ends + i)? {
+                    continue;
+                }
+                let start = u16_at(d, starts + i)?;
+                if c < start {
+                    return Some(0);
+                }
+                let delta = u16_at(d, deltas + i)?;
+                let range = u16_at(d, ranges + i)? as usize;
+                if range == 0 {
+                    return Some(c.wrapping_add(delta));
+                }
+                let at = ranges + i + range + 2 * (c - start) as usize;
+                let g = u16_at(d, at)?;
+                return Some(if g == 0 { 0 } else { g.wrapping_add(delta) });
+            }
+            Some(0)
+        }
+
+        fn x_min(&self, g: u16) -> Option<i16> {
+            if g >= self.glyphs {
+                return None;
+            }
+            let g = g as usize;
+            let (start, end) = if self.long_loca {
+                (u32_at(self.data, self.loca + 4 * g)? as usize, u32_at(self.data, self.loca + 4 * g + 4)? as usize)
+            } else {
+                (2 * u16_at(self.data, self.loca + 2 * g)? as usize, 2 * u16_at(self.data, self.loca + 2 * g + 2)? as usize)
+            };
+            if end <= start {
+                return Some(0); // no outline
+            }
+            i16_at(self.data, self.glyf + start + 2)
+        }
+
+        /// Where `c`'s outline starts, in whole pixels from its pen position, at `size` px.
+        pub fn x_min_px(&self, c: char, size: f64) -> i32 {
+            let x_min = self.glyph(c).and_then(|g| self.x_min(g)).unwrap_or(0);
+            (x_min as f32 * size as f32 / self.height).floor() as i32
+        }
+    }
 }
 
 /// A small PNG encoder (8-bit RGB, zlib with fixed-Huffman LZ77 blocks): chart images are

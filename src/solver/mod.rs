@@ -114,6 +114,9 @@ pub fn run(program: &Program, cfg: &RunConfig, sink: &mut impl Sink) -> RunRepor
                     *p = w.slots[slot as usize] * scale;
                 }
                 sink.sample(t, &probes);
+                if sink.done() {
+                    break 'grid;
+                }
             }
             if let Some(m) = observe(&w.slots, &w.y, &mut amps, t, h.max(0.0)) {
                 outcome = Outcome::Diverged { monitor: m, t };

@@ -3,6 +3,11 @@
 /// Receives the recorder channels (physical units) at every output time.
 pub trait Sink {
     fn sample(&mut self, t: f64, values: &[f64]);
+
+    /// A sink that has seen enough (a settled sweep point) ends the run early.
+    fn done(&self) -> bool {
+        false
+    }
 }
 
 /// A sink that drops everything (for benchmarks and analyses that only need the end state).

@@ -1,0 +1,224 @@
+//! The state-space model ẋ = A x + B u, y = C x + D u of a compiled patch.
+//!
+//! Built by evaluating the flat program around the operating point with central differences,
+//! one state or source at a time. For a linear patch (every element there is today) the
+//! differences are exact up to rounding, whatever the step; a nonlinear element would make it
+//! the linearisation about the initial operating point.
+
+use crate::compiler::Compiled;
+use crate::error::Error;
+use nalgebra::{Complex, DMatrix};
+use serde::Serialize;
+
+pub struct LinearModel {
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub c: DMatrix<f64>,
+    pub d: DMatrix<f64>,
+    /// Source element IDs: the columns of B and D.
+    pub inputs: Vec<String>,
+    /// Recorder channel names: the rows of C and D (physical units).
+    pub outputs: Vec<String>,
+    /// Whether the model is exact (the patch is linear) or a linearisation.
+    pub exact: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Eigenvalue {
+    pub re: f64,
+    pub im: f64,
+    /// Natural frequency |λ|/2π.
+    pub freq_hz: f64,
+    /// Damping ratio −Re λ/|λ| (1 for a real negative root).
+    pub damping: f64,
+}
+
+impl Eigenvalue {
+    pub fn new(l: Complex<f64>) -> Self {
+        let m = l.norm();
+        Eigenvalue {
+            re: l.re,
+            im: l.im,
+            freq_hz: m / (2.0 * std::f64::consts::PI),
+            damping: if m > 0.0 { -l.re / m + 0.0 } else { 1.0 },
+        }
+    }
+
+    /// Rounding leaves roots on the imaginary axis a hair off it; this much is "on" it.
+    fn slack(&self) -> f64 {
+        1e-9 * (self.re.hypot(self.im)).max(1.0)
+    }
+
+    pub fn is_unstable(&self) -> bool {
+        self.re > self.slack()
+    }
+
+    pub fn is_marginal(&self) -> bool {
+        self.re.abs() <= self.slack()
+    }
+}
+
+/// Asymptotically stable, marginally stable (roots on the imaginary axis), or unstable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum Stability {
+    Stable,
+    Marginal,
+    Unstable,
+}
+
+pub fn stability(ev: &[Eigenvalue]) -> Stability {
+    if ev.iter().any(Eigenvalue::is_unstable) {
+        Stability::Unstable
+    } else if ev.iter().any(Eigenvalue::is_marginal) {
+        Stability::Marginal
+    } else {
+        Stability::Stable
+    }
+}
+
+/// Perturbation for the central differences, in volts.
+const H: f64 = 1e-3;
+
+/// The model of `compiled` at its current (prepared) pot settings.
+pub fn linearise(compiled: &Compiled) -> LinearModel {
+    let p = &compiled.program;
+    let n = p.n_states;
+    let source_ops: Vec<usize> = compiled.sources.iter().map(|s| s.1).collect();
+    let m = source_ops.len();
+    let q = p.probes.len();
+    let y0 = p.initial.clone();
+    let mut u0 = vec![0.0; p.ops.len()];
+    for &op in &source_ops {
+        u0[op] = p.ops[op].source_value(0.0, 0.0);
+    }
+    let mut slots = p.initial_slots();
+    let mut deriv = vec![0.0; n];
+    // f and g at a perturbed point: derivatives and channel values.
+    let mut at = |y: &[f64], u: &[f64]| -> (Vec<f64>, Vec<f64>) {
+        slots[..n].copy_from_slice(y);
+        p.eval_frozen(u, &mut slots, &mut deriv);
+        let out = p.probes.iter().map(|&(s, k)| slots[s as usize] * k).collect();
+        (deriv.clone(), out)
+    };
+    let mut a = DMatrix::zeros(n, n);
+    let mut c = DMatrix::zeros(q, n);
+    for j in 0..n {
+        let mut yp = y0.clone();
+        let mut ym = y0.clone();
+        yp[j] += H;
+        ym[j] -= H;
+        let (fp, gp) = at(&yp, &u0);
+        let (fm, gm) = at(&ym, &u0);
+        for i in 0..n {
+            a[(i, j)] = (fp[i] - fm[i]) / (2.0 * H);
+        }
+        for i in 0..q {
+            c[(i, j)] = (gp[i] - gm[i]) / (2.0 * H);
+        }
+    }
+    let mut b = DMatrix::zeros(n, m);
+    let mut d = DMatrix::zeros(q, m);
+    for (j, &op) in source_ops.iter().enumerate() {
+        let mut up = u0.clone();
+        let mut um = u0.clone();
+        up[op] += H;
+        um[op] -= H;
+        let (fp, gp) = at(&y0, &up);
+        let (fm, gm) = at(&y0, &um);
+        for i in 0..n {
+            b[(i, j)] = (fp[i] - fm[i]) / (2.0 * H);
+        }
+        for i in 0..q {
+            d[(i, j)] = (gp[i] - gm[i]) / (2.0 * H);
+        }
+    }
+    LinearModel {
+        a,
+        b,
+        c,
+        d,
+        inputs: compiled.sources.iter().map(|s| s.0.clone()).collect(),
+        outputs: compiled.graph.channels.iter().map(|c| c.name.clone()).collect(),
+        exact: true,
+    }
+}
+
+impl LinearModel {
+    /// Eigenvalues of A, sorted by real part (least stable last), conjugates together.
+    pub fn eigenvalues(&self) -> Vec<Eigenvalue> {
+        if self.a.nrows() == 0 {
+            return Vec::new();
+        }
+        let mut ev: Vec<Eigenvalue> = self
+            .a
+            .clone()
+            .complex_eigenvalues()
+            .iter()
+            .map(|&l| Eigenvalue::new(l))
+            .collect();
+        ev.sort_by(|x, y| x.re.total_cmp(&y.re).then(y.im.total_cmp(&x.im)));
+        ev
+    }
+
+    /// Largest real part of the eigenvalues (−∞ for a patch with no states).
+    pub fn abscissa(&self) -> f64 {
+        self.eigenvalues().iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    pub fn stability(&self) -> Stability {
+        stability(&self.eigenvalues())
+    }
+
+    pub fn input_index(&self, source: Option<&str>) -> Result<usize, Error> {
+        match source {
+            Some(id) => self.inputs.iter().position(|s| s == id).ok_or_else(|| {
+                Error::Input(format!(
+                    "--source {id}: the patch has no source `{id}`; its sources are: {}",
+                    list(&self.inputs)
+                ))
+            }),
+            None if self.inputs.len() == 1 => Ok(0),
+            None if self.inputs.is_empty() => Err(Error::Input("the patch has no source to drive".into())),
+            None => Err(Error::Input(format!(
+                "the patch has several sources ({}); choose one with --source",
+                list(&self.inputs)
+            ))),
+        }
+    }
+
+    pub fn output_index(&self, channel: &str, flag: &str) -> Result<usize, Error> {
+        self.outputs.iter().position(|c| c == channel).ok_or_else(|| {
+            Error::Input(format!(
+                "{flag} {channel}: the patch has no recorder channel `{channel}`; its channels are: {}",
+                list(&self.outputs)
+            ))
+        })
+    }
+
+    /// The response of channel `output` to source `input` at `freq_hz`: C (jωI − A)⁻¹ B + D.
+    pub fn response(&self, output: usize, input: usize, freq_hz: f64) -> Complex<f64> {
+        let n = self.a.nrows();
+        let w = 2.0 * std::f64::consts::PI * freq_hz;
+        let m = DMatrix::from_fn(n, n, |i, j| {
+            let diag = if i == j { Complex::new(0.0, w) } else { Complex::new(0.0, 0.0) };
+            diag - Complex::new(self.a[(i, j)], 0.0)
+        });
+        let b = DMatrix::from_fn(n, 1, |i, _| Complex::new(self.b[(i, input)], 0.0));
+        let x = m.lu().solve(&b).unwrap_or_else(|| DMatrix::from_element(n, 1, Complex::new(f64::NAN, f64::NAN)));
+        let cx: Complex<f64> = (0..n).map(|i| x[(i, 0)] * self.c[(output, i)]).sum();
+        cx + Complex::new(self.d[(output, input)], 0.0)
+    }
+
+    /// The ratio of two channels' responses to one source: what a sine sweep measures.
+    pub fn transfer(&self, output: usize, reference: usize, input: usize, freq_hz: f64) -> Complex<f64> {
+        self.response(output, input, freq_hz) / self.response(reference, input, freq_hz)
+    }
+}
+
+fn list(v: &[String]) -> String {
+    if v.is_empty() {
+        "(none)".into()
+    } else {
+        v.join(", ")
+    }
+}

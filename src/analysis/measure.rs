@@ -1,0 +1,126 @@
+//! Transient measures of a recorded response: peak, overshoot (thesis eq. 42), time to damp
+//! to one-half amplitude (eq. 41's t̄), and 2 % settling time.
+
+use serde::Serialize;
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Measures {
+    /// Largest |x| after the start, and when.
+    pub peak: f64,
+    pub peak_time: f64,
+    /// The level the response settles to (the mid-point of its last swing, or its last value).
+    pub steady: f64,
+    /// (peak − |reference|) / |reference|, with the steady level as reference unless given
+    /// (eq. 42 uses the input's magnitude). `None` when the reference is zero.
+    pub overshoot: Option<f64>,
+    /// Time from the first peak until the oscillation about the steady level has halved.
+    pub half_time: Option<f64>,
+    /// Whether `half_time` comes from the decay rate fitted to the swings (the run ended
+    /// before the amplitude halved).
+    pub half_extrapolated: bool,
+    /// Time from the start after which |x − steady| stays within 2 % of the peak deviation.
+    pub settling_time: Option<f64>,
+}
+
+/// Local extrema of `d`, refined by a parabola through each three-sample peak:
+/// (time, value, whether it is a maximum).
+fn extrema(t: &[f64], d: &[f64]) -> Vec<(f64, f64, bool)> {
+    let mut out = Vec::new();
+    for i in 1..d.len().saturating_sub(1) {
+        let (a, b, c) = (d[i - 1], d[i], d[i + 1]);
+        let is_max = b > a && b >= c;
+        let is_min = b < a && b <= c;
+        if !(is_max || is_min) {
+            continue;
+        }
+        let denom = a - 2.0 * b + c;
+        let h = t[i + 1] - t[i];
+        if denom != 0.0 && (t[i] - t[i - 1] - h).abs() <= 1e-9 * h.max(1e-300) {
+            let off = 0.5 * (a - c) / denom;
+            out.push((t[i] + off * h, b - 0.25 * (a - c) * off, is_max));
+        } else {
+            out.push((t[i], b, is_max));
+        }
+    }
+    out
+}
+
+/// Measures `x(t)` from `start` on (the time of the input step). `reference` is the level the
+/// overshoot is relative to; `None` uses the response's own steady level.
+pub fn measure(t: &[f64], x: &[f64], start: f64, reference: Option<f64>) -> Option<Measures> {
+    let k = t.partition_point(|&v| v < start);
+    let (t, x) = (&t[k..], &x[k..]);
+    if t.len() < 3 {
+        return None;
+    }
+    let (peak_i, peak) = x
+        .iter()
+        .map(|v| v.abs())
+        .enumerate()
+        .filter(|(_, v)| v.is_finite())
+        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let peak_time = t[peak_i];
+    let all = extrema(t, x);
+    let last_max = all.iter().rev().find(|e| e.2);
+    let last_min = all.iter().rev().find(|e| !e.2);
+    let steady = match (last_max, last_min) {
+        (Some(a), Some(b)) => 0.5 * (a.1 + b.1),
+        _ => *x.last()?,
+    };
+    let reference = reference.unwrap_or(steady).abs();
+    let overshoot = (reference > 1e-9 * peak.max(1e-300)).then(|| (peak - reference) / reference);
+    let d: Vec<f64> = x.iter().map(|v| v - steady).collect();
+    let peak_dev = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let swings: Vec<(f64, f64)> = extrema(t, &d)
+        .into_iter()
+        .map(|(tt, v, _)| (tt, v.abs()))
+        .filter(|&(_, v)| v > 1e-6 * peak_dev)
+        .collect();
+    let (half_time, half_extrapolated) = half_amplitude(&swings);
+    let band = 0.02 * peak_dev;
+    let settling_time = match d.iter().rposition(|v| v.abs() > band) {
+        None => Some(0.0),
+        Some(i) if i + 1 < t.len() => Some(t[i + 1] - start),
+        Some(_) => None,
+    };
+    Some(Measures {
+        peak,
+        peak_time,
+        steady,
+        overshoot,
+        half_time,
+        half_extrapolated,
+        settling_time,
+    })
+}
+
+/// The time for the swing amplitudes to fall from the first to half of it, interpolated
+/// exponentially between the swings that bracket one half; failing that, ln 2 over the decay
+/// rate fitted to all swings.
+fn half_amplitude(swings: &[(f64, f64)]) -> (Option<f64>, bool) {
+    let Some(&(t1, a1)) = swings.first() else { return (None, false) };
+    let half = 0.5 * a1;
+    for w in swings.windows(2) {
+        let ((ta, a), (tb, b)) = (w[0], w[1]);
+        if a > half && b <= half {
+            let t = ta + (tb - ta) * (a / half).ln() / (a / b).ln();
+            return (Some(t - t1), false);
+        }
+    }
+    if swings.len() < 3 {
+        return (None, false);
+    }
+    // Least squares of ln a against t: the slope is −σ.
+    let n = swings.len() as f64;
+    let (st, sl) = swings.iter().fold((0.0, 0.0), |(st, sl), &(t, a)| (st + t, sl + a.ln()));
+    let (mt, ml) = (st / n, sl / n);
+    let (num, den) = swings.iter().fold((0.0, 0.0), |(num, den), &(t, a)| {
+        (num + (t - mt) * (a.ln() - ml), den + (t - mt) * (t - mt))
+    });
+    let sigma = -num / den;
+    if sigma > 0.0 && sigma.is_finite() {
+        (Some(std::f64::consts::LN_2 / sigma), true)
+    } else {
+        (None, false)
+    }
+}
