@@ -60,13 +60,7 @@ pub fn measure(t: &[f64], x: &[f64], start: f64, reference: Option<f64>) -> Opti
         .filter(|(_, v)| v.is_finite())
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
     let peak_time = t[peak_i];
-    let all = extrema(t, x);
-    let last_max = all.iter().rev().find(|e| e.2);
-    let last_min = all.iter().rev().find(|e| !e.2);
-    let steady = match (last_max, last_min) {
-        (Some(a), Some(b)) => 0.5 * (a.1 + b.1),
-        _ => *x.last()?,
-    };
+    let steady = steady_level(&extrema(t, x)).unwrap_or(*x.last()?);
     let reference = reference.unwrap_or(steady).abs();
     let overshoot = (reference > 1e-9 * peak.max(1e-300)).then(|| (peak - reference) / reference);
     let d: Vec<f64> = x.iter().map(|v| v - steady).collect();
@@ -92,6 +86,22 @@ pub fn measure(t: &[f64], x: &[f64], start: f64, reference: Option<f64>) -> Opti
         half_extrapolated,
         settling_time,
     })
+}
+
+/// The level a decaying oscillation centres on, from its last three extrema: for swings
+/// that shrink geometrically, (x₁ − L)(x₃ − L) = (x₂ − L)², which is Aitken's Δ².
+fn steady_level(ext: &[(f64, f64, bool)]) -> Option<f64> {
+    match ext {
+        [.., a, b, c] => {
+            let den = a.1 + c.1 - 2.0 * b.1;
+            let l = (a.1 * c.1 - b.1 * b.1) / den;
+            let (lo, hi) = (a.1.min(b.1).min(c.1), a.1.max(b.1).max(c.1));
+            // Outside the last swings means they are not a decaying oscillation: no estimate.
+            (den != 0.0 && l.is_finite() && l >= lo && l <= hi).then_some(l)
+        }
+        [.., a, b] => Some(0.5 * (a.1 + b.1)),
+        _ => None,
+    }
 }
 
 /// The time for the swing amplitudes to fall from the first to half of it, interpolated
