@@ -43,7 +43,10 @@ fn no_stray_files(dir: &Path, expected: usize) {
 fn png_and_svg_of_one_run() {
     let dir = tempfile::tempdir().unwrap();
     let t = trace(0.0, 1.0);
-    let runs = [Run { legend: "k = 1".into(), trace: &t }];
+    let runs = [Run {
+        legend: "k = 1".into(),
+        trace: &t,
+    }];
 
     let png = dir.path().join("fig14.png");
     write(&png, "Figure 14: payload response", &runs).unwrap();
@@ -76,8 +79,14 @@ fn overlays_of_two_runs() {
     let a = trace(0.0, 1.0);
     let b = trace(0.5, 0.6);
     let runs = [
-        Run { legend: "P01 = 0.25".into(), trace: &a },
-        Run { legend: "P01 = 0.50".into(), trace: &b },
+        Run {
+            legend: "P01 = 0.25".into(),
+            trace: &a,
+        },
+        Run {
+            legend: "P01 = 0.50".into(),
+            trace: &b,
+        },
     ];
     let svg = dir.path().join("overlay.svg");
     write(&svg, "Overlay", &runs).unwrap();
@@ -94,11 +103,16 @@ fn overlays_of_two_runs() {
 fn other_extensions_are_refused_and_leave_no_file() {
     let dir = tempfile::tempdir().unwrap();
     let t = trace(0.0, 1.0);
-    let runs = [Run { legend: String::new(), trace: &t }];
+    let runs = [Run {
+        legend: String::new(),
+        trace: &t,
+    }];
     for name in ["fig.jpg", "fig", "fig.png.txt"] {
         let path = dir.path().join(name);
         match write(&path, "t", &runs) {
-            Err(Error::Input(msg)) => assert!(msg.contains(".png") && msg.contains(".svg"), "{msg}"),
+            Err(Error::Input(msg)) => {
+                assert!(msg.contains(".png") && msg.contains(".svg"), "{msg}")
+            }
             other => panic!("{name}: expected Error::Input, got {other:?}"),
         }
         assert!(!path.exists());
@@ -112,11 +126,28 @@ fn empty_and_odd_traces_are_errors_or_drawn_without_panic() {
     let path = dir.path().join("x.png");
 
     let empty = Trace::new(trace(0.0, 1.0).channels);
-    let r = write(&path, "t", &[Run { legend: String::new(), trace: &empty }]);
+    let r = write(
+        &path,
+        "t",
+        &[Run {
+            legend: String::new(),
+            trace: &empty,
+        }],
+    );
     assert!(matches!(r, Err(Error::Input(_))), "{r:?}");
 
-    let no_channels = Trace { time: vec![0.0, 1.0], ..Trace::default() };
-    let r = write(&path, "t", &[Run { legend: String::new(), trace: &no_channels }]);
+    let no_channels = Trace {
+        time: vec![0.0, 1.0],
+        ..Trace::default()
+    };
+    let r = write(
+        &path,
+        "t",
+        &[Run {
+            legend: String::new(),
+            trace: &no_channels,
+        }],
+    );
     assert!(matches!(r, Err(Error::Input(_))), "{r:?}");
 
     assert!(matches!(write(&path, "t", &[]), Err(Error::Input(_))));
@@ -128,18 +159,42 @@ fn empty_and_odd_traces_are_errors_or_drawn_without_panic() {
     odd.columns[0][11] = f64::INFINITY;
     odd.columns[0][300] = f64::NEG_INFINITY;
     odd.columns[1].iter_mut().for_each(|v| *v = 3.0);
-    write(&path, "odd", &[Run { legend: String::new(), trace: &odd }]).unwrap();
+    write(
+        &path,
+        "odd",
+        &[Run {
+            legend: String::new(),
+            trace: &odd,
+        }],
+    )
+    .unwrap();
     let mut one = trace(0.0, 1.0);
     one.time.truncate(1);
     one.columns.iter_mut().for_each(|c| c.truncate(1));
     let svg = dir.path().join("one.svg");
-    write(&svg, "one", &[Run { legend: String::new(), trace: &one }]).unwrap();
+    write(
+        &svg,
+        "one",
+        &[Run {
+            legend: String::new(),
+            trace: &one,
+        }],
+    )
+    .unwrap();
     let all_nan = Trace {
         channels: one.channels.clone(),
         time: vec![0.0, 1.0],
         columns: vec![vec![f64::NAN; 2], vec![f64::NAN; 2]],
     };
-    write(&svg, "nan", &[Run { legend: String::new(), trace: &all_nan }]).unwrap();
+    write(
+        &svg,
+        "nan",
+        &[Run {
+            legend: String::new(),
+            trace: &all_nan,
+        }],
+    )
+    .unwrap();
 
     // A second run that lacks a channel of the first cannot be overlaid.
     let mut short = trace(0.0, 1.0);
@@ -150,8 +205,14 @@ fn empty_and_odd_traces_are_errors_or_drawn_without_panic() {
         &dir.path().join("mix.svg"),
         "t",
         &[
-            Run { legend: "a".into(), trace: &full },
-            Run { legend: "b".into(), trace: &short },
+            Run {
+                legend: "a".into(),
+                trace: &full,
+            },
+            Run {
+                legend: "b".into(),
+                trace: &short,
+            },
         ],
     );
     assert!(matches!(r, Err(Error::Input(_))), "{r:?}");

@@ -33,6 +33,13 @@ pub fn write_atomically(
     tmp.as_file()
         .sync_all()
         .map_err(|e| Error::Output(format!("{shown}: {e}")))?;
+    // A temporary file is private (0600); an output keeps the target's mode, or gets 0644.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(path).map_or(0o644, |m| m.permissions().mode() & 0o777);
+        let _ = tmp.as_file().set_permissions(std::fs::Permissions::from_mode(mode));
+    }
     tmp.persist(path)
         .map_err(|e| Error::Output(format!("{shown}: {}", e.error)))?;
     Ok(())

@@ -2,8 +2,9 @@
 //! way the pen recorder drew them. PNG or SVG, rendered in memory and then written whole.
 //!
 //! Text uses the bundled DejaVu Sans through plotters' `ab_glyph` renderer, so drawing needs
-//! no system fonts. PNG encoding is done here (see [`png`]) because plotters can only encode
-//! PNG straight to a file path, which would defeat the atomic write.
+//! no system fonts. PNG encoding is done here (the `png` module below): plotters' own encoder only
+//! writes to a file path (which would bypass the atomic write) and the `image` crate behind
+//! it is not a direct dependency of this crate.
 
 use crate::error::Error;
 use crate::output::atomic::write_bytes;
@@ -24,7 +25,7 @@ pub struct Run<'a> {
 
 /// Writes a PNG or SVG (chosen by the extension, case-insensitive) with one panel per channel
 /// of the first run, stacked vertically over a shared time axis, each panel's y axis labelled
-/// "<channel name> (<unit>)" and the figure titled `title`. With several runs every panel
+/// `"<channel name> (<unit>)"` and the figure titled `title`. With several runs every panel
 /// overlays the same channel of each run in distinct colours, with a legend. The figure is
 /// rendered in memory and written atomically: a failure never leaves a partial file.
 pub fn write(path: &Path, title: &str, runs: &[Run]) -> Result<(), Error> {
@@ -42,7 +43,7 @@ pub fn write(path: &Path, title: &str, runs: &[Run]) -> Result<(), Error> {
                 figure.draw(&root, true).map_err(drawn)?;
                 root.present().map_err(|e| drawn(e.to_string()))?;
             }
-            png::encode_rgb(&rgb, w, h)
+            png::encode_rgb(&rgb, w, h).map_err(drawn)?
         }
         Format::Svg => {
             let mut svg = String::new();
@@ -62,9 +63,8 @@ static DEJAVU: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 fn register_fonts() -> Result<(), String> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
-    let ok = *REGISTERED.get_or_init(|| {
-        plotters::style::register_font(FONT, FontStyle::Normal, DEJAVU).is_ok()
-    });
+    let ok = *REGISTERED
+        .get_or_init(|| plotters::style::register_font(FONT, FontStyle::Normal, DEJAVU).is_ok());
     if ok {
         Ok(())
     } else {
@@ -156,7 +156,10 @@ impl Figure {
         }
         for (k, run) in runs.iter().enumerate() {
             if run.trace.time.is_empty() {
-                return Err(format!("nothing to plot: {} has no samples", run_name(runs, k)));
+                return Err(format!(
+                    "nothing to plot: {} has no samples",
+                    run_name(runs, k)
+                ));
             }
         }
 
@@ -191,13 +194,22 @@ impl Figure {
                 format!("{} ({})", meta.name, meta.unit)
             };
             let caption = meta.label.clone().filter(|l| !l.trim().is_empty());
-            panels.push(Panel { y_desc, caption, y_range, series });
+            panels.push(Panel {
+                y_desc,
+                caption,
+                y_range,
+                series,
+            });
         }
 
         let times = runs.iter().flat_map(|r| r.trace.time.iter().copied());
         let x_range = tight(times);
         let legends: Vec<String> = runs.iter().map(|r| r.legend.clone()).collect();
-        let legend_rows = if runs.len() > 1 { legend_layout(&legends) } else { Vec::new() };
+        let legend_rows = if runs.len() > 1 {
+            legend_layout(&legends)
+        } else {
+            Vec::new()
+        };
         Ok(Figure {
             title: title.to_string(),
             legends,
@@ -217,17 +229,25 @@ impl Figure {
         (WIDTH, h)
     }
 
-    /// Draws the figure. `per_glyph` places bitmap text glyph by glyph (see [`Pen`]).
+    /// Draws the figure; `bitmap` is set for the PNG backend (see [`Pen`]).
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,
-        per_glyph: bool,
+        bitmap: bool,
     ) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        let pen = Pen::new(per_glyph);
+        let pen = Pen::new(bitmap);
         root.fill(&WHITE).map_err(e)?;
-        pen.text(root, &self.title, (WIDTH as i32 / 2, 12), 24.0, BLACK, HPos::Center, VPos::Top)
-            .map_err(e)?;
+        pen.text(
+            root,
+            &self.title,
+            (WIDTH as i32 / 2, 12),
+            24.0,
+            BLACK,
+            HPos::Center,
+            VPos::Top,
+        )
+        .map_err(e)?;
         self.draw_legend(root, &pen).map_err(e)?;
 
         let top = TITLE_H + self.legend_h();
@@ -243,7 +263,8 @@ impl Figure {
             } else {
                 band.clone()
             };
-            self.draw_panel(root, &pen, panel, &band, bottom).map_err(e)?;
+            self.draw_panel(root, &pen, panel, &band, bottom)
+                .map_err(e)?;
         }
         Ok(())
     }
@@ -322,11 +343,30 @@ impl Figure {
         let plot_w = chart.plotting_area().dim_in_pixel().0 as usize;
         for (k, run) in panel.series.iter().enumerate() {
             let style = colour(k).stroke_width(2);
+            let total: usize = run.iter().map(Vec::len).sum();
             for seg in run {
                 if seg.len() == 1 {
                     chart.draw_series(std::iter::once(Circle::new(seg[0], 2, style.filled())))?;
+                } else if pen.bitmap {
+                    // plotters widens a 2 px bitmap line into a polygon whose rounded corners
+                    // leave nubs along a curve; three 1 px passes, offset by a pixel, give an
+                    // even pen line.
+                    let mut pixels: Vec<(i32, i32)> =
+                        seg.iter().map(|p| chart.backend_coord(p)).collect();
+                    pixels.dedup();
+                    for (dx, dy) in [(0, 0), (1, 0), (0, 1)] {
+                        root.draw(&PathElement::new(
+                            pixels
+                                .iter()
+                                .map(|&(x, y)| (x + dx, y + dy))
+                                .collect::<Vec<_>>(),
+                            colour(k).stroke_width(1),
+                        ))?;
+                    }
                 } else {
-                    chart.draw_series(LineSeries::new(decimate(seg, plot_w.max(1)), style))?;
+                    // Each stretch gets its share of the plot's width in points.
+                    let share = (plot_w.max(1) * seg.len()).div_ceil(total.max(1));
+                    chart.draw_series(LineSeries::new(decimate(seg, share), style))?;
                 }
             }
         }
@@ -355,7 +395,15 @@ impl Figure {
                 pen.text(root, &label, at, TICK_PX, INK, HPos::Center, VPos::Top)?;
             }
             let at = ((px.start + px.end) / 2, py.end + 30);
-            pen.text(root, "time (s)", at, DESC_PX, BLACK, HPos::Center, VPos::Top)?;
+            pen.text(
+                root,
+                "time (s)",
+                at,
+                DESC_PX,
+                BLACK,
+                HPos::Center,
+                VPos::Top,
+            )?;
         }
         if let Some(caption) = &panel.caption {
             let at = (px.start, band.get_base_pixel().1 + CAPTION_H as i32 / 2 + 1);
@@ -376,13 +424,16 @@ const LEGEND_PX: f64 = 15.0;
 /// bitmap backend the pen therefore draws one glyph at a time, each at its pen position plus
 /// the bearing read from the font's own tables. SVG text is left to the viewer's renderer.
 struct Pen {
+    /// Drawing into a bitmap (rather than SVG).
+    bitmap: bool,
     metrics: Option<&'static ttf::Metrics>,
 }
 
 impl Pen {
-    fn new(per_glyph: bool) -> Self {
+    fn new(bitmap: bool) -> Self {
         Pen {
-            metrics: if per_glyph { ttf::dejavu() } else { None },
+            bitmap,
+            metrics: if bitmap { ttf::dejavu() } else { None },
         }
     }
 
@@ -434,7 +485,11 @@ impl Pen {
         };
         let style = font.color(&color);
         let Some(metrics) = self.metrics else {
-            return area.draw(&Text::new(text.to_string(), (x, y), style.pos(Pos::new(h, v))));
+            return area.draw(&Text::new(
+                text.to_string(),
+                (x, y),
+                style.pos(Pos::new(h, v)),
+            ));
         };
         let width = |s: &str| advance(s, size);
         let start = match h {
@@ -448,7 +503,11 @@ impl Pen {
                 continue;
             }
             let along = start + width(&text[..i]) + metrics.x_min_px(c, size);
-            let at = if upwards { (x, y - along) } else { (x + along, y) };
+            let at = if upwards {
+                (x, y - along)
+            } else {
+                (x + along, y)
+            };
             area.draw(&Text::new(c.to_string(), at, style.clone()))?;
         }
         Ok(())
@@ -463,7 +522,8 @@ fn advance(text: &str, size: f64) -> i32 {
     }
 }
 
-/// Tick labels for evenly spaced values, all with the same (fewest exact) number of decimals.
+/// Tick labels for evenly spaced values, all with the same (fewest exact) number of decimals;
+/// scientific notation for very large or very small magnitudes.
 fn tick_labels(values: &[f64]) -> Vec<String> {
     let step = values
         .windows(2)
@@ -471,20 +531,25 @@ fn tick_labels(values: &[f64]) -> Vec<String> {
         .filter(|d| *d > 0.0)
         .fold(f64::INFINITY, f64::min);
     let biggest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let step = if step.is_finite() { step } else { biggest.max(1.0) };
-    if biggest >= 1e6 || (biggest < 1e-3 && biggest > 0.0) {
-        let exp = biggest.log10().floor() as i32;
-        let d = decimals(step / 10f64.powi(exp), values.iter().map(|v| v / 10f64.powi(exp)));
+    let step = if step.is_finite() {
+        step
+    } else {
+        biggest.max(1.0)
+    };
+    // A tick at zero computed as a rounding residue (-2e-25) is shown as zero.
+    let values: Vec<f64> = values
+        .iter()
+        .map(|&v| if v.abs() < step * 1e-6 { 0.0 } else { v })
+        .collect();
+    let scientific =
+        (biggest >= 1e6 && (biggest >= 1e10 || step < 1.0)) || (biggest < 1e-3 && biggest > 0.0);
+    if scientific {
+        let scale = 10f64.powi(biggest.log10().floor() as i32);
+        let d = decimals(step / scale, values.iter().map(|v| v / scale));
         return values.iter().map(|v| format!("{:.*e}", d, v)).collect();
     }
     let d = decimals(step, values.iter().copied());
-    values
-        .iter()
-        .map(|&v| {
-            let v = if v.abs() < step * 1e-6 { 0.0 } else { v };
-            format!("{v:.d$}")
-        })
-        .collect()
+    values.iter().map(|v| format!("{v:.d$}")).collect()
 }
 
 /// The fewest decimals (up to 9) that show every value to within a millionth of the step.
@@ -492,7 +557,9 @@ fn decimals(step: f64, values: impl Iterator<Item = f64> + Clone) -> usize {
     (0..9)
         .find(|&d| {
             let s = 10f64.powi(d as i32);
-            values.clone().all(|v| ((v * s).round() / s - v).abs() <= step * 1e-6)
+            values
+                .clone()
+                .all(|v| ((v * s).round() / s - v).abs() <= step * 1e-6)
         })
         .unwrap_or(9)
 }
@@ -639,354 +706,54 @@ fn text_width(text: &str, size: f64) -> u32 {
     (text.chars().count() as f64 * size * 0.7) as u32
 }
 
-/// Just enough of the TrueType format to read a glyph's left edge (`glyf` xMin) for the
-/// bundled font, scaled the way `ab_glyph` scales it (pixel height / (ascent - descent)).
+/// Glyph left edges of the bundled font, read with `ab_glyph` (the font crate plotters uses).
 mod ttf {
+    use ab_glyph::{Font, FontRef};
     use std::sync::OnceLock;
 
     pub struct Metrics {
-        data: &'static [u8],
-        cmap: usize,
-        loca: usize,
-        long_loca: bool,
-        glyf: usize,
-        glyphs: u16,
-        height: f32,
+        font: FontRef<'static>,
     }
 
     pub fn dejavu() -> Option<&'static Metrics> {
         static METRICS: OnceLock<Option<Metrics>> = OnceLock::new();
-        METRICS.get_or_init(|| Metrics::parse(super::DEJAVU)).as_ref()
-    }
-
-    fn u16_at(d: &[u8], o: usize) -> Option<u16> {
-        Some(u16::from_be_bytes(d.get(o..o + 2)?.try_into().ok()?))
-    }
-
-    fn i16_at(d: &[u8], o: usize) -> Option<i16> {
-        u16_at(d, o).map(|v| v as i16)
-    }
-
-    fn u32_at(d: &[u8], o: usize) -> Option<u32> {
-        Some(u32::from_be_bytes(d.get(o..o + 4)?.try_into().ok()?))
+        METRICS
+            .get_or_init(|| FontRef::try_from_slice(super::DEJAVU).ok().map(|font| Metrics { font }))
+            .as_ref()
     }
 
     impl Metrics {
-        pub fn parse(data: &'static [u8]) -> Option<Self> {
-            let tables = u16_at(data, 4)? as usize;
-            let table = |tag: &[u8; 4]| {
-                (0..tables).find_map(|i| {
-                    let rec = 12 + 16 * i;
-                    (data.get(rec..rec + 4)? == tag).then(|| u32_at(data, rec + 8).map(|o| o as usize))?
-                })
-            };
-            let head = table(b"head")?;
-            let hhea = table(b"hhea")?;
-            let (mut ascent, mut descent) = (i16_at(data, hhea + 4)?, i16_at(data, hhea + 6)?);
-            if let Some(os2) = table(b"OS/2") {
-                // USE_TYPO_METRICS (fsSelection bit 7) switches to the typographic values.
-                if u16_at(data, os2 + 62)? & 0x80 != 0 {
-                    ascent = i16_at(data, os2 + 68)?;
-                    descent = i16_at(data, os2 + 70)?;
-                }
-            }
-            let height = ascent as f32 - descent as f32;
-            let cmap = table(b"cmap")?;
-            let subtable = (0..u16_at(data, cmap + 2)? as usize).find_map(|i| {
-                let rec = cmap + 4 + 8 * i;
-                let (platform, encoding) = (u16_at(data, rec)?, u16_at(data, rec + 2)?);
-                let at = cmap + u32_at(data, rec + 4)? as usize;
-                let unicode = platform == 0 || (platform == 3 && encoding == 1);
-                (unicode && u16_at(data, at)? == 4).then_some(at)
-            })?;
-            let m = Metrics {
-                data,
-                cmap: subtable,
-                loca: table(b"loca")?,
-                long_loca: i16_at(data, head + 50)? == 1,
-                glyf: table(b"glyf")?,
-                glyphs: u16_at(data, table(b"maxp")? + 4)?,
-                height,
-            };
-            (height > 0.0).then_some(m)
-        }
-
-        /// The glyph for `c` from the format-4 (BMP) cmap; 0 (.notdef) if none.
-        fn glyph(&self, c: char) -> Option<u16> {
-            let c = u16::try_from(c as u32).ok()?;
-            let d = self.data;
-            let segs2 = u16_at(d, self.cmap + 6)? as usize;
-            let ends = self.cmap + 14;
-            let starts = ends + segs2 + 2;
-            let deltas = starts + segs2;
-            let ranges = deltas + segs2;
-            for i in (0..segs2).step_by(2) {
-                if c > u16_at(d, ends + i)? {
-                    continue;
-                }
-                let start = u16_at(d, starts + i)?;
-                if c < start {
-                    return Some(0);
-                }
-                let delta = u16_at(d, deltas + i)?;
-                let range = u16_at(d, ranges + i)? as usize;
-                if range == 0 {
-                    return Some(c.wrapping_add(delta));
-                }
-                let at = ranges + i + range + 2 * (c - start) as usize;
-                let g = u16_at(d, at)?;
-                return Some(if g == 0 { 0 } else { g.wrapping_add(delta) });
-            }
-            Some(0)
-        }
-
-        fn x_min(&self, g: u16) -> Option<i16> {
-            if g >= self.glyphs {
-                return None;
-            }
-            let g = g as usize;
-            let (start, end) = if self.long_loca {
-                (u32_at(self.data, self.loca + 4 * g)? as usize, u32_at(self.data, self.loca + 4 * g + 4)? as usize)
-            } else {
-                (2 * u16_at(self.data, self.loca + 2 * g)? as usize, 2 * u16_at(self.data, self.loca + 2 * g + 2)? as usize)
-            };
-            if end <= start {
-                return Some(0); // no outline
-            }
-            i16_at(self.data, self.glyf + start + 2)
-        }
-
-        /// Where `c`'s outline starts, in whole pixels from its pen position, at `size` px.
+        /// Where `c`'s outline starts, in whole pixels from its pen position, at `size` px,
+        /// scaled as `ab_glyph` scales (pixel height / (ascent − descent)).
         pub fn x_min_px(&self, c: char, size: f64) -> i32 {
-            let x_min = self.glyph(c).and_then(|g| self.x_min(g)).unwrap_or(0);
-            (x_min as f32 * size as f32 / self.height).floor() as i32
+            let id = self.font.glyph_id(c);
+            if id.0 == 0 {
+                return 0; // not in the font
+            }
+            let x_min = self.font.outline(id).map_or(0.0, |o| o.bounds.min.x);
+            (x_min * size as f32 / self.font.height_unscaled()).floor() as i32
         }
     }
 }
 
-/// A small PNG encoder (8-bit RGB, zlib with fixed-Huffman LZ77 blocks): chart images are
-/// mostly long runs of white and grey, which this compresses well.
+/// PNG encoding (the `png` crate): 8-bit RGB.
 mod png {
-    pub fn encode_rgb(rgb: &[u8], w: u32, h: u32) -> Vec<u8> {
-        let stride = w as usize * 3;
-        let mut raw = Vec::with_capacity((stride + 1) * h as usize);
-        for row in rgb.chunks(stride).take(h as usize) {
-            raw.push(0); // filter: none
-            raw.extend_from_slice(row);
-        }
-        let mut out = Vec::with_capacity(raw.len() / 8 + 1024);
-        out.extend_from_slice(b"\x89PNG\r\n\x1a\n");
-        let mut ihdr = Vec::with_capacity(13);
-        ihdr.extend_from_slice(&w.to_be_bytes());
-        ihdr.extend_from_slice(&h.to_be_bytes());
-        ihdr.extend_from_slice(&[8, 2, 0, 0, 0]); // 8-bit, RGB, deflate, no filter set, no interlace
-        chunk(&mut out, b"IHDR", &ihdr);
-        chunk(&mut out, b"IDAT", &zlib(&raw));
-        chunk(&mut out, b"IEND", &[]);
-        out
-    }
-
-    fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
-        out.extend_from_slice(&(data.len() as u32).to_be_bytes());
-        let start = out.len();
-        out.extend_from_slice(kind);
-        out.extend_from_slice(data);
-        let crc = crc32(&out[start..]);
-        out.extend_from_slice(&crc.to_be_bytes());
-    }
-
-    pub(super) fn crc32(bytes: &[u8]) -> u32 {
-        static TABLE: std::sync::OnceLock<[u32; 256]> = std::sync::OnceLock::new();
-        let table = TABLE.get_or_init(|| {
-            let mut t = [0u32; 256];
-            for (n, e) in t.iter_mut().enumerate() {
-                let mut c = n as u32;
-                for _ in 0..8 {
-                    c = if c & 1 != 0 { 0xedb8_8320 ^ (c >> 1) } else { c >> 1 };
-                }
-                *e = c;
-            }
-            t
-        });
-        let mut c = 0xffff_ffffu32;
-        for &b in bytes {
-            c = table[((c ^ b as u32) & 0xff) as usize] ^ (c >> 8);
-        }
-        c ^ 0xffff_ffff
-    }
-
-    fn adler32(bytes: &[u8]) -> u32 {
-        let (mut a, mut b) = (1u32, 0u32);
-        for block in bytes.chunks(5552) {
-            for &x in block {
-                a += x as u32;
-                b += a;
-            }
-            a %= 65521;
-            b %= 65521;
-        }
-        (b << 16) | a
-    }
-
-    struct Bits {
-        out: Vec<u8>,
-        acc: u64,
-        n: u32,
-    }
-
-    impl Bits {
-        /// Appends the low `n` bits of `v`, least significant first.
-        fn put(&mut self, v: u32, n: u32) {
-            self.acc |= (v as u64) << self.n;
-            self.n += n;
-            while self.n >= 8 {
-                self.out.push(self.acc as u8);
-                self.acc >>= 8;
-                self.n -= 8;
-            }
-        }
-
-        /// Appends a Huffman code (stored most significant bit first).
-        fn code(&mut self, code: u32, len: u32) {
-            self.put(code.reverse_bits() >> (32 - len), len);
-        }
-
-        fn finish(mut self) -> Vec<u8> {
-            if self.n > 0 {
-                self.out.push(self.acc as u8);
-            }
-            self.out
-        }
-    }
-
-    const LEN_BASE: [u16; 29] = [
-        3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 15, 17, 19, 23, 27, 31, 35, 43, 51, 59, 67, 83, 99, 115,
-        131, 163, 195, 227, 258,
-    ];
-    const LEN_EXTRA: [u8; 29] = [
-        0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0,
-    ];
-    const DIST_BASE: [u16; 30] = [
-        1, 2, 3, 4, 5, 7, 9, 13, 17, 25, 33, 49, 65, 97, 129, 193, 257, 385, 513, 769, 1025, 1537,
-        2049, 3073, 4097, 6145, 8193, 12289, 16385, 24577,
-    ];
-    const DIST_EXTRA: [u8; 30] = [
-        0, 0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12,
-        13, 13,
-    ];
-
-    /// The fixed literal/length code for symbol `s` (RFC 1951, 3.2.6).
-    fn lit(bits: &mut Bits, s: u32) {
-        match s {
-            0..=143 => bits.code(0x30 + s, 8),
-            144..=255 => bits.code(0x190 + (s - 144), 9),
-            256..=279 => bits.code(s - 256, 7),
-            _ => bits.code(0xc0 + (s - 280), 8),
-        }
-    }
-
-    fn length(bits: &mut Bits, len: usize) {
-        let i = LEN_BASE.partition_point(|&b| b as usize <= len) - 1;
-        lit(bits, 257 + i as u32);
-        bits.put((len - LEN_BASE[i] as usize) as u32, LEN_EXTRA[i] as u32);
-    }
-
-    fn distance(bits: &mut Bits, dist: usize) {
-        let i = DIST_BASE.partition_point(|&b| b as usize <= dist) - 1;
-        bits.code(i as u32, 5);
-        bits.put((dist - DIST_BASE[i] as usize) as u32, DIST_EXTRA[i] as u32);
-    }
-
-    const WINDOW: usize = 32768;
-    const MIN_MATCH: usize = 3;
-    const MAX_MATCH: usize = 258;
-    const HASH_BITS: u32 = 15;
-    const MAX_CHAIN: usize = 48;
-
-    fn hash(d: &[u8], i: usize) -> usize {
-        let v = (d[i] as u32) << 16 | (d[i + 1] as u32) << 8 | d[i + 2] as u32;
-        (v.wrapping_mul(0x9e37_79b1) >> (32 - HASH_BITS)) as usize
-    }
-
-    /// A zlib stream of `data`: one final fixed-Huffman block, greedy LZ77 with hash chains.
-    pub(super) fn zlib(data: &[u8]) -> Vec<u8> {
-        let mut bits = Bits {
-            out: vec![0x78, 0x01],
-            acc: 0,
-            n: 0,
-        };
-        bits.put(1, 1); // BFINAL
-        bits.put(1, 2); // BTYPE = fixed Huffman
-        let none = usize::MAX;
-        let mut head = vec![none; 1 << HASH_BITS];
-        let mut prev = vec![none; WINDOW];
-        let insert = |head: &mut Vec<usize>, prev: &mut Vec<usize>, i: usize| {
-            if i + MIN_MATCH <= data.len() {
-                let h = hash(data, i);
-                prev[i % WINDOW] = head[h];
-                head[h] = i;
-            }
-        };
-        let mut i = 0;
-        while i < data.len() {
-            let mut best_len = 0;
-            let mut best_dist = 0;
-            if i + MIN_MATCH <= data.len() {
-                let max = (data.len() - i).min(MAX_MATCH);
-                let mut cand = head[hash(data, i)];
-                let mut chain = 0;
-                while cand != none && i - cand <= WINDOW - 1 && chain < MAX_CHAIN {
-                    if data[cand + best_len.min(max - 1)] == data[i + best_len.min(max - 1)] {
-                        let l = data[cand..]
-                            .iter()
-                            .zip(&data[i..i + max])
-                            .take_while(|(a, b)| a == b)
-                            .count();
-                        if l > best_len {
-                            best_len = l;
-                            best_dist = i - cand;
-                            if l == max {
-                                break;
-                            }
-                        }
-                    }
-                    let next = prev[cand % WINDOW];
-                    // Entries older than the window (or overwritten) end the chain.
-                    if next == none || next >= cand {
-                        break;
-                    }
-                    cand = next;
-                    chain += 1;
-                }
-            }
-            if best_len >= MIN_MATCH {
-                length(&mut bits, best_len);
-                distance(&mut bits, best_dist);
-                for j in i..i + best_len {
-                    insert(&mut head, &mut prev, j);
-                }
-                i += best_len;
-            } else {
-                lit(&mut bits, data[i] as u32);
-                insert(&mut head, &mut prev, i);
-                i += 1;
-            }
-        }
-        lit(&mut bits, 256); // end of block
-        let mut out = bits.finish();
-        out.extend_from_slice(&adler32(data).to_be_bytes());
-        out
+    pub fn encode_rgb(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>, String> {
+        let mut out = Vec::new();
+        let mut enc = ::png::Encoder::new(&mut out, w, h);
+        enc.set_color(::png::ColorType::Rgb);
+        enc.set_depth(::png::BitDepth::Eight);
+        enc.set_compression(::png::Compression::Best);
+        let mut writer = enc.write_header().map_err(|e| e.to_string())?;
+        writer.write_image_data(rgb).map_err(|e| e.to_string())?;
+        writer.finish().map_err(|e| e.to_string())?;
+        Ok(out)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn crc_of_known_text() {
-        assert_eq!(png::crc32(b"123456789"), 0xcbf4_3926);
-    }
 
     #[test]
     fn ranges_pad_and_survive_odd_values() {
@@ -1013,12 +780,54 @@ mod tests {
 
     #[test]
     fn decimation_keeps_the_envelope() {
-        let pts: Vec<(f64, f64)> = (0..10_000).map(|i| (i as f64, (i as f64 * 0.1).sin())).collect();
+        let pts: Vec<(f64, f64)> = (0..10_000)
+            .map(|i| (i as f64, (i as f64 * 0.1).sin()))
+            .collect();
         let d = decimate(&pts, 100);
         assert!(d.len() <= 2 * 100 + 2);
         let max = d.iter().map(|p| p.1).fold(f64::MIN, f64::max);
         let min = d.iter().map(|p| p.1).fold(f64::MAX, f64::min);
         assert!(max > 0.9999 && min < -0.9999);
         assert!(d.windows(2).all(|w| w[0].0 <= w[1].0));
+    }
+
+    #[test]
+    fn glyph_left_edges_come_from_the_bundled_font() {
+        let m = ttf::dejavu().expect("DejaVu Sans parses");
+        // At 2384 px (ascent - descent in font units) pixels are font units.
+        assert_eq!(m.x_min_px('A', 2384.0), 16);
+        assert_eq!(m.x_min_px('o', 2384.0), 113);
+        assert_eq!(m.x_min_px('j', 2384.0), -37);
+        assert_eq!(m.x_min_px(' ', 2384.0), 0);
+        assert_eq!(m.x_min_px('\u{10FFFD}', 2384.0), 0); // not in the font
+        assert_eq!(m.x_min_px('o', 15.0), 0);
+    }
+
+    #[test]
+    fn tick_labels_share_their_decimals() {
+        assert_eq!(tick_labels(&[0.0, 0.5, 1.0]), ["0.0", "0.5", "1.0"]);
+        assert_eq!(
+            tick_labels(&[-20.0, -10.0, 0.0, 10.0]),
+            ["-20", "-10", "0", "10"]
+        );
+        assert_eq!(tick_labels(&[0.25, 0.5, 0.75]), ["0.25", "0.50", "0.75"]);
+        assert_eq!(tick_labels(&[-0.2, -1e-17, 0.2]), ["-0.2", "0.0", "0.2"]);
+        assert_eq!(
+            tick_labels(&[1234.4995, 1234.5]),
+            ["1234.4995", "1234.5000"]
+        );
+        assert_eq!(tick_labels(&[0.0, 2e6, 4e6]), ["0", "2000000", "4000000"]);
+        assert_eq!(tick_labels(&[0.0, 2e10, 4e10]), ["0e0", "2e10", "4e10"]);
+        assert_eq!(tick_labels(&[5.0]), ["5"]);
+        assert!(tick_labels(&[]).is_empty());
+        assert_eq!(
+            tick_labels(&[-1e-9, -2e-25, 1e-9]),
+            ["-1e-9", "0e0", "1e-9"]
+        );
+        assert_eq!(
+            tick_labels(&[-10000002.0, -10000000.0]),
+            ["-10000002", "-10000000"]
+        );
+        assert_eq!(tick_labels(&[1e300, 2e300]), ["1e300", "2e300"]);
     }
 }
