@@ -2,6 +2,7 @@
 //! It holds no names and no spans; `prepare` folds the pot settings in once before a run.
 
 use nalgebra::DMatrix;
+use std::collections::HashMap;
 
 /// One step of evaluation, in dependency order.
 #[derive(Clone, Debug, PartialEq)]
@@ -88,6 +89,9 @@ pub struct Program {
 
 pub const NO_PARAM: u32 = u32::MAX;
 
+/// ln 1e-12: a loop whose `|det(I − M)|` is below 1e-12 counts as singular.
+const MIN_LOG_DET: f64 = -27.631021115928547;
+
 /// `prepare` found an algebraic loop with no unique solution at these pot settings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SingularLoop {
@@ -109,26 +113,32 @@ impl Program {
         for (b, block) in self.loops.iter_mut().enumerate() {
             let n = block.outs.len();
             let m = block.ins.len();
+            // Column of each slot: outs first, then ins (a slot is never both).
+            let col: HashMap<u32, usize> = block.outs.iter().chain(&block.ins).enumerate().map(|(j, &s)| (s, j)).collect();
             let mut a = DMatrix::<f64>::identity(n, n);
             let mut rhs = DMatrix::<f64>::zeros(n, m);
             for (i, &(s, e)) in block.rows.iter().enumerate() {
                 for k in s as usize..e as usize {
-                    let slot = self.src[k];
-                    if let Some(j) = block.outs.iter().position(|&o| o == slot) {
+                    let j = *col.get(&self.src[k]).expect("loop output or input");
+                    if j < n {
                         a[(i, j)] -= self.coef[k];
                     } else {
-                        let j = block.ins.iter().position(|&x| x == slot).expect("loop input");
-                        rhs[(i, j)] += self.coef[k];
+                        rhs[(i, j - n)] += self.coef[k];
                     }
                 }
             }
             let lu = a.lu();
-            // Reject near-singular systems: a loop gain of one has no finite solution.
-            let det = lu.determinant();
-            if !det.is_finite() || det.abs() < 1e-12 {
+            // Reject near-singular systems: a loop gain of one has no finite solution. The test
+            // is |det| < 1e-12, summed as logarithms of the pivots: the determinant of a large
+            // loop with gains of 10 overflows f64 (10³⁰⁹) although the system is far from singular.
+            let log_det: f64 = lu.u().diagonal().iter().map(|p| p.abs().ln()).sum();
+            if !(log_det.is_finite() && log_det >= MIN_LOG_DET) {
                 return Err(SingularLoop { block: b });
             }
             let k = lu.solve(&rhs).ok_or(SingularLoop { block: b })?;
+            if k.iter().any(|v| !v.is_finite()) {
+                return Err(SingularLoop { block: b });
+            }
             block.k = (0..n)
                 .flat_map(|i| (0..m).map(move |j| (i, j)))
                 .map(|(i, j)| k[(i, j)])

@@ -5,6 +5,7 @@
 pub mod linear;
 pub mod measure;
 pub mod roots;
+pub mod step;
 pub mod sweep;
 
 /// Unwraps a phase sequence in degrees so neighbouring points differ by less than 180°.

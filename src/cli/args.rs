@@ -127,7 +127,8 @@ pub struct FreqArgs {
 pub struct LinearArgs {
     /// The patch file.
     pub patch: PathBuf,
-    /// Set a pot: ID=VALUE (repeatable).
+    /// Set a pot: ID=VALUE (repeatable). One pot may take a list, ID=V1,V2,...: one model
+    /// (and one response curve) per value.
     #[arg(long = "pot", value_name = "ID=VALUE", allow_hyphen_values = true)]
     pub pots: Vec<String>,
     /// Print the eigenvalues and stability as JSON.
@@ -150,8 +151,12 @@ pub struct LinearArgs {
     /// The source that drives the response, when the patch has several.
     #[arg(long, value_name = "ID")]
     pub source: Option<String>,
+    /// Write `freq_hz,gain,phase_deg` (with a list of pot values: `<pot>,freq_hz,gain,phase_deg`).
     #[arg(long, value_name = "FILE", requires = "input")]
     pub csv: Option<PathBuf>,
+    /// Plot gain and phase against frequency, one curve per pot value (.png or .svg).
+    #[arg(long, value_name = "FILE", requires = "input")]
+    pub plot: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

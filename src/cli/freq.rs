@@ -1,8 +1,159 @@
-//! `analog freq` (being written).
+//! `analog freq`: a sine sweep, the way the analog computer did it.
 
 use super::args::FreqArgs;
+use super::run::{check_plot_extension, guard_output};
+use crate::analysis::sweep::{self, Plan, Point};
+use crate::analysis::{gain_phase, unwrap_degrees};
 use crate::error::Error;
+use crate::output::{chart, csv};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
 
-pub fn freq(_a: &FreqArgs) -> Result<i32, Error> {
-    Err(Error::Input("analog freq is not available yet".into()))
+pub fn freq(a: &FreqArgs) -> Result<i32, Error> {
+    let (file, compiled) = super::load_with_pots(&a.patch, &a.pots)?;
+    for out in [&a.csv, &a.plot].into_iter().flatten() {
+        guard_output(out, &a.patch)?;
+    }
+    if let Some(p) = &a.plot {
+        check_plot_extension(p)?;
+    }
+    let freqs = sweep::frequencies(a.from, a.to, a.points, a.log)?;
+    let plan = Plan::new(&compiled, &a.input, &a.output, a.source.as_deref(), a.dt)?;
+    plan.check(&freqs)?;
+    if !a.quiet {
+        for n in &plan.notes {
+            eprintln!("note: {n}");
+        }
+    }
+
+    let bar = if !a.quiet && std::io::stderr().is_terminal() {
+        let bar =
+            ProgressBar::with_draw_target(Some(freqs.len() as u64), ProgressDrawTarget::stderr());
+        if let Ok(style) = ProgressStyle::with_template(
+            "sweeping {bar:40} {pos}/{len} points, {elapsed} ({eta} left)",
+        ) {
+            bar.set_style(style);
+        }
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let points = sweep::sweep(&plan, &freqs, &|| bar.inc(1));
+    bar.finish_and_clear();
+    let points = points?;
+
+    let mut phase: Vec<f64> = points.iter().map(|p| p.phase_deg).collect();
+    unwrap_degrees(&mut phase);
+    let rows: Vec<(f64, f64, f64)> = points
+        .iter()
+        .zip(&phase)
+        .map(|(p, &ph)| (p.freq_hz, p.gain, ph))
+        .collect();
+
+    warn_unsettled(&plan, &points);
+    warn_overloads(&plan, &points);
+
+    if !a.quiet {
+        let title = compiled.graph.title.as_deref().unwrap_or(&file.name);
+        println!("{title}");
+        println!(
+            "  sine sweep of {} to {}: generator {} at {} V, {}, dt ≤ {} s, settled to {:e} of the ratio",
+            a.output, a.input, plan.source_id, plan.amplitude, plan.method, plan.dt, plan.tol
+        );
+        println!(
+            "{:>12}{:>14}{:>12}{:>12}",
+            "freq_hz", "gain", "phase_deg", "time_s"
+        );
+        for (p, &(f, g, ph)) in points.iter().zip(&rows) {
+            let mark = if p.settled { "" } else { "  (not settled)" };
+            println!("{f:>12.5}{g:>14.6}{ph:>12.3}{:>12.1}{mark}", p.time);
+        }
+        let total: f64 = points.iter().map(|p| p.time).sum();
+        println!(
+            "  {} points, {:.1} s of problem time in all",
+            points.len(),
+            total
+        );
+    }
+    if let Some(path) = &a.csv {
+        csv::write_response(path, &rows)?;
+    }
+    if let Some(path) = &a.plot {
+        let mut exact: Vec<(f64, f64, f64)> = freqs
+            .iter()
+            .map(|&f| {
+                let (g, p) = gain_phase(plan.exact(f));
+                (f, g, p)
+            })
+            .collect();
+        let mut ph: Vec<f64> = exact.iter().map(|r| r.2).collect();
+        unwrap_degrees(&mut ph);
+        // Put the exact curve on the same branch as the measured one.
+        if let (Some(&e0), Some(&m0)) = (ph.first(), phase.first()) {
+            let shift = 360.0 * ((m0 - e0) / 360.0).round();
+            ph.iter_mut().for_each(|p| *p += shift);
+        }
+        for (r, p) in exact.iter_mut().zip(ph) {
+            r.2 = p;
+        }
+        let title = format!(
+            "{}: {} / {}",
+            compiled.graph.title.as_deref().unwrap_or(&file.name),
+            a.output,
+            a.input
+        );
+        let series = [
+            ("simulated".to_string(), rows),
+            ("exact (linear model)".to_string(), exact),
+        ];
+        chart::response(path, &title, &series, a.log)?;
+    }
+    Ok(0)
+}
+
+fn warn_unsettled(plan: &Plan, points: &[Point]) {
+    let unsettled: Vec<String> = points
+        .iter()
+        .filter(|p| !p.settled)
+        .map(|p| {
+            format!(
+                "{} Hz (estimated error {:.1e} after {:.0} s)",
+                p.freq_hz, p.error, p.time
+            )
+        })
+        .collect();
+    if !unsettled.is_empty() {
+        eprintln!(
+            "warning: {} point(s) did not settle to {:e} within the cap of {:.0} s: {}",
+            unsettled.len(),
+            plan.tol,
+            plan.cap,
+            unsettled.join(", ")
+        );
+    }
+}
+
+fn warn_overloads(plan: &Plan, points: &[Point]) {
+    for (m, amp) in plan.amplifiers.iter().enumerate() {
+        let hits: Vec<(f64, f64)> = points
+            .iter()
+            .filter_map(|p| {
+                p.overloads
+                    .iter()
+                    .find(|o| o.0 == m)
+                    .map(|o| (p.freq_hz, o.1))
+            })
+            .collect();
+        if hits.is_empty() {
+            continue;
+        }
+        let peak = hits.iter().map(|h| h.1).fold(0.0, f64::max);
+        let at: Vec<String> = hits.iter().map(|h| format!("{}", h.0)).collect();
+        eprintln!(
+            "warning: amplifier {amp} exceeded ±{} V (peak {peak:.1} V) at {} Hz: on the machine these points \
+             would be invalid; lower the generator amplitude or rescale the patch",
+            plan.program.reference,
+            at.join(", ")
+        );
+    }
 }

@@ -1,80 +1,165 @@
 //! `analog linear`: eigenvalues, stability, the exact frequency response.
 
 use super::args::LinearArgs;
-use crate::analysis::linear::{linearise, Stability};
+use crate::analysis::linear::{linearise, LinearModel, Stability};
 use crate::analysis::{gain_phase, sweep, unwrap_degrees};
+use crate::compiler::Compiled;
 use crate::error::Error;
-use crate::output::csv;
+use crate::output::{chart, csv};
 
 pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
-    let (file, compiled) = super::load_with_pots(&a.patch, &a.pots)?;
-    if let Some(out) = &a.csv {
+    let mut fixed = Vec::new();
+    let mut swept: Option<(String, Vec<f64>)> = None;
+    for p in &a.pots {
+        let (id, values) = super::run::parse_pot_list(p)?;
+        match (values.len(), &swept) {
+            (1, _) => fixed.push(format!("{id}={}", values[0])),
+            (_, None) => swept = Some((id, values)),
+            (_, Some((other, _))) => {
+                return Err(Error::Input(format!(
+                    "--pot {p}: only one pot can take a list of values (already sweeping {other})"
+                )))
+            }
+        }
+    }
+    let (file, mut compiled) = super::load_with_pots(&a.patch, &fixed)?;
+    for out in [&a.csv, &a.plot].into_iter().flatten() {
         super::run::guard_output(out, &a.patch)?;
     }
-    let model = linearise(&compiled);
-    let ev = model.eigenvalues();
-    let abscissa = model.abscissa();
-    let stability = model.stability();
-    let stable = stability == Stability::Stable;
-    if a.json {
-        let json = serde_json::json!({ "eigenvalues": ev, "stable": stable });
-        println!("{json}");
-    } else {
-        println!("{}", compiled.graph.title.as_deref().unwrap_or(&file.name));
-        let pots: Vec<String> = compiled
-            .pots
-            .iter()
-            .map(|p| format!("{}={:.4}", p.id, compiled.program.params[p.param]))
-            .collect();
-        println!(
-            "  linear model of {} ({}), {} states; pots {}",
-            file.name,
-            if model.exact { "exact: every element is linear" } else { "linearised about the initial operating point" },
-            model.a.nrows(),
-            if pots.is_empty() { "none".to_string() } else { pots.join(" ") }
-        );
-        println!("eigenvalues (1/s):{:>16}{:>12}{:>12}", "im", "freq_hz", "damping");
-        for e in &ev {
-            println!("  {:>14.6}{:>+16.6}{:>12.5}{:>12.6}", e.re, e.im, e.freq_hz, e.damping);
+    if let Some(p) = &a.plot {
+        super::run::check_plot_extension(p)?;
+    }
+    let settings: Vec<Option<f64>> = match &swept {
+        Some((_, v)) => v.iter().copied().map(Some).collect(),
+        None => vec![None],
+    };
+    let mut curves = Vec::new();
+    let mut json = Vec::new();
+    for v in &settings {
+        if let (Some((id, _)), Some(v)) = (&swept, v) {
+            compiled.set_pot(id, *v)?;
+            compiled.prepare()?;
+            if !a.json {
+                println!("── {id} = {v:.4} ──");
+            }
         }
-        match stability {
-            Stability::Stable => println!("stable: yes (largest real part {abscissa:.6} 1/s)"),
-            Stability::Marginal => println!("stable: marginally (roots on the imaginary axis; a disturbance never dies out)"),
-            Stability::Unstable => println!("stable: NO (largest real part {abscissa:.6} 1/s)"),
+        let model = linearise(&compiled);
+        let ev = model.eigenvalues();
+        let stable = model.stability() == Stability::Stable;
+        if a.json {
+            json.push(serde_json::json!({ "eigenvalues": ev, "stable": stable }));
+        } else {
+            print_model(&compiled, &file.name, &model);
+        }
+        if a.input.is_some() {
+            curves.push((*v, response(a, &model)?));
         }
     }
-    if let (Some(input), Some(output)) = (&a.input, &a.output) {
-        let (Some(from), Some(to), Some(points)) = (a.from, a.to, a.points) else {
-            return Err(Error::Input(
-                "the frequency response needs --from HZ --to HZ --points N as well as --input and --output".into(),
-            ));
-        };
-        let freqs = sweep::frequencies(from, to, points, a.log)?;
-        let src = model.input_index(a.source.as_deref())?;
-        let i = model.output_index(input, "--input")?;
-        let o = model.output_index(output, "--output")?;
-        let mut rows: Vec<(f64, f64, f64)> = freqs
-            .iter()
-            .map(|&f| {
-                let (g, p) = gain_phase(model.transfer(o, i, src, f));
-                (f, g, p)
-            })
-            .collect();
-        let mut phase: Vec<f64> = rows.iter().map(|r| r.2).collect();
-        unwrap_degrees(&mut phase);
-        for (r, p) in rows.iter_mut().zip(phase) {
-            r.2 = p;
+    if a.json {
+        // One object for one model, an array of them for a list of pot values.
+        match json.as_slice() {
+            [one] => println!("{one}"),
+            many => println!("{}", serde_json::Value::Array(many.to_vec())),
         }
-        match &a.csv {
-            Some(path) => csv::write_response(path, &rows)?,
-            None if !a.json => {
-                println!("response of {output} to {input}:\n{:>12}{:>14}{:>12}", "freq_hz", "gain", "phase_deg");
-                for (f, g, p) in &rows {
-                    println!("{f:>12.5}{g:>14.6}{p:>12.3}");
-                }
+    }
+    let legend = |v: &Option<f64>| match (&swept, v) {
+        (Some((id, _)), Some(v)) => format!("{id} = {v:.4}"),
+        _ => "exact (linear model)".to_string(),
+    };
+    if let Some(path) = &a.csv {
+        match &swept {
+            None => csv::write_response(path, &curves[0].1)?,
+            Some((id, _)) => {
+                let rows: Vec<(f64, &[(f64, f64, f64)])> =
+                    curves.iter().map(|(v, r)| (v.unwrap_or(0.0), r.as_slice())).collect();
+                csv::write_response_long(path, id, &rows)?
             }
-            None => {}
         }
+    } else if !a.json {
+        for (v, rows) in &curves {
+            println!(
+                "response of {} to {} ({}):\n{:>12}{:>14}{:>12}",
+                a.output.as_deref().unwrap_or(""),
+                a.input.as_deref().unwrap_or(""),
+                legend(v),
+                "freq_hz",
+                "gain",
+                "phase_deg"
+            );
+            for (f, g, p) in rows {
+                println!("{f:>12.5}{g:>14.6}{p:>12.3}");
+            }
+        }
+    }
+    if let Some(path) = &a.plot {
+        let series: Vec<(String, Vec<(f64, f64, f64)>)> = curves.iter().map(|(v, r)| (legend(v), r.clone())).collect();
+        let title = compiled.graph.title.clone().unwrap_or_else(|| file.name.clone());
+        chart::response(
+            path,
+            &format!("{title}: {} / {}", a.output.as_deref().unwrap_or(""), a.input.as_deref().unwrap_or("")),
+            &series,
+            a.log,
+        )?;
     }
     Ok(0)
+}
+
+fn print_model(compiled: &Compiled, file: &str, model: &LinearModel) {
+    let ev = model.eigenvalues();
+    let abscissa = model.abscissa();
+    println!("{}", compiled.graph.title.as_deref().unwrap_or(file));
+    let pots: Vec<String> = compiled
+        .pots
+        .iter()
+        .map(|p| format!("{}={:.4}", p.id, compiled.program.params[p.param]))
+        .collect();
+    println!(
+        "  linear model of {} ({}), {} states; pots {}",
+        file,
+        if model.exact {
+            "exact: every element is linear"
+        } else {
+            "linearised about the initial operating point"
+        },
+        model.a.nrows(),
+        if pots.is_empty() { "none".to_string() } else { pots.join(" ") }
+    );
+    println!("eigenvalues (1/s):{:>16}{:>12}{:>12}", "im", "freq_hz", "damping");
+    for e in &ev {
+        println!("  {:>14.6}{:>+16.6}{:>12.5}{:>12.6}", e.re, e.im, e.freq_hz, e.damping);
+    }
+    match model.stability() {
+        Stability::Stable => println!("stable: yes (largest real part {abscissa:.6} 1/s)"),
+        Stability::Marginal => {
+            println!("stable: marginally (roots on the imaginary axis; a disturbance never dies out)")
+        }
+        Stability::Unstable => println!("stable: NO (largest real part {abscissa:.6} 1/s)"),
+    }
+}
+
+/// The exact response `--output`/`--input` over the requested frequencies, phase unwrapped.
+fn response(a: &LinearArgs, model: &LinearModel) -> Result<Vec<(f64, f64, f64)>, Error> {
+    let (Some(input), Some(output), Some(from), Some(to), Some(points)) = (&a.input, &a.output, a.from, a.to, a.points)
+    else {
+        return Err(Error::Input(
+            "the frequency response needs --input CH --output CH --from HZ --to HZ --points N".into(),
+        ));
+    };
+    let freqs = sweep::frequencies(from, to, points, a.log)?;
+    let src = model.input_index(a.source.as_deref())?;
+    let i = model.output_index(input, "--input")?;
+    let o = model.output_index(output, "--output")?;
+    let mut rows: Vec<(f64, f64, f64)> = freqs
+        .iter()
+        .map(|&f| {
+            let (g, p) = gain_phase(model.transfer(o, i, src, f));
+            (f, g, p)
+        })
+        .collect();
+    let mut phase: Vec<f64> = rows.iter().map(|r| r.2).collect();
+    unwrap_degrees(&mut phase);
+    for (r, p) in rows.iter_mut().zip(phase) {
+        r.2 = p;
+    }
+    Ok(rows)
 }

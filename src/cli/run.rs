@@ -126,6 +126,7 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
             )));
         }
     }
+    warn_unstable_step(&mut compiled, &fixed, a)?;
     let values: Vec<Option<f64>> = match &swept {
         Some((_, v)) => v.iter().copied().map(Some).collect(),
         None => vec![None],
@@ -194,6 +195,35 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
         return expect(g, &runs[0].trace, a.tol);
     }
     Ok(0)
+}
+
+/// Warns before the run when the step is numerically unstable for a linear patch.
+fn warn_unstable_step(compiled: &mut Compiled, fixed: &[(String, f64)], a: &RunArgs) -> Result<(), Error> {
+    use crate::analysis::{linear::linearise, step};
+    if compiled.program.n_states > step::MAX_STATES {
+        return Ok(());
+    }
+    let settings = Settings {
+        pots: fixed.to_vec(),
+        time: a.time,
+        dt: a.dt,
+        interval: a.interval,
+        method: a.method.map(Method::from),
+    };
+    let (config, _) = simulate::config(compiled, &settings)?;
+    for (id, v) in fixed {
+        compiled.set_pot(id, *v)?;
+    }
+    compiled.prepare()?;
+    let model = linearise(compiled);
+    if let Some((h, l)) = step::unstable_step(&model, config.method, config.dt) {
+        eprintln!(
+            "warning: dt = {} s is unstable for this patch with {}: the mode λ = {:.4}{:+.4}j 1/s would grow \
+             numerically; the largest stable step is {:.4e} s",
+            config.dt, config.method, l.re, l.im, h
+        );
+    }
+    Ok(())
 }
 
 fn report_measures(

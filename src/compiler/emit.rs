@@ -3,11 +3,12 @@
 use super::graph::Graph;
 use super::lower::{lower, slot_of, Lowered};
 use super::order::{cycle, order, Block};
-use super::{Compiled, LoopInfo, PotInfo};
+use super::{describe_path, Compiled, LoopInfo, PotInfo, MAX_LOOP_EQUATIONS};
 use crate::diagnostic::Diagnostic;
 use crate::elements::Kind;
 use crate::ir::{Def, Term};
 use crate::program::{LoopBlock, Op, Program, NO_PARAM};
+use std::collections::HashSet;
 
 #[derive(Default)]
 struct Terms {
@@ -77,6 +78,9 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                 }
                 ops.push(op);
             }
+            Block::Loop(members) if members.len() > MAX_LOOP_EQUATIONS => {
+                diagnostics.push(too_large(&graph, &lowered, members, &owner_name));
+            }
             Block::Loop(members) => {
                 let path: Vec<String> = dedup(
                     cycle(&lowered.equations, members, lowered.n_states)
@@ -93,19 +97,21 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                         Diagnostic::error(
                             "algebraic-loop",
                             graph.spans[first],
-                            format!("algebraic loop through a nonlinear element: {}", path.join(" -> ")),
+                            format!("algebraic loop through a nonlinear element: {}", describe_path(&path)),
                         )
                         .with_hint("put an integrator in the loop, or break it"),
                     );
                     continue;
                 }
                 let outs: Vec<u32> = members.iter().map(|&m| lowered.equations[m].out).collect();
+                let out_set: HashSet<u32> = outs.iter().copied().collect();
+                let mut in_set: HashSet<u32> = HashSet::new();
                 let mut ins: Vec<u32> = Vec::new();
                 let mut rows = Vec::new();
                 for &m in members {
                     let Def::Linear(t) = &lowered.equations[m].def else { unreachable!() };
                     for term in t {
-                        if !outs.contains(&term.slot) && !ins.contains(&term.slot) {
+                        if !out_set.contains(&term.slot) && in_set.insert(term.slot) {
                             ins.push(term.slot);
                         }
                     }
@@ -197,11 +203,57 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
         return Err(vec![Diagnostic::error(
             "algebraic-loop",
             compiled.graph.spans[first],
-            format!("algebraic loop with no unique solution: {}", path.join(" -> ")),
+            format!("algebraic loop with no unique solution: {}", describe_path(&path)),
         )
         .with_hint("the loop gain is exactly 1, so the amplifiers would saturate; change a pot or add an integrator")]);
     }
     Ok(compiled)
+}
+
+/// How many elements of an oversized loop its diagnostic names.
+const NAMED_MEMBERS: usize = 6;
+
+/// The error for an algebraic loop over [`MAX_LOOP_EQUATIONS`]: solving it exactly would need
+/// a dense n×n matrix. Located at the loop's first element in the patch; names a few members
+/// in signal order and counts them all.
+fn too_large(
+    graph: &Graph,
+    lowered: &Lowered,
+    members: &[usize],
+    owner_name: &dyn Fn(usize) -> String,
+) -> Diagnostic {
+    // Start the cycle at the member declared first, so the list begins where the span points.
+    let first = (0..members.len())
+        .min_by_key(|&k| lowered.equations[members[k]].owner.unwrap_or(usize::MAX))
+        .unwrap_or(0);
+    let mut rotated = members.to_vec();
+    rotated.swap(0, first);
+    let path = dedup(
+        cycle(&lowered.equations, &rotated, lowered.n_states)
+            .into_iter()
+            .map(owner_name)
+            .collect(),
+    );
+    let mut elements: Vec<usize> = members.iter().filter_map(|&m| lowered.equations[m].owner).collect();
+    elements.sort_unstable();
+    elements.dedup();
+    let mut named: Vec<&str> = path.iter().take(NAMED_MEMBERS).map(String::as_str).collect();
+    if path.len() > NAMED_MEMBERS {
+        named.push("...");
+    }
+    let owner = lowered.equations[rotated[0]].owner.unwrap_or(0);
+    Diagnostic::error(
+        "algebraic-loop",
+        graph.spans[owner],
+        format!(
+            "algebraic loop of {} elements ({} equations) is too large to solve exactly \
+             (the limit is {MAX_LOOP_EQUATIONS} equations): {}",
+            elements.len(),
+            members.len(),
+            named.join(" -> ")
+        ),
+    )
+    .with_hint("break the loop with an integrator: an algebraic loop this size is usually a wiring mistake")
 }
 
 fn dedup(mut v: Vec<String>) -> Vec<String> {

@@ -17,6 +17,25 @@ use crate::program::Program;
 use crate::source::SourceFile;
 use crate::span::Span;
 
+/// The largest algebraic loop (strongly connected set of equations with no integrator in it)
+/// the compiler solves exactly. Solving needs a dense n×n matrix, n² memory and n³ time, so a
+/// larger loop is an `algebraic-loop` error rather than gigabytes and minutes.
+pub const MAX_LOOP_EQUATIONS: usize = 1000;
+
+/// A loop's cycle for a message: all of it, or for a long one its start, its end and a count.
+pub(crate) fn describe_path(path: &[String]) -> String {
+    const SHOWN: usize = 6;
+    if path.len() <= 2 * SHOWN {
+        return path.join(" -> ");
+    }
+    format!(
+        "{} -> ... -> {} ({} elements)",
+        path[..SHOWN].join(" -> "),
+        path[path.len() - 1],
+        path.len() - 1
+    )
+}
+
 /// A pot of the patch: its ID, parameter slot and default setting.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PotInfo {
@@ -93,7 +112,7 @@ impl Compiled {
         self.program.prepare().map_err(|e| {
             Error::Input(format!(
                 "the algebraic loop {} has no unique solution at these pot settings (its loop gain is 1)",
-                self.loops[e.block].path.join(" -> ")
+                describe_path(&self.loops[e.block].path)
             ))
         })
     }

@@ -4,6 +4,7 @@
 
 use super::lower::Equation;
 use crate::ir::Slot;
+use std::collections::{HashMap, VecDeque};
 
 /// A unit of evaluation: one equation, or a strongly connected set of them.
 #[derive(Clone, Debug, PartialEq)]
@@ -99,15 +100,18 @@ fn tarjan(deps: &[Vec<usize>]) -> Vec<Vec<usize>> {
 }
 
 /// One cycle through `scc`, as equation indices, starting and ending at its first member.
+/// Linear in the size of the component: membership is a hash lookup by output slot and the
+/// search state is kept per member, not per equation of the whole patch.
 pub fn cycle(equations: &[Equation], scc: &[usize], n_states: usize) -> Vec<usize> {
-    let member = |slot: Slot| scc.iter().copied().find(|&i| equations[i].out == slot);
-    let start = scc[0];
+    // Output slot → position in `scc`.
+    let member: HashMap<Slot, usize> = scc.iter().enumerate().map(|(k, &i)| (equations[i].out, k)).collect();
+    let start = 0;
     // Breadth-first search over the readers' edges inside the component, back to `start`.
-    let mut prev = vec![usize::MAX; equations.len()];
-    let mut queue = std::collections::VecDeque::from([start]);
+    let mut prev = vec![usize::MAX; scc.len()];
+    let mut queue = VecDeque::from([start]);
     while let Some(v) = queue.pop_front() {
-        for s in equations[v].def.reads().filter(|&s| s as usize >= n_states) {
-            let Some(w) = member(s) else { continue };
+        for s in equations[scc[v]].def.reads().filter(|&s| s as usize >= n_states) {
+            let Some(&w) = member.get(&s) else { continue };
             if w == start {
                 let mut path = vec![start, v];
                 let mut u = v;
@@ -116,13 +120,13 @@ pub fn cycle(equations: &[Equation], scc: &[usize], n_states: usize) -> Vec<usiz
                     path.push(u);
                 }
                 // `v` reads `start`, `prev[u]` reads `u`: the path runs with the signal.
-                return path;
+                return path.into_iter().map(|k| scc[k]).collect();
             }
-            if prev[w] == usize::MAX && w != start {
+            if prev[w] == usize::MAX {
                 prev[w] = v;
                 queue.push_back(w);
             }
         }
     }
-    vec![start, start]
+    vec![scc[start], scc[start]]
 }

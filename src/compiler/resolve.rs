@@ -18,13 +18,21 @@ struct Resolver {
     machine: &'static Machine,
     /// Element IDs (and amplifiers occupied through `aux`) → element index and span.
     names: HashMap<String, (Option<usize>, Span)>,
+    /// Name comparisons left for "did you mean" hints on unknown sources. Each hint compares
+    /// against every name, so without a budget a patch of n misspelt names costs n² (minutes
+    /// at 20 000); past the budget the hint is the generic one.
+    suggest_budget: usize,
 }
+
+/// Name comparisons the "did you mean" hints of one patch may make (well under a second).
+const SUGGEST_BUDGET: usize = 1_000_000;
 
 pub fn resolve(patch: &Patch) -> (Option<Graph>, Vec<Diagnostic>) {
     let mut r = Resolver {
         errors: Vec::new(),
         machine: &machine::PACE_231R,
         names: HashMap::new(),
+        suggest_budget: SUGGEST_BUDGET,
     };
     let mut title = None;
     let mut machine_seen: Option<Span> = None;
@@ -120,8 +128,10 @@ pub fn resolve(patch: &Patch) -> (Option<Graph>, Vec<Diagnostic>) {
         spans.push(decl.span);
     }
     let mut channels: Vec<Channel> = Vec::new();
+    // Channel name → index in `channels`, so duplicates are found in constant time.
+    let mut channel_names: HashMap<String, usize> = HashMap::new();
     for decl in records {
-        if let Some(prev) = channels.iter().find(|c| c.name == decl.id.node) {
+        if let Some(prev) = channel_names.get(&decl.id.node).map(|&i| &channels[i]) {
             r.errors.push(
                 Diagnostic::error(
                     "duplicate",
@@ -133,6 +143,7 @@ pub fn resolve(patch: &Patch) -> (Option<Graph>, Vec<Diagnostic>) {
             continue;
         }
         if let Some(c) = r.channel(decl) {
+            channel_names.insert(c.name.clone(), channels.len());
             channels.push(c);
         }
     }
@@ -279,15 +290,21 @@ impl Resolver {
                 None
             }
             None => {
-                let hint = did_you_mean(
-                    &name.node,
-                    self.names
-                        .iter()
-                        .filter(|(_, v)| v.0.is_some())
-                        .map(|(k, _)| k.as_str())
-                        .chain(["+REF", "-REF"]),
-                )
-                .unwrap_or_else(|| "sources are element IDs (A06, Q15, F01) or the reference +REF / -REF".into());
+                let cost = self.names.len() + 2;
+                let suggestion = if cost <= self.suggest_budget {
+                    self.suggest_budget -= cost;
+                    did_you_mean(
+                        &name.node,
+                        self.names
+                            .iter()
+                            .filter(|(_, v)| v.0.is_some())
+                            .map(|(k, _)| k.as_str())
+                            .chain(["+REF", "-REF"]),
+                    )
+                } else {
+                    None
+                };
+                let hint = suggestion.unwrap_or_else(|| "sources are element IDs (A06, Q15, F01) or the reference +REF / -REF".into());
                 self.errors.push(
                     Diagnostic::error("unknown-name", name.span, format!("unknown name `{}`", name.node))
                         .with_hint(hint),

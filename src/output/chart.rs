@@ -1,18 +1,511 @@
-//! X–Y charts: frequency responses, root loci, measures against a pot (being written).
+//! X–Y charts: frequency responses (Bode style), root loci in the s-plane, and transient
+//! measures against a pot setting. PNG or SVG, rendered in memory and then written whole,
+//! on the same chart paper as the strip charts (see `figure`).
 
+use super::figure::{
+    self, caption, frame, guide, markers, paper, pen_line, x_axis_text, y_axis_text, Drawing,
+    Format, Legend, Pen, Scale, Swatch, BOTTOM_MARGIN, CAPTION_H, FRAME, LEFT_MARGIN, RIGHT_MARGIN,
+    TITLE_H, WIDTH, X_AXIS_H, Y_LABEL_W, ZERO_LINE,
+};
 use crate::analysis::roots::LocusPoint;
 use crate::error::Error;
+use plotters::coord::Shift;
+use plotters::prelude::*;
 use std::path::Path;
 
-pub fn locus(_path: &Path, _title: &str, _pot: &str, _points: &[LocusPoint]) -> Result<(), Error> {
-    Err(Error::Output("locus plots are not available yet".into()))
+/// Writes the s-plane of a root locus: every finite eigenvalue of every setting of `pot` as a
+/// marker shaded from blue (the first setting) to red (the last), the roots joined in setting
+/// order where they can be followed from one setting to the next, and the imaginary axis
+/// drawn. PNG or SVG by the extension; written atomically.
+pub fn locus(path: &Path, title: &str, pot: &str, points: &[LocusPoint]) -> Result<(), Error> {
+    let format = Format::of(path)?;
+    let chart = locus_chart(title, pot, points).map_err(|e| nothing(path, e))?;
+    figure::render(path, format, &chart)
 }
 
-pub fn measures(_path: &Path, _title: &str, _pot: &str, _points: &[(f64, Option<f64>, Option<f64>)]) -> Result<(), Error> {
-    Err(Error::Output("measure plots are not available yet".into()))
+/// Writes transient measures against the setting of `pot` (figure 15 of the thesis): the
+/// overshoot λ above the normalised damping time Δ, each a line through its points in order of
+/// setting (a missing value breaks the line). PNG or SVG by the extension; written atomically.
+pub fn measures(
+    path: &Path,
+    title: &str,
+    pot: &str,
+    points: &[(f64, Option<f64>, Option<f64>)],
+) -> Result<(), Error> {
+    let format = Format::of(path)?;
+    let chart = measures_chart(title, pot, points).map_err(|e| nothing(path, e))?;
+    figure::render(path, format, &chart)
 }
 
 /// Gain and phase against frequency; several series (e.g. simulated and exact) overlaid.
-pub fn response(_path: &Path, _title: &str, _series: &[(String, Vec<(f64, f64, f64)>)], _log: bool) -> Result<(), Error> {
-    Err(Error::Output("frequency-response plots are not available yet".into()))
+///
+/// Two panels over a shared frequency axis: gain above, phase in degrees below. With `log`
+/// the frequency and gain axes are logarithmic (points at or below zero are left out). The
+/// first series is drawn as points joined by a line, the others as lines beneath it, with a
+/// legend when there are several. PNG or SVG by the extension; written atomically.
+pub fn response(
+    path: &Path,
+    title: &str,
+    series: &[(String, Vec<(f64, f64, f64)>)],
+    log: bool,
+) -> Result<(), Error> {
+    let format = Format::of(path)?;
+    let chart = response_chart(title, series, log).map_err(|e| nothing(path, e))?;
+    figure::render(path, format, &chart)
+}
+
+fn nothing(path: &Path, why: String) -> Error {
+    Error::Input(format!("{}: nothing to plot: {why}", path.display()))
+}
+
+/// At most this many points of a series get markers (more would only blot the line).
+const MAX_MARKED: usize = 200;
+/// At most this many settings of a locus are drawn (evenly chosen, first and last kept).
+const MAX_SETTINGS: usize = 1000;
+/// Roots of successive settings further apart than this (in plot widths and heights) are
+/// not joined: they are more likely two different roots than one that moved.
+const MAX_JOIN: f64 = 0.25;
+
+fn response_chart(
+    title: &str,
+    series: &[(String, Vec<(f64, f64, f64)>)],
+    log: bool,
+) -> Result<Chart, String> {
+    if series.iter().all(|(_, rows)| rows.is_empty()) {
+        return Err("the frequency response has no points".into());
+    }
+    let all = || series.iter().flat_map(|(_, rows)| rows.iter().copied());
+    let x = axis(all().map(|r| r.0), log)
+        .ok_or("the frequency response has no positive finite frequencies")?;
+    let in_x = |r: &(f64, f64, f64)| x.admits(r.0);
+    let gain = axis(all().filter(in_x).map(|r| r.1), log);
+    let phases = || all().filter(in_x).map(|r| r.2).filter(|p| p.is_finite());
+    if gain.is_none() && phases().next().is_none() {
+        return Err(if log {
+            "the frequency response has no positive finite gains or finite phases".into()
+        } else {
+            "the frequency response has no finite gains or phases".into()
+        });
+    }
+    let gain = gain.unwrap_or_else(|| Scale::linear(std::iter::empty()));
+    let phase = Scale::degrees(phases());
+
+    // The first series on top: the others are drawn first.
+    let order: Vec<usize> = (1..series.len()).chain([0]).collect();
+    let mut gain_layers = Vec::new();
+    let mut phase_layers = Vec::new();
+    for &k in &order {
+        let rows = &series[k].1;
+        let colour = figure::colour(k);
+        let g = stretches(rows.iter().map(|r| (r.0, r.1)), &x, &gain);
+        let p = stretches(rows.iter().map(|r| (r.0, r.2)), &x, &phase);
+        for (layers, segs) in [(&mut gain_layers, g), (&mut phase_layers, p)] {
+            let count: usize = segs.iter().map(Vec::len).sum();
+            let dots = (k == 0 && count <= MAX_MARKED).then(|| segs.concat());
+            layers.push(Layer::Line(segs, colour));
+            if let Some(dots) = dots {
+                layers.push(Layer::Dots(dots, colour));
+            }
+        }
+    }
+    let legend = if series.len() > 1 {
+        let entries = series.iter().enumerate().map(|(k, (name, rows))| {
+            let c = figure::colour(k);
+            let marked = k == 0 && rows.len() <= MAX_MARKED;
+            let swatch = if marked {
+                Swatch::Marked(c)
+            } else {
+                Swatch::Line(c)
+            };
+            (name.clone(), swatch)
+        });
+        Legend::new(entries.collect())
+    } else {
+        Legend::none()
+    };
+    let panels = vec![
+        Panel::new(300, gain, "gain", gain_layers),
+        Panel::new(240, phase, "phase (deg)", phase_layers),
+    ];
+    Ok(Chart {
+        title: title.to_string(),
+        legend,
+        x,
+        x_desc: "frequency (Hz)".into(),
+        panels,
+    })
+}
+
+fn axis(values: impl Iterator<Item = f64>, log: bool) -> Option<Scale> {
+    if log {
+        Scale::log(values)
+    } else {
+        let values: Vec<f64> = values.filter(|v| v.is_finite()).collect();
+        (!values.is_empty()).then(|| Scale::linear(values.into_iter()))
+    }
+}
+
+/// Runs of consecutive points that both axes admit (anything else breaks the line).
+fn stretches(
+    points: impl Iterator<Item = (f64, f64)>,
+    x: &Scale,
+    y: &Scale,
+) -> Vec<Vec<(f64, f64)>> {
+    let mut out = Vec::new();
+    let mut cur = Vec::new();
+    for (a, b) in points {
+        if x.admits(a) && y.admits(b) {
+            cur.push((a, b));
+        } else if !cur.is_empty() {
+            out.push(std::mem::take(&mut cur));
+        }
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
+fn measures_chart(
+    title: &str,
+    pot: &str,
+    points: &[(f64, Option<f64>, Option<f64>)],
+) -> Result<Chart, String> {
+    let mut rows: Vec<(f64, Option<f64>, Option<f64>)> = points
+        .iter()
+        .filter(|r| r.0.is_finite())
+        .map(|&(s, a, b)| {
+            let keep = |v: Option<f64>| v.filter(|v| v.is_finite());
+            (s, keep(a), keep(b))
+        })
+        .filter(|r| r.1.is_some() || r.2.is_some())
+        .collect();
+    if rows.is_empty() {
+        return Err(format!(
+            "no setting of {pot} has a finite overshoot or damping time"
+        ));
+    }
+    rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let x = Scale::linear(rows.iter().map(|r| r.0));
+    let colour = figure::colour(0);
+    let panel = |height, desc: &str, pick: fn(&(f64, Option<f64>, Option<f64>)) -> Option<f64>| {
+        let y = Scale::linear(rows.iter().filter_map(pick));
+        let segs = stretches(
+            rows.iter().map(|r| (r.0, pick(r).unwrap_or(f64::NAN))),
+            &x,
+            &y,
+        );
+        let empty = segs.is_empty();
+        let dots = Layer::Dots(segs.concat(), colour);
+        let mut p = Panel::new(height, y, desc, vec![Layer::Line(segs, colour), dots]);
+        if empty {
+            p.caption = Some("no values".into());
+        }
+        p
+    };
+    let panels = vec![
+        panel(240, "overshoot λ", |r| r.1),
+        panel(240, "normalised damping time Δ", |r| r.2),
+    ];
+    Ok(Chart {
+        title: title.to_string(),
+        legend: Legend::none(),
+        x,
+        x_desc: pot.to_string(),
+        panels,
+    })
+}
+
+fn locus_chart(title: &str, pot: &str, points: &[LocusPoint]) -> Result<Chart, String> {
+    // Settings evenly chosen when there are very many; first and last always kept.
+    let picked: Vec<&LocusPoint> = if points.len() > MAX_SETTINGS {
+        let last = points.len() - 1;
+        (0..MAX_SETTINGS)
+            .map(|i| &points[i * last / (MAX_SETTINGS - 1)])
+            .collect()
+    } else {
+        points.iter().collect()
+    };
+    let roots: Vec<Vec<(f64, f64)>> = picked
+        .iter()
+        .map(|p| {
+            let finite = p
+                .eigenvalues
+                .iter()
+                .filter(|e| e.re.is_finite() && e.im.is_finite());
+            finite.map(|e| (e.re, e.im)).collect()
+        })
+        .collect();
+    if roots.iter().all(Vec::is_empty) {
+        return Err(if points.is_empty() {
+            format!("the locus over {pot} has no settings")
+        } else {
+            format!("the locus over {pot} has no finite eigenvalues")
+        });
+    }
+
+    // The whole plane, always with the imaginary axis in view.
+    let all = || roots.iter().flatten();
+    let x = Scale::linear(all().map(|r| r.0).chain([0.0]));
+    let y = if all().any(|r| r.1 != 0.0) {
+        Scale::linear(all().flat_map(|r| [r.1, -r.1]))
+    } else {
+        // Real roots only: a strip of plane around the real axis, a quarter as tall as wide.
+        let h = (x.hi() - x.lo()) / 4.0;
+        Scale::between(-h, h)
+    };
+
+    // Where each setting lies along the gradient: by value, or by position if that fails.
+    let (first, last) = (picked[0].setting, picked[picked.len() - 1].setting);
+    let by_value = first.is_finite() && last.is_finite() && first != last;
+    let along = |i: usize| {
+        let s = picked[i].setting;
+        if by_value && s.is_finite() {
+            (s - first) / (last - first)
+        } else if picked.len() > 1 {
+            i as f64 / (picked.len() - 1) as f64
+        } else {
+            0.0
+        }
+    };
+    let shade = |i: usize| figure::gradient(along(i));
+
+    let mut layers = Vec::new();
+    let (sx, sy) = (x.hi() - x.lo(), y.hi() - y.lo());
+    for (i, w) in roots.windows(2).enumerate() {
+        let colour = figure::gradient((along(i) + along(i + 1)) / 2.0);
+        for (a, b) in track(&w[0], &w[1], sx, sy) {
+            layers.push(Layer::Thin(vec![w[0][a], w[1][b]], colour));
+        }
+    }
+    for (i, r) in roots.iter().enumerate() {
+        layers.push(Layer::Dots(r.clone(), shade(i)));
+    }
+
+    let [a, b]: [String; 2] = figure::tick_labels(&[first, last])
+        .try_into()
+        .unwrap_or_default();
+    let text = if picked.len() > 1 {
+        format!("{pot} from {a} to {b}")
+    } else {
+        format!("{pot} = {a}")
+    };
+    let swatch = Swatch::Gradient(shade(0), shade(picked.len() - 1));
+    let mut panel = Panel::new(560, y, "Im s (1/s)", layers);
+    panel.y_labels = 10;
+    panel.imaginary_axis = true;
+    Ok(Chart {
+        title: title.to_string(),
+        legend: Legend::new(vec![(text, swatch)]),
+        x,
+        x_desc: "Re s (1/s)".into(),
+        panels: vec![panel],
+    })
+}
+
+/// Pairs each root of one setting with the nearest still unpaired root of the next (the
+/// closest pairs first, distances in plot widths and heights), leaving out far jumps.
+fn track(prev: &[(f64, f64)], next: &[(f64, f64)], sx: f64, sy: f64) -> Vec<(usize, usize)> {
+    let (sx, sy) = (sx.max(f64::MIN_POSITIVE), sy.max(f64::MIN_POSITIVE));
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(prev.len() * next.len());
+    for (i, a) in prev.iter().enumerate() {
+        for (j, b) in next.iter().enumerate() {
+            let d = ((a.0 - b.0) / sx).hypot((a.1 - b.1) / sy);
+            if d <= MAX_JOIN {
+                pairs.push((d, i, j));
+            }
+        }
+    }
+    pairs.sort_by(|p, q| p.0.total_cmp(&q.0));
+    let (mut used_a, mut used_b) = (vec![false; prev.len()], vec![false; next.len()]);
+    let mut out = Vec::new();
+    for (_, i, j) in pairs {
+        if !used_a[i] && !used_b[j] {
+            used_a[i] = true;
+            used_b[j] = true;
+            out.push((i, j));
+        }
+    }
+    out
+}
+
+/// What a panel draws, in order.
+enum Layer {
+    /// Pen lines through runs of points.
+    Line(Vec<Vec<(f64, f64)>>, RGBColor),
+    /// A thin straight line.
+    Thin(Vec<(f64, f64)>, RGBColor),
+    /// Markers.
+    Dots(Vec<(f64, f64)>, RGBColor),
+}
+
+/// Panels stacked over a shared x axis, under a title and an optional legend.
+struct Chart {
+    title: String,
+    legend: Legend,
+    x: Scale,
+    x_desc: String,
+    panels: Vec<Panel>,
+}
+
+struct Panel {
+    height: u32,
+    y: Scale,
+    y_desc: String,
+    y_labels: usize,
+    caption: Option<String>,
+    /// Draw the line Re s = 0 (the s-plane's imaginary axis).
+    imaginary_axis: bool,
+    layers: Vec<Layer>,
+}
+
+impl Panel {
+    fn new(height: u32, y: Scale, y_desc: &str, layers: Vec<Layer>) -> Self {
+        Panel {
+            height,
+            y,
+            y_desc: y_desc.to_string(),
+            y_labels: 6,
+            caption: None,
+            imaginary_axis: false,
+            layers,
+        }
+    }
+}
+
+impl Chart {
+    fn draw_panel<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        pen: &Pen,
+        panel: &Panel,
+        band: &DrawingArea<DB, Shift>,
+        bottom: bool,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let (x, y) = (&self.x, &panel.y);
+        let mut chart = ChartBuilder::on(band)
+            .margin_left(LEFT_MARGIN)
+            .margin_right(RIGHT_MARGIN)
+            .margin_top(CAPTION_H)
+            .x_label_area_size(if bottom { X_AXIS_H } else { 0 })
+            .y_label_area_size(Y_LABEL_W)
+            .build_cartesian_2d(x.clone(), y.clone())?;
+
+        let (x_ticks, y_ticks) = paper(&mut chart, 12, panel.y_labels)?;
+        if !y.is_log() && y.inside(0.0) {
+            guide(&mut chart, (x.lo(), 0.0), (x.hi(), 0.0), ZERO_LINE)?;
+        }
+        if panel.imaginary_axis && x.inside(0.0) {
+            guide(&mut chart, (0.0, y.lo()), (0.0, y.hi()), FRAME)?;
+        }
+        for layer in &panel.layers {
+            match layer {
+                Layer::Line(segs, colour) => {
+                    for seg in segs {
+                        pen_line(root, &mut chart, pen, seg, *colour, None)?;
+                    }
+                }
+                Layer::Thin(points, colour) => {
+                    chart.draw_series(std::iter::once(PathElement::new(
+                        points.clone(),
+                        colour.stroke_width(1),
+                    )))?;
+                }
+                Layer::Dots(points, colour) => markers(&mut chart, points, *colour)?,
+            }
+        }
+        frame(&mut chart)?;
+
+        let desc_x = band.get_base_pixel().0 + LEFT_MARGIN as i32;
+        let labels = y.labels(&y_ticks);
+        y_axis_text(root, pen, &chart, &y_ticks, &labels, &panel.y_desc, desc_x)?;
+        if bottom {
+            let labels = x.labels(&x_ticks);
+            x_axis_text(root, pen, &chart, &x_ticks, &labels, &self.x_desc)?;
+        }
+        if let Some(text) = &panel.caption {
+            caption(root, pen, &chart, band, text)?;
+        }
+        Ok(())
+    }
+}
+
+impl Drawing for Chart {
+    fn size(&self) -> (u32, u32) {
+        let panels: u32 = self.panels.iter().map(|p| p.height).sum();
+        let h = TITLE_H + self.legend.height() + panels + X_AXIS_H + BOTTOM_MARGIN;
+        (WIDTH, h)
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        pen: &Pen,
+    ) -> Result<(), String> {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        root.fill(&WHITE).map_err(e)?;
+        figure::title(root, pen, &self.title).map_err(e)?;
+        self.legend.draw(root, pen).map_err(e)?;
+
+        // Band 0 is the title and legend, then one band per panel; the last panel's band runs
+        // to the bottom of the figure and so also holds the x axis.
+        let mut breaks = Vec::with_capacity(self.panels.len());
+        let mut top = TITLE_H + self.legend.height();
+        for p in &self.panels {
+            breaks.push(top);
+            top += p.height;
+        }
+        let bands = root.split_by_breakpoints::<u32, u32, _, _>([], &breaks);
+        let n = self.panels.len();
+        for (i, (panel, band)) in self.panels.iter().zip(bands.iter().skip(1)).enumerate() {
+            let bottom = i + 1 == n;
+            let band = if bottom {
+                band.margin(0, BOTTOM_MARGIN, 0, 0)
+            } else {
+                band.clone()
+            };
+            self.draw_panel(root, pen, panel, &band, bottom)
+                .map_err(e)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn roots_are_followed_to_their_nearest_successors() {
+        let prev = [(-1.0, 1.0), (-1.0, -1.0), (-5.0, 0.0)];
+        let next = [(-1.1, -0.9), (-4.9, 0.0), (-1.1, 0.9)];
+        let mut t = track(&prev, &next, 10.0, 4.0);
+        t.sort();
+        assert_eq!(t, [(0, 2), (1, 0), (2, 1)]);
+        // A jump across the plane is not a move.
+        assert!(track(&[(-9.0, 0.0)], &[(0.0, 0.0)], 10.0, 4.0).is_empty());
+        assert!(track(&[], &next, 10.0, 4.0).is_empty());
+    }
+
+    #[test]
+    fn unusable_points_break_the_line() {
+        let x = Scale::log([1.0, 10.0].into_iter()).unwrap();
+        let y = Scale::linear([0.0, 1.0].into_iter());
+        let pts = [
+            (1.0, 0.5),
+            (2.0, f64::NAN),
+            (3.0, 0.1),
+            (0.0, 0.2),
+            (5.0, 0.3),
+            (6.0, 0.4),
+        ];
+        assert_eq!(
+            stretches(pts.into_iter(), &x, &y),
+            vec![
+                vec![(1.0, 0.5)],
+                vec![(3.0, 0.1)],
+                vec![(5.0, 0.3), (6.0, 0.4)]
+            ]
+        );
+    }
 }

@@ -153,3 +153,17 @@ pub fn write_measures(
         out.flush()
     })
 }
+
+/// Frequency responses at several settings of `pot`: `<pot>,freq_hz,gain,phase_deg`.
+pub fn write_response_long(path: &Path, pot: &str, curves: &[(f64, &[(f64, f64, f64)])]) -> Result<(), Error> {
+    write_atomically(path, |w| {
+        let mut out = csv::Writer::from_writer(w);
+        out.write_record([pot, "freq_hz", "gain", "phase_deg"])?;
+        for (setting, rows) in curves {
+            for &(f, g, p) in rows.iter() {
+                out.write_record([setting.to_string(), f.to_string(), g.to_string(), p.to_string()])?;
+            }
+        }
+        out.flush()
+    })
+}

@@ -4,5 +4,6 @@
 pub mod atomic;
 pub mod chart;
 pub mod csv;
+mod figure;
 pub mod plot;
 pub mod summary;

@@ -78,6 +78,7 @@ pub fn summary(compiled: &Compiled, file: &str, run: &Run) -> String {
 }
 
 fn num(v: f64) -> String {
+    let v = v + 0.0; // no "-0.00000"
     if v != 0.0 && (v.abs() >= 1e5 || v.abs() < 1e-3) {
         format!("{v:.4e}")
     } else {

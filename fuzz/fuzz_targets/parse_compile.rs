@@ -1,0 +1,56 @@
+//! Arbitrary bytes → if UTF-8: parse, compile, render the diagnostics, and run a patch that
+//! compiles for ten steps. The same invariants as tests/fuzz.rs: nothing panics, every span
+//! lies inside the text on character boundaries.
+
+#![no_main]
+
+use analog::compiler::compile;
+use analog::diagnostic::{render, Diagnostic};
+use analog::error::Error;
+use analog::simulate::{run, Settings};
+use analog::source::SourceFile;
+use libfuzzer_sys::fuzz_target;
+
+fn check(file: &SourceFile, diags: &[Diagnostic]) {
+    let text = file.text.as_str();
+    for d in diags {
+        for s in std::iter::once(d.span).chain(d.labels.iter().map(|l| l.0)) {
+            assert!(s.start <= s.end && s.end <= text.len(), "[{}] span {s:?} outside the text", d.code);
+            assert!(
+                text.is_char_boundary(s.start) && text.is_char_boundary(s.end),
+                "[{}] span {s:?} splits a character",
+                d.code
+            );
+        }
+        let _ = file.line_col(d.span.start);
+    }
+    let rendered = render(file, diags, false);
+    assert!(diags.iter().all(|d| rendered.contains(d.code)));
+}
+
+fuzz_target!(|data: &[u8]| {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let file = SourceFile::new("fuzz.patch", text);
+    let (_, parse_diags) = analog::parser::parse(text);
+    check(&file, &parse_diags);
+    match compile(&file) {
+        Err(Error::Patch { diagnostics, .. }) => {
+            assert!(diagnostics.iter().any(Diagnostic::is_error));
+            assert_eq!(&diagnostics[..parse_diags.len()], &parse_diags[..]);
+            check(&file, &diagnostics);
+        }
+        Err(e) => panic!("compile returned a non-patch error: {e}"),
+        Ok(mut compiled) => {
+            assert!(parse_diags.is_empty());
+            check(&file, &compiled.warnings);
+            let settings = Settings {
+                time: Some(0.01),
+                dt: Some(1e-3),
+                ..Settings::default()
+            };
+            if let Err(e) = run(&mut compiled, &settings) {
+                panic!("a compiled patch failed to run: {e}");
+            }
+        }
+    }
+});
