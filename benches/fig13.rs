@@ -45,7 +45,8 @@ fn hand_written(kc: f64, dt: f64, steps: usize) -> [f64; 5] {
 }
 
 fn bench(c: &mut Criterion) {
-    let file = SourceFile::load(std::path::Path::new("patches/fig13.patch")).expect("patches/fig13.patch");
+    let file =
+        SourceFile::load(std::path::Path::new("patches/fig13.patch")).expect("patches/fig13.patch");
     let compiled = compile(&file).expect("fig13 compiles");
     let settings = Settings {
         pots: vec![("Q15".into(), 0.231)],
@@ -64,10 +65,17 @@ fn bench(c: &mut Criterion) {
     g.bench_function("emulator_recording", |b| {
         b.iter(|| {
             let mut c = compiled.clone();
-            black_box(analog::simulate::run(&mut c, &settings).unwrap().trace.len())
+            black_box(
+                analog::simulate::run(&mut c, &settings)
+                    .unwrap()
+                    .trace
+                    .len(),
+            )
         })
     });
-    g.bench_function("hand_written_rk4", |b| b.iter(|| black_box(hand_written(black_box(23.1), 1e-4, 100_000))));
+    g.bench_function("hand_written_rk4", |b| {
+        b.iter(|| black_box(hand_written(black_box(23.1), 1e-4, 100_000)))
+    });
     g.finish();
 }
 

@@ -52,25 +52,39 @@ pub fn compare(run: &Trace, expected: &Table, tol: f64) -> Comparison {
     let mut deviations = Vec::new();
     for name in &expected.names {
         if run.column(name).is_none() {
-            problems.push(format!("channel `{name}` is in the golden file but not in this run"));
+            problems.push(format!(
+                "channel `{name}` is in the golden file but not in this run"
+            ));
         }
     }
     for meta in &run.channels {
         if !expected.names.contains(&meta.name) {
-            problems.push(format!("channel `{}` is in this run but not in the golden file", meta.name));
+            problems.push(format!(
+                "channel `{}` is in this run but not in the golden file",
+                meta.name
+            ));
         }
     }
     let (Some(&e0), Some(&e1)) = (expected.time.first(), expected.time.last()) else {
         problems.push("the golden file has no rows".into());
-        return Comparison { deviations, problems };
+        return Comparison {
+            deviations,
+            problems,
+        };
     };
     if expected.time.windows(2).any(|w| w[1] < w[0]) {
         problems.push("the golden file's times are not in increasing order".into());
-        return Comparison { deviations, problems };
+        return Comparison {
+            deviations,
+            problems,
+        };
     }
     let (Some(&r0), Some(&r1)) = (run.time.first(), run.time.last()) else {
         problems.push("the run recorded no samples".into());
-        return Comparison { deviations, problems };
+        return Comparison {
+            deviations,
+            problems,
+        };
     };
     let slack = 1e-9 * (e1 - e0).abs().max(1.0);
     if (r0 - e0).abs() > slack || (r1 - e1).abs() > slack {
@@ -79,7 +93,9 @@ pub fn compare(run: &Trace, expected: &Table, tol: f64) -> Comparison {
         ));
     }
     for (meta, col) in run.channels.iter().zip(&run.columns) {
-        let Some(j) = expected.names.iter().position(|n| *n == meta.name) else { continue };
+        let Some(j) = expected.names.iter().position(|n| *n == meta.name) else {
+            continue;
+        };
         let exp = &expected.columns[j];
         let peak = exp.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let mut worst = 0.0f64;
@@ -104,5 +120,8 @@ pub fn compare(run: &Trace, expected: &Table, tol: f64) -> Comparison {
             passed: worst <= allowed,
         });
     }
-    Comparison { deviations, problems }
+    Comparison {
+        deviations,
+        problems,
+    }
 }

@@ -34,9 +34,19 @@ impl Term {
 pub enum Def {
     Linear(Vec<Term>),
     Const(f64),
-    Sine { amplitude: f64, omega: f64, phase: f64 },
-    Step { time: f64, level: f64 },
-    Ramp { time: f64, slope: f64 },
+    Sine {
+        amplitude: f64,
+        omega: f64,
+        phase: f64,
+    },
+    Step {
+        time: f64,
+        level: f64,
+    },
+    Ramp {
+        time: f64,
+        slope: f64,
+    },
 }
 
 impl Def {

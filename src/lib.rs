@@ -3,15 +3,16 @@
 //! Text → [`parser`] (AST with spans) → [`compiler`] (resolved graph, ordered equations)
 //! → [`program::Program`] (flat ops over slots) → [`solver`] (fixed-step run) → traces.
 
+pub mod analysis;
+pub mod cli;
 pub mod compiler;
 pub mod diagnostic;
 pub mod elements;
 pub mod error;
 pub mod golden;
-pub mod analysis;
-pub mod cli;
 pub mod ir;
 pub mod machine;
+pub mod output;
 pub mod parser;
 pub mod program;
 pub mod simulate;
@@ -19,4 +20,3 @@ pub mod solver;
 pub mod source;
 pub mod span;
 pub mod trace;
-pub mod output;

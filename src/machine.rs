@@ -34,7 +34,7 @@ pub fn lookup(name: &str) -> Option<&'static Machine> {
 
 impl Machine {
     pub fn offers_gain(&self, g: f64) -> bool {
-        self.gains.iter().any(|&x| x == g)
+        self.gains.contains(&g)
     }
 
     pub fn gain_list(&self) -> String {

@@ -8,14 +8,36 @@ use std::collections::HashMap;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Op {
     /// `slots[out] = Σ coef[k] · slots[src[k]]` for `k` in `start..end`.
-    Linear { out: u32, start: u32, end: u32 },
-    Const { out: u32, value: f64 },
-    Sine { out: u32, amplitude: f64, omega: f64, phase: f64 },
+    Linear {
+        out: u32,
+        start: u32,
+        end: u32,
+    },
+    Const {
+        out: u32,
+        value: f64,
+    },
+    Sine {
+        out: u32,
+        amplitude: f64,
+        omega: f64,
+        phase: f64,
+    },
     /// On from `time`: the whole step interval decides, so the jump never smears.
-    Step { out: u32, time: f64, level: f64 },
-    Ramp { out: u32, time: f64, slope: f64 },
+    Step {
+        out: u32,
+        time: f64,
+        level: f64,
+    },
+    Ramp {
+        out: u32,
+        time: f64,
+        slope: f64,
+    },
     /// An algebraic loop solved exactly: `outs = K · ins`.
-    Loop { block: u32 },
+    Loop {
+        block: u32,
+    },
 }
 
 impl Op {
@@ -30,20 +52,8 @@ impl Op {
                 ..
             } => amplitude * (omega * t + phase).sin(),
             // The whole interval decides, so the jump never smears.
-            Op::Step { time, level, .. } => {
-                if t_left >= time {
-                    level
-                } else {
-                    0.0
-                }
-            }
-            Op::Ramp { time, slope, .. } => {
-                if t_left >= time {
-                    slope * (t - time)
-                } else {
-                    0.0
-                }
-            }
+            Op::Step { time, level, .. } if t_left >= time => level,
+            Op::Ramp { time, slope, .. } if t_left >= time => slope * (t - time),
             _ => 0.0,
         }
     }
@@ -85,7 +95,84 @@ pub struct Program {
     pub breakpoints: Vec<f64>,
     /// Overload level in volts.
     pub reference: f64,
+    /// The derivatives as one dense matrix over (states, sources, 1), when the program is
+    /// linear and small; filled by `prepare`. Used for the stages that need no signal values.
+    pub kernel: Option<Kernel>,
 }
+
+/// The derivatives and the monitored amplifier outputs as sparse linear forms over the state
+/// slots and the source slots: `row_i = konst_i + Σ val · slots[col]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Kernel {
+    /// Op index and output slot of each source (written before the rows are evaluated).
+    pub sources: Vec<(u32, u32)>,
+    pub derivs: SparseRows,
+    pub watched: SparseRows,
+}
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SparseRows {
+    pub start: Vec<u32>,
+    pub col: Vec<u32>,
+    pub val: Vec<f64>,
+    pub konst: Vec<f64>,
+}
+
+impl SparseRows {
+    fn push(&mut self, dense: &[f64], cols: &[u32]) {
+        if self.start.is_empty() {
+            self.start.push(0);
+        }
+        let (konst, coefs) = dense.split_last().expect("the constant column");
+        for (&v, &c) in coefs.iter().zip(cols) {
+            if v != 0.0 {
+                self.col.push(c);
+                self.val.push(v);
+            }
+        }
+        self.konst.push(*konst);
+        self.start.push(self.col.len() as u32);
+    }
+
+    /// Whether every index is in range for `n_slots` slots: checked once when the kernel is
+    /// built, so that `eval` may skip the per-element bounds checks.
+    fn valid(&self, n_slots: usize) -> bool {
+        self.start.len() == self.konst.len() + 1
+            && self.start.windows(2).all(|w| w[0] <= w[1])
+            && self
+                .start
+                .last()
+                .is_some_and(|&e| e as usize == self.col.len())
+            && self.col.len() == self.val.len()
+            && self.col.iter().all(|&c| (c as usize) < n_slots)
+    }
+
+    #[inline(always)]
+    fn eval(&self, slots: &[f64], out: &mut [f64]) {
+        let rows = out.len().min(self.konst.len());
+        for (i, o) in out[..rows].iter_mut().enumerate() {
+            // SAFETY: `valid` held when the kernel was built (`build_kernel` returns no kernel
+            // otherwise): every row range lies within `col`/`val`, every column within the
+            // slots, and `slots` is the program's own slot vector of `n_slots` entries.
+            unsafe {
+                let (s, e) = (
+                    *self.start.get_unchecked(i) as usize,
+                    *self.start.get_unchecked(i + 1) as usize,
+                );
+                let mut acc = *self.konst.get_unchecked(i);
+                for k in s..e {
+                    acc += self.val.get_unchecked(k)
+                        * slots.get_unchecked(*self.col.get_unchecked(k) as usize);
+                }
+                *o = acc;
+            }
+        }
+    }
+}
+
+/// Largest (states + sources) for which `prepare` builds a kernel: composing it costs
+/// O(slots × (states + sources)), and beyond this the ops are as cheap as its rows.
+pub const KERNEL_MAX: usize = 48;
 
 pub const NO_PARAM: u32 = u32::MAX;
 
@@ -114,7 +201,13 @@ impl Program {
             let n = block.outs.len();
             let m = block.ins.len();
             // Column of each slot: outs first, then ins (a slot is never both).
-            let col: HashMap<u32, usize> = block.outs.iter().chain(&block.ins).enumerate().map(|(j, &s)| (s, j)).collect();
+            let col: HashMap<u32, usize> = block
+                .outs
+                .iter()
+                .chain(&block.ins)
+                .enumerate()
+                .map(|(j, &s)| (s, j))
+                .collect();
             let mut a = DMatrix::<f64>::identity(n, n);
             let mut rhs = DMatrix::<f64>::zeros(n, m);
             for (i, &(s, e)) in block.rows.iter().enumerate() {
@@ -144,7 +237,141 @@ impl Program {
                 .map(|(i, j)| k[(i, j)])
                 .collect();
         }
+        self.kernel = self.build_kernel();
         Ok(())
+    }
+
+    /// The composed linear map of every slot and derivative over (states, sources, 1), if every
+    /// op is linear and the program is small.
+    fn build_kernel(&self) -> Option<Kernel> {
+        let n = self.n_states;
+        let sources: Vec<u32> = self.source_ops().into_iter().map(|i| i as u32).collect();
+        let cols = n + sources.len() + 1;
+        if cols > KERNEL_MAX + 1 || self.n_slots > 4096 {
+            return None;
+        }
+        let mut rows = vec![0.0; self.n_slots * cols];
+        for j in 0..n {
+            rows[j * cols + j] = 1.0;
+        }
+        let combine =
+            |rows: &mut Vec<f64>, out: usize, terms: &mut dyn Iterator<Item = (usize, f64)>| {
+                let mut acc = vec![0.0; cols];
+                for (src, c) in terms {
+                    for (a, r) in acc.iter_mut().zip(&rows[src * cols..(src + 1) * cols]) {
+                        *a += c * r;
+                    }
+                }
+                rows[out * cols..(out + 1) * cols].copy_from_slice(&acc);
+            };
+        let terms =
+            |s: u32, e: u32| (s as usize..e as usize).map(|k| (self.src[k] as usize, self.coef[k]));
+        for (i, op) in self.ops.iter().enumerate() {
+            match *op {
+                Op::Linear { out, start, end } => {
+                    combine(&mut rows, out as usize, &mut terms(start, end))
+                }
+                Op::Const { out, value } => {
+                    let r = out as usize * cols;
+                    rows[r..r + cols].fill(0.0);
+                    rows[r + cols - 1] = value;
+                }
+                Op::Sine { out, .. } | Op::Step { out, .. } | Op::Ramp { out, .. } => {
+                    let k = sources.iter().position(|&s| s as usize == i)?;
+                    let r = out as usize * cols;
+                    rows[r..r + cols].fill(0.0);
+                    rows[r + n + k] = 1.0;
+                }
+                Op::Loop { block } => {
+                    let b = &self.loops[block as usize];
+                    let m = b.ins.len();
+                    for (i, &out) in b.outs.iter().enumerate() {
+                        let mut it = b
+                            .ins
+                            .iter()
+                            .enumerate()
+                            .map(|(j, &x)| (x as usize, b.k[i * m + j]));
+                        combine(&mut rows, out as usize, &mut it);
+                    }
+                }
+            }
+        }
+        // Column j < n is state slot j; column n + k is the output slot of source k.
+        let col_slots: Vec<u32> = (0..n as u32)
+            .chain(sources.iter().map(|&op| match self.ops[op as usize] {
+                Op::Sine { out, .. } | Op::Step { out, .. } | Op::Ramp { out, .. } => out,
+                _ => unreachable!("source ops"),
+            }))
+            .collect();
+        let mut derivs = SparseRows::default();
+        for &(s, e) in &self.derivs {
+            let mut acc = vec![0.0; cols];
+            for (src, c) in terms(s, e) {
+                for (x, r) in acc.iter_mut().zip(&rows[src * cols..(src + 1) * cols]) {
+                    *x += c * r;
+                }
+            }
+            derivs.push(&acc, &col_slots);
+        }
+        let mut watched = SparseRows::default();
+        for &m in &self.monitors {
+            watched.push(
+                &rows[m as usize * cols..(m as usize + 1) * cols],
+                &col_slots,
+            );
+        }
+        let sources = sources
+            .iter()
+            .zip(&col_slots[n..])
+            .map(|(&op, &out)| (op, out))
+            .collect();
+        if !(derivs.valid(self.n_slots) && watched.valid(self.n_slots)) {
+            return None;
+        }
+        Some(Kernel {
+            sources,
+            derivs,
+            watched,
+        })
+    }
+
+    #[inline(always)]
+    fn kernel_sources(&self, k: &Kernel, t: f64, t_left: f64, slots: &mut [f64]) {
+        for &(op, out) in &k.sources {
+            slots[out as usize] = self.ops[op as usize].source_value(t, t_left);
+        }
+    }
+
+    /// Derivatives and monitored amplifier outputs from the kernel, without the other signal
+    /// slots. Returns false (and computes nothing) when the program has no kernel.
+    #[inline]
+    pub fn eval_watched(
+        &self,
+        t: f64,
+        t_left: f64,
+        slots: &mut [f64],
+        deriv: &mut [f64],
+        watched: &mut [f64],
+    ) -> bool {
+        let Some(k) = &self.kernel else { return false };
+        assert!(slots.len() >= self.n_slots, "the program's own slot vector");
+        self.kernel_sources(k, t, t_left, slots);
+        k.derivs.eval(slots, deriv);
+        k.watched.eval(slots, watched);
+        true
+    }
+
+    /// The derivatives only, at `t` in a step interval starting at `t_left`, from the states in
+    /// `slots[..n_states]`. Signal slots other than the sources are left stale when the kernel
+    /// is used: call `eval` where signal values are needed.
+    #[inline]
+    pub fn eval_derivs(&self, t: f64, t_left: f64, slots: &mut [f64], deriv: &mut [f64]) {
+        let Some(k) = &self.kernel else {
+            return self.eval(t, t_left, slots, deriv);
+        };
+        assert!(slots.len() >= self.n_slots, "the program's own slot vector");
+        self.kernel_sources(k, t, t_left, slots);
+        k.derivs.eval(slots, deriv);
     }
 
     /// Computes every signal slot from the states in `slots[..n_states]`, then the
@@ -182,14 +409,21 @@ impl Program {
     /// Indices of the source ops (the inputs of the linear model), in op order.
     pub fn source_ops(&self) -> Vec<usize> {
         (0..self.ops.len())
-            .filter(|&i| matches!(self.ops[i], Op::Sine { .. } | Op::Step { .. } | Op::Ramp { .. }))
+            .filter(|&i| {
+                matches!(
+                    self.ops[i],
+                    Op::Sine { .. } | Op::Step { .. } | Op::Ramp { .. }
+                )
+            })
             .collect()
     }
 
     /// Retunes a sine generator (the sweeps drive the patch's function generator).
     pub fn set_sine(&mut self, op: usize, amplitude: f64, freq_hz: f64) {
         if let Op::Sine {
-            amplitude: a, omega, ..
+            amplitude: a,
+            omega,
+            ..
         } = &mut self.ops[op]
         {
             *a = amplitude;
@@ -211,7 +445,11 @@ impl Program {
         let m = block.ins.len();
         for (i, &out) in block.outs.iter().enumerate() {
             let row = &block.k[i * m..(i + 1) * m];
-            slots[out as usize] = row.iter().zip(&block.ins).map(|(k, &x)| k * slots[x as usize]).sum();
+            slots[out as usize] = row
+                .iter()
+                .zip(&block.ins)
+                .map(|(k, &x)| k * slots[x as usize])
+                .sum();
         }
     }
 

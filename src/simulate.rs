@@ -31,7 +31,9 @@ fn positive(name: &str, v: f64) -> Result<f64, Error> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(Error::Input(format!("{name} must be a positive number of seconds, not {v}")))
+        Err(Error::Input(format!(
+            "{name} must be a positive number of seconds, not {v}"
+        )))
     }
 }
 
@@ -110,7 +112,11 @@ pub fn channel_meta(compiled: &Compiled) -> Vec<ChannelMeta> {
 }
 
 /// Runs into a caller's sink only (benchmarks, live displays).
-pub fn run_into(compiled: &mut Compiled, s: &Settings, sink: &mut impl Sink) -> Result<RunReport, Error> {
+pub fn run_into(
+    compiled: &mut Compiled,
+    s: &Settings,
+    sink: &mut impl Sink,
+) -> Result<RunReport, Error> {
     let (config, _) = config(compiled, s)?;
     for (id, v) in &s.pots {
         compiled.set_pot(id, *v)?;

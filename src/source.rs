@@ -24,7 +24,9 @@ impl SourceFile {
         let name = path.display().to_string();
         let meta = std::fs::metadata(path).map_err(|e| Error::io(&name, e))?;
         if meta.is_dir() {
-            return Err(Error::Input(format!("{name}: is a directory, not a patch file")));
+            return Err(Error::Input(format!(
+                "{name}: is a directory, not a patch file"
+            )));
         }
         if meta.len() > MAX_PATCH_BYTES {
             return Err(Error::Input(format!(
@@ -42,14 +44,20 @@ impl SourceFile {
         let text = String::from_utf8(bytes).map_err(|e| {
             let upto = &e.as_bytes()[..e.utf8_error().valid_up_to()];
             let line = upto.iter().filter(|&&b| b == b'\n').count() + 1;
-            Error::Input(format!("{name}:{line}: not valid UTF-8 text; save the patch as UTF-8"))
+            Error::Input(format!(
+                "{name}:{line}: not valid UTF-8 text; save the patch as UTF-8"
+            ))
         })?;
         Ok(SourceFile { name, text })
     }
 
-    /// 1-based line and column (in characters) of a byte offset.
+    /// 1-based line and column (in characters) of a byte offset. An offset past the end is the
+    /// end; one inside a multi-byte character is that character.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
-        let offset = offset.min(self.text.len());
+        let mut offset = offset.min(self.text.len());
+        while !self.text.is_char_boundary(offset) {
+            offset -= 1;
+        }
         let before = &self.text[..offset];
         let line = before.matches('\n').count() + 1;
         let line_start = before.rfind('\n').map_or(0, |i| i + 1);

@@ -63,6 +63,8 @@ pub fn stats(column: &[f64]) -> Option<ColumnStats> {
     let last = *column.last()?;
     let (min, max) = column
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
     Some(ColumnStats { min, max, last })
 }

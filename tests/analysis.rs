@@ -37,14 +37,29 @@ fn overshoot_and_half_amplitude_time_of_a_second_order_step() {
     let half = std::f64::consts::LN_2 / (zeta * w);
     let peak_time = 0.5 + PI / (w * (1.0 - zeta * zeta).sqrt());
     assert!((m.steady - 1.0).abs() < 1e-3, "steady {}", m.steady);
-    assert!((m.overshoot.unwrap() / overshoot - 1.0).abs() < 5e-3, "overshoot {:?} vs {overshoot}", m.overshoot);
-    assert!((m.half_time.unwrap() / half - 1.0).abs() < 1e-2, "t_half {:?} vs {half}", m.half_time);
+    assert!(
+        (m.overshoot.unwrap() / overshoot - 1.0).abs() < 5e-3,
+        "overshoot {:?} vs {overshoot}",
+        m.overshoot
+    );
+    assert!(
+        (m.half_time.unwrap() / half - 1.0).abs() < 1e-2,
+        "t_half {:?} vs {half}",
+        m.half_time
+    );
     assert!(!m.half_extrapolated);
-    assert!((m.peak_time - peak_time).abs() < 0.011, "{} vs {peak_time}", m.peak_time);
+    assert!(
+        (m.peak_time - peak_time).abs() < 0.011,
+        "{} vs {peak_time}",
+        m.peak_time
+    );
     // 2 % of the peak deviation (0.729): the envelope e^(−ζωt)·0.729/√(1−ζ²)… crosses 0.02·0.729
     // after about ln(50)/(ζω) = 19.6 s; the oscillation's phase moves it by up to half a period.
     let settle = m.settling_time.unwrap();
-    assert!((settle - (50f64).ln() / (zeta * w)).abs() < 1.7, "settling {settle}");
+    assert!(
+        (settle - (50f64).ln() / (zeta * w)).abs() < 1.7,
+        "settling {settle}"
+    );
 }
 
 #[test]
@@ -60,7 +75,11 @@ fn half_amplitude_time_is_extrapolated_when_the_run_is_too_short() {
     // marked as extrapolated; the steady level comes from the swings (Aitken's Δ²).
     let half = std::f64::consts::LN_2 / 0.2;
     assert!(m.half_extrapolated);
-    assert!((m.half_time.unwrap() / half - 1.0).abs() < 0.01, "{:?} vs {half}", m.half_time);
+    assert!(
+        (m.half_time.unwrap() / half - 1.0).abs() < 0.01,
+        "{:?} vs {half}",
+        m.half_time
+    );
     assert!((m.steady - 1.0).abs() < 1e-3, "{}", m.steady);
 }
 
@@ -79,10 +98,18 @@ fn eigenvalues_of_a_ring_of_lags() {
     let model = linearise(&c);
     let ev = model.eigenvalues();
     // s = −1 + ∛(10Q)·e^{iπ(2k+1)/3} with 10Q = 1: −2 and −1/2 ± i√3/2.
-    let want = [(-2.0, 0.0), (-0.5, 0.75f64.sqrt()), (-0.5, -(0.75f64.sqrt()))];
+    let want = [
+        (-2.0, 0.0),
+        (-0.5, 0.75f64.sqrt()),
+        (-0.5, -(0.75f64.sqrt())),
+    ];
     assert_eq!(ev.len(), 3);
     for (re, im) in want {
-        assert!(ev.iter().any(|e| (e.re - re).abs() < 1e-9 && (e.im - im).abs() < 1e-9), "{ev:?} lacks {re}{im:+}i");
+        assert!(
+            ev.iter()
+                .any(|e| (e.re - re).abs() < 1e-9 && (e.im - im).abs() < 1e-9),
+            "{ev:?} lacks {re}{im:+}i"
+        );
     }
     let osc = ev.iter().find(|e| e.im > 0.0).unwrap();
     assert!((osc.freq_hz - 1.0 / (2.0 * PI)).abs() < 1e-9);
@@ -96,9 +123,13 @@ fn stability_limit_of_a_ring_of_lags() {
     let values = settings(0.0, 1.0, 0.05).unwrap();
     assert_eq!(values.len(), 21);
     let points = locus(&mut c, "Q01", &values, false).unwrap();
-    let limit = stability_limit(&mut c, "Q01", &points, false, 1e-7).unwrap().unwrap();
+    let limit = stability_limit(&mut c, "Q01", &points, false, 1e-7)
+        .unwrap()
+        .unwrap();
     assert!((limit - 0.8).abs() < 1e-6, "{limit}");
-    assert!(stability_limit(&mut c, "Q01", &points[..10], false, 1e-7).unwrap().is_none());
+    assert!(stability_limit(&mut c, "Q01", &points[..10], false, 1e-7)
+        .unwrap()
+        .is_none());
 }
 
 #[test]
@@ -110,7 +141,10 @@ fn frequency_response_of_a_lag() {
         let h = m.transfer(1, 0, 0, f);
         let w = 2.0 * PI * f;
         let exact = -nalgebra::Complex::new(1.0, 0.0) / nalgebra::Complex::new(1.0, w);
-        assert!((h - exact).norm() < 1e-9 * exact.norm(), "{f}: {h} vs {exact}");
+        assert!(
+            (h - exact).norm() < 1e-9 * exact.norm(),
+            "{f}: {h} vs {exact}"
+        );
     }
 }
 

@@ -75,6 +75,23 @@ fn png_size(path: &Path) -> (u32, u32) {
     ihdr_size(&std::fs::read(path).unwrap())
 }
 
+/// The text elements of an SVG, trimmed.
+fn labels(svg: &str) -> Vec<String> {
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            Some(
+                t.split_once('>')?
+                    .1
+                    .split_once("</text>")?
+                    .0
+                    .trim()
+                    .to_string(),
+            )
+        })
+        .collect()
+}
+
 fn svg_text(path: &Path) -> String {
     keep(path);
     let text = std::fs::read_to_string(path).unwrap();
@@ -125,10 +142,20 @@ fn response_on_log_axes_overlays_simulated_and_exact() {
     // The legend names both series.
     assert!(text.contains("simulated") && text.contains("exact (linear model)"));
     // Decades on the log axes, 45° steps on the phase axis.
-    for tick in [">0.1<", ">1<", ">10<", ">-45<", ">0<"] {
-        assert!(text.contains(tick), "tick {tick}");
+    // Decades along the log frequency axis, 1-2-5 on the gain axis (under three decades),
+    // 30° steps on the phase axis; each log label in its shortest form.
+    let shown = labels(&text);
+    for tick in [
+        "0.1", "1", "10", "0.05", "0.2", "0.5", "2", "-120", "-90", "-60", "-30", "0",
+    ] {
+        assert!(shown.iter().any(|l| l == tick), "tick {tick} in {shown:?}");
     }
-    assert!(!text.contains(">0.10<") && !text.contains(">1.00<"));
+    assert!(
+        !shown
+            .iter()
+            .any(|l| l == "0.10" || l == "1.00" || l == "-100"),
+        "{shown:?}"
+    );
     assert_eq!(files_in(dir.path()), 2);
 }
 
@@ -142,7 +169,12 @@ fn response_on_linear_axes_with_one_series_has_no_legend() {
     response(&svg, "linear", &series, false).unwrap();
     let text = svg_text(&svg);
     assert!(!text.contains("only"));
-    assert!(text.contains("frequency (Hz)") && text.contains(">0<") && text.contains(">50<"));
+    let shown = labels(&text);
+    assert!(shown.iter().any(|l| l == "frequency (Hz)"));
+    assert!(
+        shown.iter().any(|l| l == "0") && shown.iter().any(|l| l == "50"),
+        "{shown:?}"
+    );
     let png = dir.path().join("lin.png");
     response(&png, "linear", &series, false).unwrap();
     png_size(&png);

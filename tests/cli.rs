@@ -37,7 +37,15 @@ fn a_good_run_prints_the_summary() {
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let out = stdout(&o);
     assert!(out.starts_with("Sine–cosine generator, 1 Hz\n"), "{out}");
-    for want in ["pots:", "Q01    0.6283", "channels:", "amplifier peaks |V|:", "A01 80.00", "overloads: none", "10000 steps"] {
+    for want in [
+        "pots:",
+        "Q01    0.6283",
+        "channels:",
+        "amplifier peaks |V|:",
+        "A01 80.00",
+        "overloads: none",
+        "10000 steps",
+    ] {
         assert!(out.contains(want), "missing {want:?} in\n{out}");
     }
 }
@@ -59,7 +67,11 @@ fn a_garbage_line_is_reported_at_its_line_with_a_caret() {
 #[test]
 fn all_errors_of_a_file_are_reported() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write(dir.path(), "e.patch", "integrator A17 <- A71\npot Q01 1.5 <- A17\nsummer A02 <- A17*4\n");
+    let p = write(
+        dir.path(),
+        "e.patch",
+        "integrator A17 <- A71\npot Q01 1.5 <- A17\nsummer A02 <- A17*4\n",
+    );
     let o = analog(&["run", p.to_str().unwrap()]);
     assert_eq!(code(&o), 2);
     let err = stderr(&o);
@@ -94,7 +106,16 @@ fn bad_pot_values_are_errors_that_list_the_pots() {
 
 #[test]
 fn a_pot_on_the_command_line_changes_the_run() {
-    let o = analog(&["run", OSC, "--pot", "Q01=0.3142", "--pot", "Q02=0.3142", "--time", "1"]);
+    let o = analog(&[
+        "run",
+        OSC,
+        "--pot",
+        "Q01=0.3142",
+        "--pot",
+        "Q02=0.3142",
+        "--time",
+        "1",
+    ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert!(stdout(&o).contains("Q01    0.3142"));
 }
@@ -102,12 +123,30 @@ fn a_pot_on_the_command_line_changes_the_run() {
 #[test]
 fn bad_timing_values_are_errors() {
     for (args, want) in [
-        (&["--dt", "0"][..], "error: --dt must be a positive number of seconds, not 0\n"),
-        (&["--dt", "-1e-3"][..], "error: --dt must be a positive number of seconds, not -0.001\n"),
-        (&["--time", "0"][..], "error: --time must be a positive number of seconds, not 0\n"),
-        (&["--time", "NaN"][..], "error: --time must be a positive number of seconds, not NaN\n"),
-        (&["--time", "1", "--dt", "2"][..], "error: --dt 2 is longer than the run (--time 1); make the step smaller than the run\n"),
-        (&["--interval", "0"][..], "error: --interval must be a positive number of seconds, not 0\n"),
+        (
+            &["--dt", "0"][..],
+            "error: --dt must be a positive number of seconds, not 0\n",
+        ),
+        (
+            &["--dt", "-1e-3"][..],
+            "error: --dt must be a positive number of seconds, not -0.001\n",
+        ),
+        (
+            &["--time", "0"][..],
+            "error: --time must be a positive number of seconds, not 0\n",
+        ),
+        (
+            &["--time", "NaN"][..],
+            "error: --time must be a positive number of seconds, not NaN\n",
+        ),
+        (
+            &["--time", "1", "--dt", "2"][..],
+            "error: --dt 2 is longer than the run (--time 1); make the step smaller than the run\n",
+        ),
+        (
+            &["--interval", "0"][..],
+            "error: --interval must be a positive number of seconds, not 0\n",
+        ),
     ] {
         let mut a = vec!["run", OSC];
         a.extend_from_slice(args);
@@ -119,7 +158,12 @@ fn bad_timing_values_are_errors() {
 
 #[test]
 fn bad_flags_are_usage_errors() {
-    for args in [&["run", OSC, "--method", "rk5"][..], &["run", OSC, "--dt", "fast"], &["run", OSC, "--bogus"], &["fly"]] {
+    for args in [
+        &["run", OSC, "--method", "rk5"][..],
+        &["run", OSC, "--dt", "fast"],
+        &["run", OSC, "--bogus"],
+        &["fly"],
+    ] {
         let o = analog(args);
         assert_eq!(code(&o), 2, "{args:?}");
         assert!(stderr(&o).starts_with("error:"), "{args:?}: {}", stderr(&o));
@@ -136,19 +180,35 @@ fn unreadable_inputs_are_errors() {
     std::fs::write(&bin, [0x7f, b'E', b'L', b'F', 0, 1, 2]).unwrap();
     let o = analog(&["run", bin.to_str().unwrap()]);
     assert_eq!(code(&o), 2);
-    assert!(stderr(&o).contains("looks like a binary file"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("looks like a binary file"),
+        "{}",
+        stderr(&o)
+    );
     let latin1 = dir.path().join("l.patch");
     std::fs::write(&latin1, b"# caf\xe9\nintegrator A01 <- A01\n").unwrap();
     let o = analog(&["run", latin1.to_str().unwrap()]);
     assert_eq!(code(&o), 2);
-    assert!(stderr(&o).contains("l.patch:1: not valid UTF-8"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("l.patch:1: not valid UTF-8"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
 fn csv_has_a_header_and_one_row_per_interval() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("o.csv");
-    let o = analog(&["run", OSC, "--time", "2", "--csv", csv.to_str().unwrap(), "-q"]);
+    let o = analog(&[
+        "run",
+        OSC,
+        "--time",
+        "2",
+        "--csv",
+        csv.to_str().unwrap(),
+        "-q",
+    ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert!(stdout(&o).is_empty());
     let text = std::fs::read_to_string(&csv).unwrap();
@@ -163,11 +223,24 @@ fn csv_has_a_header_and_one_row_per_interval() {
 #[test]
 fn outputs_are_never_half_written_and_never_replace_the_patch() {
     let dir = tempfile::tempdir().unwrap();
-    let patch = write(dir.path(), "p.patch", &std::fs::read_to_string(OSC).unwrap());
+    let patch = write(
+        dir.path(),
+        "p.patch",
+        &std::fs::read_to_string(OSC).unwrap(),
+    );
     let before = std::fs::read(&patch).unwrap();
-    let o = analog(&["run", patch.to_str().unwrap(), "--csv", patch.to_str().unwrap()]);
+    let o = analog(&[
+        "run",
+        patch.to_str().unwrap(),
+        "--csv",
+        patch.to_str().unwrap(),
+    ]);
     assert_eq!(code(&o), 2);
-    assert!(stderr(&o).contains("refusing to overwrite the input patch"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("refusing to overwrite the input patch"),
+        "{}",
+        stderr(&o)
+    );
     assert_eq!(std::fs::read(&patch).unwrap(), before);
 
     let missing = dir.path().join("nodir").join("o.csv");
@@ -175,18 +248,38 @@ fn outputs_are_never_half_written_and_never_replace_the_patch() {
     assert_eq!(code(&o), 4);
     assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
 
-    let o = analog(&["run", OSC, "-q", "--plot", dir.path().join("o.jpg").to_str().unwrap()]);
+    let o = analog(&[
+        "run",
+        OSC,
+        "-q",
+        "--plot",
+        dir.path().join("o.jpg").to_str().unwrap(),
+    ]);
     assert_eq!(code(&o), 2);
     assert!(stderr(&o).contains(".png or .svg"));
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "only the patch is left");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "only the patch is left"
+    );
 }
 
 #[test]
 fn a_diverging_run_exits_3_and_keeps_the_trace() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write(dir.path(), "d.patch", "run time=5 dt=1e-3\nintegrator A01 ic=1 <- A02*10\ninverter A02 <- A01\nrecord x <- A01\n");
+    let p = write(
+        dir.path(),
+        "d.patch",
+        "run time=5 dt=1e-3\nintegrator A01 ic=1 <- A02*10\ninverter A02 <- A01\nrecord x <- A01\n",
+    );
     let csv = dir.path().join("d.csv");
-    let o = analog(&["run", p.to_str().unwrap(), "-q", "--csv", csv.to_str().unwrap()]);
+    let o = analog(&[
+        "run",
+        p.to_str().unwrap(),
+        "-q",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
     assert_eq!(code(&o), 3);
     assert!(stderr(&o).contains("amplifier A01"), "{}", stderr(&o));
     let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
@@ -202,24 +295,52 @@ fn expect_compares_with_a_golden_trace() {
     let mut off = String::from("t,x,v\n");
     for i in 0..=100 {
         let t = i as f64 * 0.01;
-        let omega = 6.283;
+        let omega = 0.6283 * 10.0;
         let (x, v) = ((omega * t).cos(), -omega * (omega * t).sin());
         exact += &format!("{t},{x},{v}\n");
         off += &format!("{t},{},{v}\n", x + if i == 50 { 0.01 } else { 0.0 });
     }
     let good = write(dir.path(), "good.csv", &exact);
     let bad = write(dir.path(), "bad.csv", &off);
-    let o = analog(&["run", OSC, "--time", "1", "-q", "--expect", good.to_str().unwrap(), "--tol", "1e-6"]);
+    let o = analog(&[
+        "run",
+        OSC,
+        "--time",
+        "1",
+        "-q",
+        "--expect",
+        good.to_str().unwrap(),
+        "--tol",
+        "1e-6",
+    ]);
     assert_eq!(code(&o), 0, "{}{}", stdout(&o), stderr(&o));
     assert!(stdout(&o).contains("ok    x"), "{}", stdout(&o));
-    let o = analog(&["run", OSC, "--time", "1", "-q", "--expect", bad.to_str().unwrap(), "--tol", "1e-3"]);
+    let o = analog(&[
+        "run",
+        OSC,
+        "--time",
+        "1",
+        "-q",
+        "--expect",
+        bad.to_str().unwrap(),
+        "--tol",
+        "1e-3",
+    ]);
     assert_eq!(code(&o), 1);
     let out = stdout(&o);
     assert!(out.contains("FAIL  x"), "{out}");
     assert!(out.contains("at t = 0.5 s"), "{out}");
     assert!(out.contains("ok    v"), "{out}");
     // A golden trace of another length is a mismatch, not a silent partial comparison.
-    let o = analog(&["run", OSC, "--time", "2", "-q", "--expect", good.to_str().unwrap()]);
+    let o = analog(&[
+        "run",
+        OSC,
+        "--time",
+        "2",
+        "-q",
+        "--expect",
+        good.to_str().unwrap(),
+    ]);
     assert_eq!(code(&o), 1);
     assert!(stdout(&o).contains("covers"), "{}", stdout(&o));
 }

@@ -77,8 +77,14 @@ compile_errors! {
 #[test]
 fn hints_suggest_the_closest_name() {
     assert_eq!(hint("integrator A17 <- A71\n"), "did you mean `A17`?");
-    assert_eq!(hint("integrater A01 <- A01\n"), "did you mean `integrator`?");
-    assert_eq!(hint("integrator A01 <- A01\nrecord x <- A01 sacle=2\n"), "did you mean `scale`?");
+    assert_eq!(
+        hint("integrater A01 <- A01\n"),
+        "did you mean `integrator`?"
+    );
+    assert_eq!(
+        hint("integrator A01 <- A01\nrecord x <- A01 sacle=2\n"),
+        "did you mean `scale`?"
+    );
     assert!(hint("integrator A01 <- A01*4\n").contains("input gains: 1, 10"));
 }
 
@@ -112,6 +118,9 @@ fn pot_settings_are_parameters_set_before_the_run() {
             pots: vec![(bad.0.into(), bad.1)],
             ..Default::default()
         };
-        assert!(matches!(analog::simulate::run(&mut c, &s), Err(Error::Input(_))), "{bad:?}");
+        assert!(
+            matches!(analog::simulate::run(&mut c, &s), Err(Error::Input(_))),
+            "{bad:?}"
+        );
     }
 }

@@ -20,7 +20,11 @@ fn error(method: Method, dt: f64) -> f64 {
 
 #[test]
 fn halving_dt_divides_the_error_by_two_to_the_order() {
-    for (method, dt) in [(Method::Rk4, 0.05), (Method::Heun, 0.005), (Method::Euler, 0.0005)] {
+    for (method, dt) in [
+        (Method::Rk4, 0.05),
+        (Method::Heun, 0.005),
+        (Method::Euler, 0.0005),
+    ] {
         let ratio = error(method, dt) / error(method, dt / 2.0);
         let want = 2f64.powi(method.order() as i32);
         assert!(

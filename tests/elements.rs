@@ -11,7 +11,12 @@ fn simulate(src: &str) -> Run {
 }
 
 fn at(r: &Run, channel: &str, t: f64) -> f64 {
-    let i = r.trace.time.iter().position(|&x| (x - t).abs() < 1e-9).unwrap_or_else(|| panic!("no sample at {t}"));
+    let i = r
+        .trace
+        .time
+        .iter()
+        .position(|&x| (x - t).abs() < 1e-9)
+        .unwrap_or_else(|| panic!("no sample at {t}"));
     r.trace.column(channel).unwrap()[i]
 }
 
@@ -56,7 +61,11 @@ fn lead_network_answers_a_step_with_a_decaying_exponential() {
 fn sine_generator_is_exact_at_the_samples() {
     let r = simulate("run time=1 dt=1e-3 interval=0.125\nsine F01 amplitude=30 freq=2 phase=45\nrecord s <- F01\n");
     for t in [0.0, 0.125, 0.375, 1.0] {
-        close(at(&r, "s", t), 30.0 * (2.0 * std::f64::consts::PI * 2.0 * t + std::f64::consts::FRAC_PI_4).sin(), 1e-12);
+        close(
+            at(&r, "s", t),
+            30.0 * (2.0 * std::f64::consts::PI * 2.0 * t + std::f64::consts::FRAC_PI_4).sin(),
+            1e-12,
+        );
     }
 }
 
@@ -101,14 +110,21 @@ fn overload_lamps_record_first_time_peak_and_time_over() {
 #[test]
 fn a_diverging_patch_stops_naming_the_amplifier_and_keeps_the_trace() {
     // ẋ = 10x from x = 1 V passes 1e8 V (10⁶ × reference) at t = ln(1e8)/10 ≈ 1.842 s.
-    let src = "run time=5 dt=1e-3\nintegrator A01 ic=1 <- A02*10\ninverter A02 <- A01\nrecord x <- A01\n";
+    let src =
+        "run time=5 dt=1e-3\nintegrator A01 ic=1 <- A02*10\ninverter A02 <- A01\nrecord x <- A01\n";
     let mut c = compile(&SourceFile::new("t", src)).unwrap();
     let r = run(&mut c, &Settings::default()).unwrap();
-    let Outcome::Diverged { monitor, t } = r.report.outcome else { panic!("{:?}", r.report.outcome) };
+    let Outcome::Diverged { monitor, t } = r.report.outcome else {
+        panic!("{:?}", r.report.outcome)
+    };
     assert_eq!(c.amplifiers[monitor], "A01");
     close(t, (1e8f64).ln() / 10.0, 2e-3);
     close(*r.trace.time.last().unwrap(), t - 1e-3, 1.5e-3);
-    assert!(r.divergence(&c).unwrap().to_string().contains("amplifier A01"));
+    assert!(r
+        .divergence(&c)
+        .unwrap()
+        .to_string()
+        .contains("amplifier A01"));
 }
 
 #[test]

@@ -79,7 +79,11 @@ fn check_diagnostics(text: &str, diags: &[Diagnostic]) -> Result<(), TestCaseErr
     let file = SourceFile::new("fuzz.patch", text);
     let plain = render(&file, diags, false);
     for d in diags {
-        prop_assert!(plain.contains(d.code), "rendering lost [{}]:\n{plain}", d.code);
+        prop_assert!(
+            plain.contains(d.code),
+            "rendering lost [{}]:\n{plain}",
+            d.code
+        );
         let (line, col) = file.line_col(d.span.start);
         prop_assert!(line >= 1 && col >= 1);
     }
@@ -103,8 +107,14 @@ fn exercise(text: &str) -> Result<Reached, TestCaseError> {
     match compile(&file) {
         Err(Error::Patch { diagnostics, .. }) => {
             check_diagnostics(text, &diagnostics)?;
-            prop_assert!(!diagnostics.is_empty(), "a failed compile without a diagnostic");
-            prop_assert!(diagnostics.iter().any(Diagnostic::is_error), "failed on warnings only");
+            prop_assert!(
+                !diagnostics.is_empty(),
+                "a failed compile without a diagnostic"
+            );
+            prop_assert!(
+                diagnostics.iter().any(Diagnostic::is_error),
+                "failed on warnings only"
+            );
             prop_assert_eq!(
                 &diagnostics[..parse_diags.len()],
                 &parse_diags[..],
@@ -116,14 +126,20 @@ fn exercise(text: &str) -> Result<Reached, TestCaseError> {
                 Reached::ParseErrors
             })
         }
-        Err(e) => Err(TestCaseError::fail(format!("compile returned a non-patch error: {e}"))),
+        Err(e) => Err(TestCaseError::fail(format!(
+            "compile returned a non-patch error: {e}"
+        ))),
         Ok(mut compiled) => {
             prop_assert!(parse_diags.is_empty(), "compiled despite parse errors");
             check_diagnostics(text, &compiled.warnings)?;
             let r = run(&mut compiled, &short());
             let r = match r {
                 Ok(r) => r,
-                Err(e) => return Err(TestCaseError::fail(format!("a compiled patch failed to run: {e}"))),
+                Err(e) => {
+                    return Err(TestCaseError::fail(format!(
+                        "a compiled patch failed to run: {e}"
+                    )))
+                }
             };
             if r.report.outcome == Outcome::Completed {
                 prop_assert!(r.report.steps >= 10, "{} steps", r.report.steps);
@@ -183,9 +199,19 @@ struct Amp {
 
 #[derive(Clone, Debug)]
 enum Source {
-    Sine { amplitude: f64, freq: f64, phase: f64 },
-    Step { time: f64, level: f64 },
-    Ramp { time: f64, slope: f64 },
+    Sine {
+        amplitude: f64,
+        freq: f64,
+        phase: f64,
+    },
+    Step {
+        time: f64,
+        level: f64,
+    },
+    Ramp {
+        time: f64,
+        slope: f64,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -213,7 +239,14 @@ fn amp() -> impl Strategy<Value = Amp> {
         1 => Just(AmpKind::Inverter),
         1 => Just(AmpKind::Lead),
     ];
-    let label = prop::option::of(select(vec!["x", "velocity", "Δx / 10", "ẍ (g)", "über ∫", ""]));
+    let label = prop::option::of(select(vec![
+        "x",
+        "velocity",
+        "Δx / 10",
+        "ẍ (g)",
+        "über ∫",
+        "",
+    ]));
     (kind, -1.0..=1.0f64, wiring(4), label).prop_map(|(kind, value, mut wiring, label)| {
         if kind == AmpKind::Inverter {
             wiring.inputs.truncate(1);
@@ -230,10 +263,12 @@ fn amp() -> impl Strategy<Value = Amp> {
 
 fn source() -> impl Strategy<Value = Source> {
     prop_oneof![
-        (-1.0..=1.0f64, 0.0..50.0f64, -360.0..360.0f64).prop_map(|(amplitude, freq, phase)| Source::Sine {
-            amplitude,
-            freq,
-            phase
+        (-1.0..=1.0f64, 0.0..50.0f64, -360.0..360.0f64).prop_map(|(amplitude, freq, phase)| {
+            Source::Sine {
+                amplitude,
+                freq,
+                phase,
+            }
         }),
         (0.0..0.02f64, -1.0..=1.0f64).prop_map(|(time, level)| Source::Step { time, level }),
         (0.0..0.02f64, -1e3..1e3f64).prop_map(|(time, slope)| Source::Ramp { time, slope }),
@@ -241,10 +276,16 @@ fn source() -> impl Strategy<Value = Source> {
 }
 
 fn design() -> impl Strategy<Value = Design> {
-    let run = prop::option::of((1e-3..100.0f64, 1e-5..1e-3f64, select(vec!["rk4", "heun", "euler", "RK4"])));
+    let run = prop::option::of((
+        1e-3..100.0f64,
+        1e-5..1e-3f64,
+        select(vec!["rk4", "heun", "euler", "RK4"]),
+    ));
     (
         prop::option::of(any::<bool>()),
-        prop::option::of(select(vec!["Fig. 13", "", "x'' = -x", "Schwingung – 1 Hz"]).prop_map(str::to_string)),
+        prop::option::of(
+            select(vec!["Fig. 13", "", "x'' = -x", "Schwingung – 1 Hz"]).prop_map(str::to_string),
+        ),
         run,
         prop::collection::vec(amp(), 1..12),
         prop::collection::vec((0.0..=1.0f64, pick()), 0..8),
@@ -252,22 +293,28 @@ fn design() -> impl Strategy<Value = Design> {
         prop::collection::vec((pick(), prop::option::of(-10.0..10.0f64)), 0..4),
         prop::collection::vec(pick(), 40),
     )
-        .prop_map(|(machine, title, run, amps, pots, sources, records, order)| Design {
-            machine,
-            title,
-            run,
-            amps,
-            pots,
-            sources,
-            records,
-            order,
-        })
+        .prop_map(
+            |(machine, title, run, amps, pots, sources, records, order)| Design {
+                machine,
+                title,
+                run,
+                amps,
+                pots,
+                sources,
+                records,
+                order,
+            },
+        )
 }
 
 impl Design {
     /// The patch text, lines shuffled (the language allows any order).
     fn text(&self) -> String {
-        let reference = if self.machine == Some(false) { 10.0 } else { 100.0 };
+        let reference = if self.machine == Some(false) {
+            10.0
+        } else {
+            100.0
+        };
         let volts = |v: f64| format!("{:.4}", v * reference);
         let mut pool: Vec<String> = Vec::new();
         pool.extend((0..self.amps.len()).map(|i| format!("A{:02}", i + 1)));
@@ -288,10 +335,18 @@ impl Design {
         };
         let mut lines: Vec<String> = Vec::new();
         for (i, a) in self.amps.iter().enumerate() {
-            let label = a.label.as_ref().map(|l| format!(" \"{l}\"")).unwrap_or_default();
+            let label = a
+                .label
+                .as_ref()
+                .map(|l| format!(" \"{l}\""))
+                .unwrap_or_default();
             let id = format!("A{:02}", i + 1);
             lines.push(match a.kind {
-                AmpKind::Integrator => format!("integrator {id}{label} ic={} <- {}", volts(a.value), cords(&a.wiring)),
+                AmpKind::Integrator => format!(
+                    "integrator {id}{label} ic={} <- {}",
+                    volts(a.value),
+                    cords(&a.wiring)
+                ),
                 AmpKind::Summer => format!("summer {id}{label} <- {}", cords(&a.wiring)),
                 AmpKind::Inverter => format!("inverter {id}{label} <- {}", cords(&a.wiring)),
                 AmpKind::Lead => format!(
@@ -303,7 +358,11 @@ impl Design {
             });
         }
         for (i, (setting, input)) in self.pots.iter().enumerate() {
-            lines.push(format!("pot Q{:02} {setting:.4} <- {}", i + 1, input.get(&pool)));
+            lines.push(format!(
+                "pot Q{:02} {setting:.4} <- {}",
+                i + 1,
+                input.get(&pool)
+            ));
         }
         for (i, s) in self.sources.iter().enumerate() {
             let id = format!("F{:02}", i + 1);
@@ -312,13 +371,20 @@ impl Design {
                     amplitude,
                     freq,
                     phase,
-                } => format!("sine {id} amplitude={} freq={freq} phase={phase}", volts(*amplitude)),
-                Source::Step { time, level } => format!("step {id} time={time} level={}", volts(*level)),
+                } => format!(
+                    "sine {id} amplitude={} freq={freq} phase={phase}",
+                    volts(*amplitude)
+                ),
+                Source::Step { time, level } => {
+                    format!("step {id} time={time} level={}", volts(*level))
+                }
                 Source::Ramp { time, slope } => format!("ramp {id} time={time} slope={slope}"),
             });
         }
         for (i, (src, scale)) in self.records.iter().enumerate() {
-            let scale = scale.map(|s| format!(" scale={}", if s == 0.0 { 1.0 } else { s })).unwrap_or_default();
+            let scale = scale
+                .map(|s| format!(" scale={}", if s == 0.0 { 1.0 } else { s }))
+                .unwrap_or_default();
             lines.push(format!("record ch{i} <- {}{scale} unit=V", src.get(&pool)));
         }
         if let Some(t) = &self.title {
@@ -330,7 +396,10 @@ impl Design {
             None => {}
         }
         if let Some((time, dt, method)) = self.run {
-            lines.push(format!("run time={time} dt={dt} interval={} method={method}", dt * 10.0));
+            lines.push(format!(
+                "run time={time} dt={dt} interval={} method={method}",
+                dt * 10.0
+            ));
         }
         // Fisher–Yates with the drawn indices; then a comment and a blank line or two.
         for k in (1..lines.len()).rev() {
@@ -385,8 +454,9 @@ const NUMBERS: &[&str] = &[
 
 /// Characters worth inserting: the language's punctuation, whitespace, controls, unicode.
 const CHARS: &[char] = &[
-    '"', '#', '=', '<', '-', '*', ',', '+', '.', ' ', '\t', '\r', '\n', '\0', '\u{7}', '\u{1b}', '\u{7f}', 'é',
-    'ß', '∫', 'Ω', '😀', '\u{200b}', '\u{feff}', '\u{202e}', '\u{301}', '\u{fffd}', 'A', 'Q', '0', '9', 'e',
+    '"', '#', '=', '<', '-', '*', ',', '+', '.', ' ', '\t', '\r', '\n', '\0', '\u{7}', '\u{1b}',
+    '\u{7f}', 'é', 'ß', '∫', 'Ω', '😀', '\u{200b}', '\u{feff}', '\u{202e}', '\u{301}', '\u{fffd}',
+    'A', 'Q', '0', '9', 'e',
 ];
 
 #[derive(Clone, Debug)]
@@ -423,7 +493,8 @@ fn numbers(text: &str) -> Vec<std::ops::Range<usize>> {
     let mut out = Vec::new();
     let mut i = 0;
     while i < b.len() {
-        let starts = (b[i].is_ascii_digit() || (b[i] == b'-' && b.get(i + 1).is_some_and(u8::is_ascii_digit)))
+        let starts = (b[i].is_ascii_digit()
+            || (b[i] == b'-' && b.get(i + 1).is_some_and(u8::is_ascii_digit)))
             && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_'));
         if !starts {
             i += 1;
@@ -431,7 +502,12 @@ fn numbers(text: &str) -> Vec<std::ops::Range<usize>> {
         }
         let start = i;
         i += 1;
-        while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'.' || b[i] == b'e' || (b[i] == b'-' && b[i - 1] == b'e')) {
+        while i < b.len()
+            && (b[i].is_ascii_digit()
+                || b[i] == b'.'
+                || b[i] == b'e'
+                || (b[i] == b'-' && b[i - 1] == b'e'))
+        {
             i += 1;
         }
         out.push(start..i);
@@ -489,33 +565,96 @@ fn apply(text: &mut String, m: &Mutation) {
 }
 
 // ---------------------------------------------------------------------------------------
-// Token soup: the language's own words, a line at a time, so the compiler sees deep errors.
+// Token soup: the language's own words in the shape of a line, so the compiler sees deep
+// errors (unknown names, duplicates, ranges, loops) rather than only syntax errors.
 
 const KINDS: &[&str] = &[
-    "integrator", "summer", "inverter", "pot", "lead", "sine", "step", "ramp", "record", "title", "machine",
-    "run", "integrater", "#", "",
+    "integrator",
+    "integrator",
+    "summer",
+    "summer",
+    "inverter",
+    "pot",
+    "pot",
+    "lead",
+    "sine",
+    "step",
+    "ramp",
+    "record",
+    "title",
+    "machine",
+    "run",
+    "integrater",
 ];
 
-const TOKENS: &[&str] = &[
-    "A01", "A02", "A03", "A21", "Q01", "Q02", "P03", "F01", "S01", "x", "+REF", "-REF", "REF", "<-", "<-", "<-",
-    "=", ",", "*", "*10", "*1", "*3", "ic=", "tau=", "aux=", "aux=A21", "aux=A01", "amplitude=", "freq=",
-    "phase=", "time=", "level=", "slope=", "dt=", "interval=", "method=", "scale=", "unit=", "setting=", "rk4",
-    "pace231r", "the-analog-thing", "0", "1", "-1", "0.5", "10", "100", "-100", "1e-4", "1e308", "\"label\"",
-    "\"", "#",
+const IDS: &[&str] = &[
+    "A01", "A02", "A03", "A21", "Q01", "Q02", "P03", "F01", "S01", "x", "+REF", "1", "\"l\"",
+    "pace231r",
 ];
+
+const ARGS: &[&str] = &[
+    "ic=0",
+    "ic=1e308",
+    "ic=-100",
+    "ic=101",
+    "tau=1",
+    "tau=0",
+    "aux=A21",
+    "aux=A01",
+    "aux=Q01",
+    "amplitude=50",
+    "freq=1",
+    "phase=90",
+    "time=0",
+    "time=-1",
+    "level=10",
+    "slope=1",
+    "dt=1e-3",
+    "time=0.1",
+    "interval=1",
+    "method=rk4",
+    "method=x",
+    "scale=0",
+    "scale=-0.02",
+    "unit=g",
+    "unit=\"in/s\"",
+    "0.5",
+    "1",
+    "1.5",
+    "x",
+    "\"label\"",
+    "rk4",
+    "setting=0.5",
+];
+
+const INPUTS: &[&str] = &[
+    "A01", "A02", "A03", "A21", "Q01", "Q02", "P03", "F01", "S01", "+REF", "-REF", "REF", "A01*10",
+    "Q01*10", "A02*1", "A03*3", "Q02*10", "x",
+];
+
+const NOISE: &[&str] = &["=", ",", "*", "<-", "\"", "#", "1e999", "$", "*10"];
 
 fn soup() -> impl Strategy<Value = String> {
-    let line = (select(KINDS), prop::collection::vec((select(TOKENS), any::<bool>()), 0..10));
-    prop::collection::vec(line, 0..12).prop_map(|lines| {
+    let line = (
+        select(KINDS),
+        select(IDS),
+        prop::collection::vec(select(ARGS), 0..4),
+        prop::option::of(prop::collection::vec(select(INPUTS), 0..5)),
+        prop::option::weighted(0.1, select(NOISE)),
+    );
+    prop::collection::vec(line, 0..14).prop_map(|lines| {
         let mut s = String::new();
-        for (kind, toks) in lines {
-            s.push_str(kind);
-            for (t, glued) in toks {
-                if !glued {
-                    s.push(' ');
-                }
-                s.push_str(t);
+        for (kind, id, args, inputs, noise) in lines {
+            let mut words = vec![kind.to_string(), id.to_string()];
+            words.extend(args.iter().map(|a| a.to_string()));
+            if let Some(inputs) = inputs {
+                words.push(format!("<- {}", inputs.join(", ")));
             }
+            if let Some(n) = noise {
+                let at = words.len() / 2;
+                words.insert(at, n.to_string());
+            }
+            s.push_str(&words.join(" "));
             s.push('\n');
         }
         s
@@ -524,7 +663,10 @@ fn soup() -> impl Strategy<Value = String> {
 
 /// `cases` per property, unless `PROPTEST_CASES` asks for a longer campaign.
 fn config(cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(cases);
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(cases);
     ProptestConfig {
         cases,
         max_shrink_iters: 2048,
@@ -535,7 +677,7 @@ fn config(cases: u32) -> ProptestConfig {
 }
 
 proptest! {
-    #![proptest_config(config(256))]
+    #![proptest_config(config(1024))]
 
     /// Generated patches parse cleanly, compile (unless a loop is singular) and run.
     #[test]
@@ -665,32 +807,56 @@ fn every_extreme_number_in_every_place() {
 
 #[test]
 fn empty_and_blank_inputs() {
-    for text in ["", "\n", "\r\n", "#", "   ", "\u{feff}", "\0", "\"", "<-", "=", "*"] {
+    for text in [
+        "", "\n", "\r\n", "#", "   ", "\u{feff}", "\0", "\"", "<-", "=", "*",
+    ] {
         must_pass(text);
     }
 }
 
+/// How far each generator's inputs get (parse errors, compile errors by code, a run):
+/// `cargo test --release --test fuzz reach -- --ignored --nocapture`.
 #[test]
 #[ignore]
-fn zz_distribution() {
+fn reach() {
     use proptest::strategy::ValueTree;
     use proptest::test_runner::TestRunner;
     let mut runner = TestRunner::default();
     let mut counts = std::collections::BTreeMap::new();
+    let mut count = |what: &str, r: Reached| {
+        let key = match r {
+            Reached::CompileErrors(c) => format!("{what}: compile error {}", c[0]),
+            r => format!("{what}: {r:?}"),
+        };
+        *counts.entry(key).or_insert(0) += 1;
+    };
     for _ in 0..2000 {
         let d = design().new_tree(&mut runner).unwrap().current();
-        let r = exercise(&d.text()).unwrap();
-        *counts.entry(format!("gen {:?}", r)).or_insert(0) += 1;
-        let ms = prop::collection::vec(mutation(), 1..6).new_tree(&mut runner).unwrap().current();
+        count("generated", exercise(&d.text()).unwrap());
+        let ms = prop::collection::vec(mutation(), 1..6)
+            .new_tree(&mut runner)
+            .unwrap()
+            .current();
         let mut text = BASE.to_string();
-        for m in &ms { apply(&mut text, m); }
-        let r = exercise(&text).unwrap();
-        let key = match r { Reached::CompileErrors(c) => format!("mut compile {:?}", c.first()), r => format!("mut {r:?}") };
-        *counts.entry(key).or_insert(0) += 1;
+        for m in &ms {
+            apply(&mut text, m);
+        }
+        count("mutated", exercise(&text).unwrap());
         let t = soup().new_tree(&mut runner).unwrap().current();
-        let r = exercise(&t).unwrap();
-        let key = match r { Reached::CompileErrors(c) => format!("soup compile {:?}", c.first()), r => format!("soup {r:?}") };
-        *counts.entry(key).or_insert(0) += 1;
+        count("soup", exercise(&t).unwrap());
     }
-    for (k, v) in counts { println!("{v:6} {k}"); }
+    for (k, v) in counts {
+        println!("{v:6} {k}");
+    }
+}
+
+#[test]
+fn line_col_of_an_offset_inside_a_character() {
+    // Once a panic (a string sliced inside `∫`): the column is that of the character.
+    let f = SourceFile::new("u.patch", "title \"∫\"\nsummer A1 <- A2\n");
+    assert_eq!(f.line_col(7), (1, 8));
+    assert_eq!(f.line_col(8), (1, 8));
+    assert_eq!(f.line_col(9), (1, 8));
+    assert_eq!(f.line_col(10), (1, 9));
+    assert_eq!(f.line_col(1_000), (3, 1));
 }

@@ -13,7 +13,10 @@ fn runs_match_their_golden_traces() {
     let list = std::fs::read_to_string(format!("{root}/tests/golden/runs.txt")).unwrap();
     let mut failures = Vec::new();
     let mut count = 0;
-    for line in list.lines().filter(|l| !l.trim().is_empty() && !l.starts_with('#')) {
+    for line in list
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+    {
         let mut words = line.split_whitespace();
         let (name, patch) = (words.next().unwrap(), words.next().unwrap());
         let golden = format!("tests/golden/{name}.csv");

@@ -12,7 +12,10 @@ fn show(src: &str, s: &Statement) -> String {
             format!("(machine {})", name.node)
         }
         Statement::Run { args, .. } => {
-            let a: Vec<String> = args.iter().map(|a| arg(a.key.as_ref().map(|k| k.node.as_str()), &a.value.node)).collect();
+            let a: Vec<String> = args
+                .iter()
+                .map(|a| arg(a.key.as_ref().map(|k| k.node.as_str()), &a.value.node))
+                .collect();
             format!("(run {})", a.join(" "))
         }
         Statement::Element(ElementDecl {
@@ -65,13 +68,22 @@ fn arg(key: Option<&str>, v: &Value) -> String {
 fn tree(src: &str) -> String {
     let (patch, errors) = parse(src);
     assert!(errors.is_empty(), "{src:?}: unexpected errors {errors:?}");
-    patch.statements.iter().map(|s| show(src, s)).collect::<Vec<_>>().join(" ")
+    patch
+        .statements
+        .iter()
+        .map(|s| show(src, s))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// The error kind and the text under its span.
 fn error(src: &str) -> (String, String) {
     let (_, errors) = parse(src);
-    assert_eq!(errors.len(), 1, "{src:?}: expected one error, got {errors:?}");
+    assert_eq!(
+        errors.len(),
+        1,
+        "{src:?}: expected one error, got {errors:?}"
+    );
     let e = &errors[0];
     (e.code.to_string(), src[e.span.range()].to_string())
 }
@@ -141,7 +153,10 @@ fn every_bad_line_is_reported_with_its_line() {
     let (patch, errors) = parse(src);
     assert_eq!(patch.statements.len(), 1);
     let file = analog::source::SourceFile::new("x.patch", src);
-    let lines: Vec<usize> = errors.iter().map(|e| file.line_col(e.span.start).0).collect();
+    let lines: Vec<usize> = errors
+        .iter()
+        .map(|e| file.line_col(e.span.start).0)
+        .collect();
     assert_eq!(lines, vec![2, 3, 5]);
 }
 
@@ -149,7 +164,9 @@ fn every_bad_line_is_reported_with_its_line() {
 fn spans_are_byte_offsets_into_the_whole_file() {
     let src = "title \"é\"\nsummer A02 <- A77\n";
     let (patch, _) = parse(src);
-    let Statement::Element(d) = &patch.statements[1] else { panic!() };
+    let Statement::Element(d) = &patch.statements[1] else {
+        panic!()
+    };
     assert_eq!(&src[d.inputs[0].source.span.range()], "A77");
     let file = analog::source::SourceFile::new("x", src);
     assert_eq!(file.line_col(d.inputs[0].source.span.start), (2, 15));

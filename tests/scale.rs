@@ -35,7 +35,9 @@ const C: f64 = 50.0;
 fn compiled(src: &str) -> Compiled {
     match compile(&SourceFile::new("big.patch", src)) {
         Ok(c) => c,
-        Err(Error::Patch { diagnostics, .. }) => panic!("{:?}", &diagnostics[..diagnostics.len().min(3)]),
+        Err(Error::Patch { diagnostics, .. }) => {
+            panic!("{:?}", &diagnostics[..diagnostics.len().min(3)])
+        }
         Err(e) => panic!("{e}"),
     }
 }
@@ -123,13 +125,24 @@ fn lag_chain_of_100_000_elements_matches_rk4_and_the_closed_form() {
     for (i, want) in reference.iter().enumerate() {
         let y = if i % 2 == 0 { -x[i] } else { x[i] };
         assert!(*want > 0.0);
-        assert!(close(y, *want, 1e-12), "stage {}: {y:e}, RK4 by hand {want:e}", i + 1);
+        assert!(
+            close(y, *want, 1e-12),
+            "stage {}: {y:e}, RK4 by hand {want:e}",
+            i + 1
+        );
     }
     for n in 1..=3 {
         let y = if n % 2 == 1 { -x[n - 1] } else { x[n - 1] };
-        assert!(close(y, closed_form(n, 0.01), 1e-9), "stage {n}: {y:e} vs {:e}", closed_form(n, 0.01));
+        assert!(
+            close(y, closed_form(n, 0.01), 1e-9),
+            "stage {n}: {y:e} vs {:e}",
+            closed_form(n, 0.01)
+        );
     }
-    assert!(x[live..].iter().all(|&v| v == 0.0), "stages beyond {live} moved");
+    assert!(
+        x[live..].iter().all(|&v| v == 0.0),
+        "stages beyond {live} moved"
+    );
 }
 
 #[test]
@@ -180,8 +193,14 @@ fn bank_of_20_000_oscillators_100_000_elements_keeps_every_phase() {
     for (j, s) in settings.iter().enumerate() {
         let omega = 10.0 * s;
         let (x, v) = (r.report.state[2 * j], r.report.state[2 * j + 1]);
-        assert!((x - 80.0 * (omega * t).cos()).abs() < 1e-6, "oscillator {j}: x = {x}");
-        assert!((v - 80.0 * (omega * t).sin()).abs() < 1e-6, "oscillator {j}: v = {v}");
+        assert!(
+            (x - 80.0 * (omega * t).cos()).abs() < 1e-6,
+            "oscillator {j}: x = {x}"
+        );
+        assert!(
+            (v - 80.0 * (omega * t).sin()).abs() < 1e-6,
+            "oscillator {j}: v = {v}"
+        );
     }
     let first = r.trace.column("first").unwrap();
     assert_eq!(first.len(), 51);
@@ -194,10 +213,19 @@ fn chain_of_100_000_inverters_is_ordered_without_recursion() {
     let n = 100_000;
     let mut s = String::from("run time=0.002 dt=1e-3\npot P0 0.25 <- +REF\n");
     for i in (1..=n).rev() {
-        let prev = if i == 1 { "P0".to_string() } else { format!("A{}", i - 1) };
+        let prev = if i == 1 {
+            "P0".to_string()
+        } else {
+            format!("A{}", i - 1)
+        };
         writeln!(s, "inverter A{i} <- {prev}").unwrap();
     }
-    writeln!(s, "integrator A0 <- A{n}\nrecord last <- A{n}\nrecord mid <- A{}", n / 2 + 1).unwrap();
+    writeln!(
+        s,
+        "integrator A0 <- A{n}\nrecord last <- A{n}\nrecord mid <- A{}",
+        n / 2 + 1
+    )
+    .unwrap();
     let mut c = compiled(&s);
     let r = run_for(&mut c, 0.002, 1e-3, Method::Rk4);
     // An even number of inversions of 25 V; A0 integrates −25 V/s for 2 ms.
@@ -226,7 +254,11 @@ fn thirty_thousand_small_algebraic_loops_are_each_solved() {
     let r = run_for(&mut c, 0.01, 1e-3, Method::Heun);
     for (j, setting) in settings.iter().enumerate() {
         let want = 0.01 * 100.0 / (1.0 + setting);
-        assert!(close(r.report.state[j], want, 1e-12), "unit {j}: {} vs {want}", r.report.state[j]);
+        assert!(
+            close(r.report.state[j], want, 1e-12),
+            "unit {j}: {} vs {want}",
+            r.report.state[j]
+        );
     }
 }
 
@@ -236,12 +268,21 @@ fn summer_ring(n: usize, s: f64, g: u32) -> String {
     let mut out = String::with_capacity(n * 50);
     for i in 1..=n {
         let prev = if i == 1 { n } else { i - 1 };
-        let gain = if g == 1 { String::new() } else { format!("*{g}") };
+        let gain = if g == 1 {
+            String::new()
+        } else {
+            format!("*{g}")
+        };
         let reference = if i == 1 { ", +REF" } else { "" };
         writeln!(out, "summer A{i} <- Q{prev}{gain}{reference}").unwrap();
         writeln!(out, "pot Q{i} {s} <- A{i}").unwrap();
     }
-    writeln!(out, "record first <- A1\nrecord last <- A{n}\nrecord before_last <- A{}", n - 1).unwrap();
+    writeln!(
+        out,
+        "record first <- A1\nrecord last <- A{n}\nrecord before_last <- A{}",
+        n - 1
+    )
+    .unwrap();
     out
 }
 
@@ -258,7 +299,11 @@ fn a_loop_at_the_limit_is_solved_exactly() {
     let r = run_for(&mut c, 0.002, 1e-3, Method::Rk4);
     // a₁ = −100 / (1 − (−s)ⁿ), aₙ = (−s)ⁿ⁻¹·a₁.
     let a1 = -100.0 / (1.0 - (-s).powi(n as i32));
-    assert!(close(first_sample(&r, "first"), a1, 1e-9), "{} vs {a1}", first_sample(&r, "first"));
+    assert!(
+        close(first_sample(&r, "first"), a1, 1e-9),
+        "{} vs {a1}",
+        first_sample(&r, "first")
+    );
     let an = (-s).powi(n as i32 - 1) * a1;
     assert!(close(first_sample(&r, "last"), an, 1e-9));
 }
@@ -272,8 +317,14 @@ fn a_loop_over_the_limit_is_an_error_at_its_first_element() {
     assert_eq!(d[0].code, "algebraic-loop");
     assert_eq!(&src[d[0].span.range()], "summer A1 <- Q501, +REF");
     let m = &d[0].message;
-    assert!(m.contains(&format!("{} elements ({} equations)", 2 * n, 2 * n)), "{m}");
-    assert!(m.contains(&format!("the limit is {MAX_LOOP_EQUATIONS} equations")), "{m}");
+    assert!(
+        m.contains(&format!("{} elements ({} equations)", 2 * n, 2 * n)),
+        "{m}"
+    );
+    assert!(
+        m.contains(&format!("the limit is {MAX_LOOP_EQUATIONS} equations")),
+        "{m}"
+    );
     assert!(m.contains("A1 -> Q1 -> A2 -> Q2 -> A3 -> Q3 -> ..."), "{m}");
     assert!(d[0].hint.as_deref().unwrap().contains("integrator"));
 }
@@ -286,10 +337,20 @@ fn a_ring_of_100_000_summers_and_pots_is_refused_without_building_its_matrix() {
     assert_eq!(d.len(), 1);
     assert_eq!(d[0].code, "algebraic-loop");
     assert_eq!(d[0].span.start, 0);
-    assert!(d[0].message.contains("100000 elements (100000 equations)"), "{}", d[0].message);
+    assert!(
+        d[0].message.contains("100000 elements (100000 equations)"),
+        "{}",
+        d[0].message
+    );
     let text = render(&SourceFile::new("big.patch", src.as_str()), &d, false);
-    assert!(text.contains("error[algebraic-loop]") && text.contains("big.patch:1:1"), "{text}");
-    assert!(text.len() < 2_000, "the message names a few members, not all");
+    assert!(
+        text.contains("error[algebraic-loop]") && text.contains("big.patch:1:1"),
+        "{text}"
+    );
+    assert!(
+        text.len() < 2_000,
+        "the message names a few members, not all"
+    );
 }
 
 #[test]
@@ -304,7 +365,12 @@ fn a_loop_the_first_element_of_which_is_declared_late_is_reported_there() {
     assert_eq!(d.len(), 1);
     let first_line = src.lines().next().unwrap();
     assert_eq!(&src[d[0].span.range()], first_line);
-    assert!(d[0].message.contains(&format!(": {} -> ", first_line.split(' ').nth(1).unwrap())), "{}", d[0].message);
+    assert!(
+        d[0].message
+            .contains(&format!(": {} -> ", first_line.split(' ').nth(1).unwrap())),
+        "{}",
+        d[0].message
+    );
 }
 
 #[test]
@@ -315,7 +381,11 @@ fn a_large_loop_with_gains_of_ten_is_not_taken_for_a_singular_one() {
     let n = 320;
     let mut c = compiled(&summer_ring(n, 1.0, 10));
     let r = run_for(&mut c, 0.002, 1e-3, Method::Rk4);
-    assert!(close(first_sample(&r, "last"), -10.0, 1e-9), "{}", first_sample(&r, "last"));
+    assert!(
+        close(first_sample(&r, "last"), -10.0, 1e-9),
+        "{}",
+        first_sample(&r, "last")
+    );
     assert!(close(first_sample(&r, "before_last"), 1.0, 1e-9));
     assert!(first_sample(&r, "first").abs() < 1e-300);
 }
@@ -332,7 +402,12 @@ fn a_singular_large_loop_is_named_briefly() {
     let d = errors(&s);
     assert_eq!(d.len(), 1);
     assert_eq!(d[0].code, "algebraic-loop");
-    assert!(d[0].message.ends_with(&format!("-> ... -> A1 ({n} elements)")), "{}", d[0].message);
+    assert!(
+        d[0].message
+            .ends_with(&format!("-> ... -> A1 ({n} elements)")),
+        "{}",
+        d[0].message
+    );
 }
 
 #[test]
@@ -366,8 +441,16 @@ fn twenty_thousand_unknown_names_are_all_reported() {
     let d = errors(&s);
     assert_eq!(d.len(), n);
     assert!(d.iter().all(|d| d.code == "unknown-name"));
-    assert!(d[0].hint.as_deref().unwrap().starts_with("did you mean"), "{:?}", d[0].hint);
-    assert!(d[n - 1].hint.as_deref().unwrap().starts_with("sources are element IDs"));
+    assert!(
+        d[0].hint.as_deref().unwrap().starts_with("did you mean"),
+        "{:?}",
+        d[0].hint
+    );
+    assert!(d[n - 1]
+        .hint
+        .as_deref()
+        .unwrap()
+        .starts_with("sources are element IDs"));
     let text = render(&SourceFile::new("big.patch", s.as_str()), &d[..1000], false);
     assert_eq!(text.matches("error[unknown-name]").count(), 1000);
 }
@@ -379,7 +462,10 @@ fn a_hundred_thousand_bad_lines_are_each_reported_once() {
     let d = errors(&s);
     // One per line, and the compiler's note that no element was left.
     assert_eq!(d.len(), n + 1);
-    assert!(d[..n].iter().enumerate().all(|(i, d)| d.code == "unexpected-char" && d.span.start == 18 * i + 16));
+    assert!(d[..n]
+        .iter()
+        .enumerate()
+        .all(|(i, d)| d.code == "unexpected-char" && d.span.start == 18 * i + 16));
     assert_eq!(d[n].code, "empty-patch");
 }
 

@@ -2,6 +2,7 @@
 //! transfer functions of small patches written here, the linear model, and the thesis
 //! reconstruction's T(s) — through the library and through the real binary.
 
+use analog::analysis::linear::linearise;
 use analog::analysis::sweep::{self, Plan, Point};
 use analog::compiler::{compile, Compiled};
 use analog::source::SourceFile;
@@ -332,9 +333,15 @@ fn fig12_matches_the_linear_model_and_the_reconstruction() {
         plan.check(&freqs).unwrap();
         let points = sweep::sweep(&plan, &freqs, &|| {}).unwrap();
         let what = format!("fig12, Q15 = {q15}");
+        let model = linearise(&c);
+        let (o, i) = (
+            model.output_index("xdot_in_s", "--output").unwrap(),
+            model.output_index("zdot_in_s", "--input").unwrap(),
+        );
+        let src = model.input_index(Some("F01")).unwrap();
         assert_close(
             &points,
-            |f| plan.exact(f),
+            |f| model.transfer(o, i, src, f),
             0.01,
             0.5,
             &format!("{what} vs the linear model"),

@@ -15,7 +15,11 @@ fn check(file: &SourceFile, diags: &[Diagnostic]) {
     let text = file.text.as_str();
     for d in diags {
         for s in std::iter::once(d.span).chain(d.labels.iter().map(|l| l.0)) {
-            assert!(s.start <= s.end && s.end <= text.len(), "[{}] span {s:?} outside the text", d.code);
+            assert!(
+                s.start <= s.end && s.end <= text.len(),
+                "[{}] span {s:?} outside the text",
+                d.code
+            );
             assert!(
                 text.is_char_boundary(s.start) && text.is_char_boundary(s.end),
                 "[{}] span {s:?} splits a character",
@@ -29,7 +33,9 @@ fn check(file: &SourceFile, diags: &[Diagnostic]) {
 }
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     let file = SourceFile::new("fuzz.patch", text);
     let (_, parse_diags) = analog::parser::parse(text);
     check(&file, &parse_diags);

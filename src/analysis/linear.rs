@@ -97,7 +97,11 @@ pub fn linearise(compiled: &Compiled) -> LinearModel {
     let mut at = |y: &[f64], u: &[f64]| -> (Vec<f64>, Vec<f64>) {
         slots[..n].copy_from_slice(y);
         p.eval_frozen(u, &mut slots, &mut deriv);
-        let out = p.probes.iter().map(|&(s, k)| slots[s as usize] * k).collect();
+        let out = p
+            .probes
+            .iter()
+            .map(|&(s, k)| slots[s as usize] * k)
+            .collect();
         (deriv.clone(), out)
     };
     let mut a = DMatrix::zeros(n, n);
@@ -138,7 +142,12 @@ pub fn linearise(compiled: &Compiled) -> LinearModel {
         c,
         d,
         inputs: compiled.sources.iter().map(|s| s.0.clone()).collect(),
-        outputs: compiled.graph.channels.iter().map(|c| c.name.clone()).collect(),
+        outputs: compiled
+            .graph
+            .channels
+            .iter()
+            .map(|c| c.name.clone())
+            .collect(),
         exact: true,
     }
 }
@@ -162,7 +171,10 @@ impl LinearModel {
 
     /// Largest real part of the eigenvalues (−∞ for a patch with no states).
     pub fn abscissa(&self) -> f64 {
-        self.eigenvalues().iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max)
+        self.eigenvalues()
+            .iter()
+            .map(|e| e.re)
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 
     pub fn stability(&self) -> Stability {
@@ -178,7 +190,9 @@ impl LinearModel {
                 ))
             }),
             None if self.inputs.len() == 1 => Ok(0),
-            None if self.inputs.is_empty() => Err(Error::Input("the patch has no source to drive".into())),
+            None if self.inputs.is_empty() => {
+                Err(Error::Input("the patch has no source to drive".into()))
+            }
             None => Err(Error::Input(format!(
                 "the patch has several sources ({}); choose one with --source",
                 list(&self.inputs)
@@ -200,17 +214,30 @@ impl LinearModel {
         let n = self.a.nrows();
         let w = 2.0 * std::f64::consts::PI * freq_hz;
         let m = DMatrix::from_fn(n, n, |i, j| {
-            let diag = if i == j { Complex::new(0.0, w) } else { Complex::new(0.0, 0.0) };
+            let diag = if i == j {
+                Complex::new(0.0, w)
+            } else {
+                Complex::new(0.0, 0.0)
+            };
             diag - Complex::new(self.a[(i, j)], 0.0)
         });
         let b = DMatrix::from_fn(n, 1, |i, _| Complex::new(self.b[(i, input)], 0.0));
-        let x = m.lu().solve(&b).unwrap_or_else(|| DMatrix::from_element(n, 1, Complex::new(f64::NAN, f64::NAN)));
+        let x = m
+            .lu()
+            .solve(&b)
+            .unwrap_or_else(|| DMatrix::from_element(n, 1, Complex::new(f64::NAN, f64::NAN)));
         let cx: Complex<f64> = (0..n).map(|i| x[(i, 0)] * self.c[(output, i)]).sum();
         cx + Complex::new(self.d[(output, input)], 0.0)
     }
 
     /// The ratio of two channels' responses to one source: what a sine sweep measures.
-    pub fn transfer(&self, output: usize, reference: usize, input: usize, freq_hz: f64) -> Complex<f64> {
+    pub fn transfer(
+        &self,
+        output: usize,
+        reference: usize,
+        input: usize,
+        freq_hz: f64,
+    ) -> Complex<f64> {
         self.response(output, input, freq_hz) / self.response(reference, input, freq_hz)
     }
 }

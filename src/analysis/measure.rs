@@ -108,7 +108,9 @@ fn steady_level(ext: &[(f64, f64, bool)]) -> Option<f64> {
 /// exponentially between the swings that bracket one half; failing that, ln 2 over the decay
 /// rate fitted to all swings.
 fn half_amplitude(swings: &[(f64, f64)]) -> (Option<f64>, bool) {
-    let Some(&(t1, a1)) = swings.first() else { return (None, false) };
+    let Some(&(t1, a1)) = swings.first() else {
+        return (None, false);
+    };
     let half = 0.5 * a1;
     for w in swings.windows(2) {
         let ((ta, a), (tb, b)) = (w[0], w[1]);
@@ -122,7 +124,9 @@ fn half_amplitude(swings: &[(f64, f64)]) -> (Option<f64>, bool) {
     }
     // Least squares of ln a against t: the slope is −σ.
     let n = swings.len() as f64;
-    let (st, sl) = swings.iter().fold((0.0, 0.0), |(st, sl), &(t, a)| (st + t, sl + a.ln()));
+    let (st, sl) = swings
+        .iter()
+        .fold((0.0, 0.0), |(st, sl), &(t, a)| (st + t, sl + a.ln()));
     let (mt, ml) = (st / n, sl / n);
     let (num, den) = swings.iter().fold((0.0, 0.0), |(num, den), &(t, a)| {
         (num + (t - mt) * (a.ln() - ml), den + (t - mt) * (t - mt))

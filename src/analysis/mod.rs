@@ -8,6 +8,9 @@ pub mod roots;
 pub mod step;
 pub mod sweep;
 
+/// One point of a frequency response: (frequency in Hz, gain, phase in degrees).
+pub type FreqPoint = (f64, f64, f64);
+
 /// Unwraps a phase sequence in degrees so neighbouring points differ by less than 180°.
 pub fn unwrap_degrees(phase: &mut [f64]) {
     for i in 1..phase.len() {

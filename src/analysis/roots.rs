@@ -15,7 +15,9 @@ pub struct LocusPoint {
 pub fn settings(from: f64, to: f64, step: f64) -> Result<Vec<f64>, Error> {
     for (name, v) in [("FROM", from), ("TO", to), ("STEP", step)] {
         if !v.is_finite() {
-            return Err(Error::Input(format!("--pot range: {name} must be a number, not {v}")));
+            return Err(Error::Input(format!(
+                "--pot range: {name} must be a number, not {v}"
+            )));
         }
     }
     if step <= 0.0 {
@@ -24,11 +26,15 @@ pub fn settings(from: f64, to: f64, step: f64) -> Result<Vec<f64>, Error> {
         )));
     }
     if from > to {
-        return Err(Error::Input(format!("--pot range: FROM {from} is above TO {to}")));
+        return Err(Error::Input(format!(
+            "--pot range: FROM {from} is above TO {to}"
+        )));
     }
     let n = ((to - from) / step + 1e-9).floor() as usize + 1;
     if n > 1_000_000 {
-        return Err(Error::Input(format!("--pot range: {n} settings; use a larger step (at most 1000000)")));
+        return Err(Error::Input(format!(
+            "--pot range: {n} settings; use a larger step (at most 1000000)"
+        )));
     }
     Ok((0..n).map(|i| from + i as f64 * step).collect())
 }
@@ -36,10 +42,10 @@ pub fn settings(from: f64, to: f64, step: f64) -> Result<Vec<f64>, Error> {
 /// Sets `pot` (beyond 0..1 only when `unbounded`) and prepares the program.
 pub fn set(compiled: &mut Compiled, pot: &str, value: f64, unbounded: bool) -> Result<(), Error> {
     if unbounded {
-        let param = compiled
-            .pot(pot)
-            .map(|p| p.param)
-            .ok_or_else(|| compiled.set_pot(pot, 0.0).err().expect("unknown pot"))?;
+        let Some(param) = compiled.pot(pot).map(|p| p.param) else {
+            // Setting an unknown pot fails with the message that lists the patch's pots.
+            return compiled.set_pot(pot, 0.0);
+        };
         compiled.program.params[param] = value;
     } else {
         compiled.set_pot(pot, value)?;
@@ -47,12 +53,22 @@ pub fn set(compiled: &mut Compiled, pot: &str, value: f64, unbounded: bool) -> R
     compiled.prepare()
 }
 
-fn unstable_at(compiled: &mut Compiled, pot: &str, value: f64, unbounded: bool) -> Result<bool, Error> {
+fn unstable_at(
+    compiled: &mut Compiled,
+    pot: &str,
+    value: f64,
+    unbounded: bool,
+) -> Result<bool, Error> {
     set(compiled, pot, value, unbounded)?;
     Ok(linearise(compiled).stability() == Stability::Unstable)
 }
 
-pub fn locus(compiled: &mut Compiled, pot: &str, settings: &[f64], unbounded: bool) -> Result<Vec<LocusPoint>, Error> {
+pub fn locus(
+    compiled: &mut Compiled,
+    pot: &str,
+    settings: &[f64],
+    unbounded: bool,
+) -> Result<Vec<LocusPoint>, Error> {
     settings
         .iter()
         .map(|&s| {

@@ -4,7 +4,11 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
-#[command(name = "analog", version, about = "A virtual PACE 231R analog computer")]
+#[command(
+    name = "analog",
+    version,
+    about = "A virtual PACE 231R analog computer"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -59,7 +63,13 @@ pub struct RunArgs {
     #[arg(long, value_name = "GOLDEN.csv")]
     pub expect: Option<PathBuf>,
     /// Tolerance for --expect, as a fraction of each channel's peak |value|.
-    #[arg(long, value_name = "X", default_value_t = 1e-3, requires = "expect", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "X",
+        default_value_t = 1e-3,
+        requires = "expect",
+        allow_hyphen_values = true
+    )]
     pub tol: f64,
     /// Print transient measures of each channel: peak, overshoot, half-amplitude time, settling.
     #[arg(long)]
@@ -139,9 +149,19 @@ pub struct LinearArgs {
     pub input: Option<String>,
     #[arg(long, value_name = "CH", requires = "input")]
     pub output: Option<String>,
-    #[arg(long, value_name = "HZ", allow_hyphen_values = true, requires = "input")]
+    #[arg(
+        long,
+        value_name = "HZ",
+        allow_hyphen_values = true,
+        requires = "input"
+    )]
     pub from: Option<f64>,
-    #[arg(long, value_name = "HZ", allow_hyphen_values = true, requires = "input")]
+    #[arg(
+        long,
+        value_name = "HZ",
+        allow_hyphen_values = true,
+        requires = "input"
+    )]
     pub to: Option<f64>,
     #[arg(long, value_name = "N", requires = "input")]
     pub points: Option<usize>,
@@ -164,7 +184,11 @@ pub struct RootsArgs {
     /// The patch file.
     pub patch: PathBuf,
     /// The pot to vary and its range: ID=FROM:TO:STEP.
-    #[arg(long = "pot", value_name = "ID=FROM:TO:STEP", allow_hyphen_values = true)]
+    #[arg(
+        long = "pot",
+        value_name = "ID=FROM:TO:STEP",
+        allow_hyphen_values = true
+    )]
     pub pot: String,
     /// Other pots to set first: ID=VALUE (repeatable).
     #[arg(long = "set", value_name = "ID=VALUE", allow_hyphen_values = true)]

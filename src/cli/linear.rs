@@ -2,26 +2,18 @@
 
 use super::args::LinearArgs;
 use crate::analysis::linear::{linearise, LinearModel, Stability};
-use crate::analysis::{gain_phase, sweep, unwrap_degrees};
+use crate::analysis::{gain_phase, sweep, unwrap_degrees, FreqPoint};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::output::{chart, csv};
 
 pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
-    let mut fixed = Vec::new();
-    let mut swept: Option<(String, Vec<f64>)> = None;
-    for p in &a.pots {
-        let (id, values) = super::run::parse_pot_list(p)?;
-        match (values.len(), &swept) {
-            (1, _) => fixed.push(format!("{id}={}", values[0])),
-            (_, None) => swept = Some((id, values)),
-            (_, Some((other, _))) => {
-                return Err(Error::Input(format!(
-                    "--pot {p}: only one pot can take a list of values (already sweeping {other})"
-                )))
-            }
-        }
-    }
+    let plan = super::run::plan(&a.pots)?;
+    let fixed: Vec<String> = plan
+        .fixed
+        .iter()
+        .map(|(id, v)| format!("{id}={v}"))
+        .collect();
     let (file, mut compiled) = super::load_with_pots(&a.patch, &fixed)?;
     for out in [&a.csv, &a.plot].into_iter().flatten() {
         super::run::guard_output(out, &a.patch)?;
@@ -29,14 +21,12 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
     if let Some(p) = &a.plot {
         super::run::check_plot_extension(p)?;
     }
-    let settings: Vec<Option<f64>> = match &swept {
-        Some((_, v)) => v.iter().copied().map(Some).collect(),
-        None => vec![None],
-    };
+    let swept = &plan.swept;
+    let settings = plan.values();
     let mut curves = Vec::new();
     let mut json = Vec::new();
     for v in &settings {
-        if let (Some((id, _)), Some(v)) = (&swept, v) {
+        if let (Some((id, _)), Some(v)) = (swept, v) {
             compiled.set_pot(id, *v)?;
             compiled.prepare()?;
             if !a.json {
@@ -62,16 +52,15 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
             many => println!("{}", serde_json::Value::Array(many.to_vec())),
         }
     }
-    let legend = |v: &Option<f64>| match (&swept, v) {
-        (Some((id, _)), Some(v)) => format!("{id} = {v:.4}"),
-        _ => "exact (linear model)".to_string(),
-    };
+    let legend = |v: &Option<f64>| plan.legend(*v, "exact (linear model)");
     if let Some(path) = &a.csv {
-        match &swept {
+        match swept {
             None => csv::write_response(path, &curves[0].1)?,
             Some((id, _)) => {
-                let rows: Vec<(f64, &[(f64, f64, f64)])> =
-                    curves.iter().map(|(v, r)| (v.unwrap_or(0.0), r.as_slice())).collect();
+                let rows: Vec<(f64, &[FreqPoint])> = curves
+                    .iter()
+                    .map(|(v, r)| (v.unwrap_or(0.0), r.as_slice()))
+                    .collect();
                 csv::write_response_long(path, id, &rows)?
             }
         }
@@ -92,11 +81,20 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
         }
     }
     if let Some(path) = &a.plot {
-        let series: Vec<(String, Vec<(f64, f64, f64)>)> = curves.iter().map(|(v, r)| (legend(v), r.clone())).collect();
-        let title = compiled.graph.title.clone().unwrap_or_else(|| file.name.clone());
+        let series: Vec<(String, Vec<FreqPoint>)> =
+            curves.iter().map(|(v, r)| (legend(v), r.clone())).collect();
+        let title = compiled
+            .graph
+            .title
+            .clone()
+            .unwrap_or_else(|| file.name.clone());
         chart::response(
             path,
-            &format!("{title}: {} / {}", a.output.as_deref().unwrap_or(""), a.input.as_deref().unwrap_or("")),
+            &format!(
+                "{title}: {} / {}",
+                a.output.as_deref().unwrap_or(""),
+                a.input.as_deref().unwrap_or("")
+            ),
             &series,
             a.log,
         )?;
@@ -122,34 +120,48 @@ fn print_model(compiled: &Compiled, file: &str, model: &LinearModel) {
             "linearised about the initial operating point"
         },
         model.a.nrows(),
-        if pots.is_empty() { "none".to_string() } else { pots.join(" ") }
+        if pots.is_empty() {
+            "none".to_string()
+        } else {
+            pots.join(" ")
+        }
     );
-    println!("eigenvalues (1/s):{:>16}{:>12}{:>12}", "im", "freq_hz", "damping");
+    println!(
+        "eigenvalues (1/s):{:>16}{:>12}{:>12}",
+        "im", "freq_hz", "damping"
+    );
     for e in &ev {
-        println!("  {:>14.6}{:>+16.6}{:>12.5}{:>12.6}", e.re, e.im, e.freq_hz, e.damping);
+        println!(
+            "  {:>14.6}{:>+16.6}{:>12.5}{:>12.6}",
+            e.re, e.im, e.freq_hz, e.damping
+        );
     }
     match model.stability() {
         Stability::Stable => println!("stable: yes (largest real part {abscissa:.6} 1/s)"),
         Stability::Marginal => {
-            println!("stable: marginally (roots on the imaginary axis; a disturbance never dies out)")
+            println!(
+                "stable: marginally (roots on the imaginary axis; a disturbance never dies out)"
+            )
         }
         Stability::Unstable => println!("stable: NO (largest real part {abscissa:.6} 1/s)"),
     }
 }
 
 /// The exact response `--output`/`--input` over the requested frequencies, phase unwrapped.
-fn response(a: &LinearArgs, model: &LinearModel) -> Result<Vec<(f64, f64, f64)>, Error> {
-    let (Some(input), Some(output), Some(from), Some(to), Some(points)) = (&a.input, &a.output, a.from, a.to, a.points)
+fn response(a: &LinearArgs, model: &LinearModel) -> Result<Vec<FreqPoint>, Error> {
+    let (Some(input), Some(output), Some(from), Some(to), Some(points)) =
+        (&a.input, &a.output, a.from, a.to, a.points)
     else {
         return Err(Error::Input(
-            "the frequency response needs --input CH --output CH --from HZ --to HZ --points N".into(),
+            "the frequency response needs --input CH --output CH --from HZ --to HZ --points N"
+                .into(),
         ));
     };
     let freqs = sweep::frequencies(from, to, points, a.log)?;
     let src = model.input_index(a.source.as_deref())?;
     let i = model.output_index(input, "--input")?;
     let o = model.output_index(output, "--output")?;
-    let mut rows: Vec<(f64, f64, f64)> = freqs
+    let mut rows: Vec<FreqPoint> = freqs
         .iter()
         .map(|&f| {
             let (g, p) = gain_phase(model.transfer(o, i, src, f));

@@ -6,9 +6,9 @@ mod linear;
 mod roots;
 mod run;
 
+use crate::compiler::Compiled;
 use crate::diagnostic;
 use crate::error::Error;
-use crate::compiler::Compiled;
 use crate::source::SourceFile;
 use clap::Parser;
 use std::io::IsTerminal;
@@ -66,7 +66,10 @@ pub fn load(path: &std::path::Path) -> Result<(SourceFile, Compiled), Error> {
 }
 
 /// Loads a patch and sets pots from `ID=VALUE` arguments.
-pub fn load_with_pots(path: &std::path::Path, pots: &[String]) -> Result<(SourceFile, Compiled), Error> {
+pub fn load_with_pots(
+    path: &std::path::Path,
+    pots: &[String],
+) -> Result<(SourceFile, Compiled), Error> {
     let (file, mut c) = load(path)?;
     for p in pots {
         let (id, v) = run::parse_pot(p)?;

@@ -7,10 +7,16 @@ use crate::output::csv;
 
 /// Parses `ID=FROM:TO:STEP`.
 fn parse_range(s: &str) -> Result<(String, f64, f64, f64), Error> {
-    let bad = || Error::Input(format!("--pot {s}: write the range as ID=FROM:TO:STEP, e.g. --pot Q15=0:1:0.01"));
+    let bad = || {
+        Error::Input(format!(
+            "--pot {s}: write the range as ID=FROM:TO:STEP, e.g. --pot Q15=0:1:0.01"
+        ))
+    };
     let (id, range) = s.split_once('=').ok_or_else(bad)?;
     let parts: Vec<&str> = range.split(':').collect();
-    let [from, to, step] = parts.as_slice() else { return Err(bad()) };
+    let [from, to, step] = parts.as_slice() else {
+        return Err(bad());
+    };
     let num = |x: &str| {
         x.trim()
             .parse::<f64>()

@@ -24,25 +24,33 @@ pub fn parse_pot(s: &str) -> Result<(String, f64), Error> {
     let (id, values) = parse_pot_list(s)?;
     match values.as_slice() {
         [v] => Ok((id, *v)),
-        _ => Err(Error::Input(format!("--pot {s}: give one value here, e.g. --pot {id}=0.5"))),
+        _ => Err(Error::Input(format!(
+            "--pot {s}: give one value here, e.g. --pot {id}=0.5"
+        ))),
     }
 }
 
 /// Parses `ID=V1[,V2...]`.
 pub fn parse_pot_list(s: &str) -> Result<(String, Vec<f64>), Error> {
     let Some((id, values)) = s.split_once('=') else {
-        return Err(Error::Input(format!("--pot {s}: write it as ID=VALUE, e.g. --pot Q15=0.231")));
+        return Err(Error::Input(format!(
+            "--pot {s}: write it as ID=VALUE, e.g. --pot Q15=0.231"
+        )));
     };
     let values = values
         .split(',')
         .map(|value| {
             let v: f64 = value.trim().parse().map_err(|_| {
-                Error::Input(format!("--pot {s}: `{value}` is not a number; a pot setting is 0.0000 to 1.0000"))
+                Error::Input(format!(
+                    "--pot {s}: `{value}` is not a number; a pot setting is 0.0000 to 1.0000"
+                ))
             })?;
             if v.is_finite() {
                 Ok(v)
             } else {
-                Err(Error::Input(format!("--pot {s}: a pot setting must be a finite number from 0 to 1")))
+                Err(Error::Input(format!(
+                    "--pot {s}: a pot setting must be a finite number from 0 to 1"
+                )))
             }
         })
         .collect::<Result<Vec<f64>, Error>>()?;
@@ -67,7 +75,10 @@ pub fn guard_output(out: &Path, input: &Path) -> Result<(), Error> {
 
 /// Fails before the run, not after it, when the plot format is unknown.
 pub fn check_plot_extension(p: &Path) -> Result<(), Error> {
-    let ext = p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let ext = p
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("png" | "svg") => Ok(()),
         _ => Err(Error::Input(format!(
@@ -77,8 +88,32 @@ pub fn check_plot_extension(p: &Path) -> Result<(), Error> {
     }
 }
 
-/// The pot settings of each run: the fixed ones, plus one value of the swept pot.
-fn plan(pots: &[String]) -> Result<(Vec<(String, f64)>, Option<(String, Vec<f64>)>), Error> {
+/// `--pot` arguments split into the pots set once and the one pot (if any) given a list.
+pub struct PotPlan {
+    pub fixed: Vec<(String, f64)>,
+    pub swept: Option<(String, Vec<f64>)>,
+}
+
+impl PotPlan {
+    /// One entry per run: `Some(value)` of the swept pot, or `None` for the single run.
+    pub fn values(&self) -> Vec<Option<f64>> {
+        match &self.swept {
+            Some((_, v)) => v.iter().copied().map(Some).collect(),
+            None => vec![None],
+        }
+    }
+
+    /// The legend of the run at `value`: `Q15 = 0.0231`, or `single` for an unswept run.
+    pub fn legend(&self, value: Option<f64>, single: &str) -> String {
+        match (&self.swept, value) {
+            (Some((id, _)), Some(v)) => format!("{id} = {v:.4}"),
+            _ => single.to_string(),
+        }
+    }
+}
+
+/// Parses the `--pot` arguments; only one pot may take a list.
+pub fn plan(pots: &[String]) -> Result<PotPlan, Error> {
     let mut fixed = Vec::new();
     let mut swept: Option<(String, Vec<f64>)> = None;
     for s in pots {
@@ -93,7 +128,7 @@ fn plan(pots: &[String]) -> Result<(Vec<(String, f64)>, Option<(String, Vec<f64>
             swept = Some((id, values));
         }
     }
-    Ok((fixed, swept))
+    Ok(PotPlan { fixed, swept })
 }
 
 pub fn run(a: &RunArgs) -> Result<i32, Error> {
@@ -106,11 +141,17 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
         check_plot_extension(p)?;
     }
     if !(a.tol.is_finite() && a.tol >= 0.0) {
-        return Err(Error::Input(format!("--tol {}: the tolerance must be a number ≥ 0", a.tol)));
+        return Err(Error::Input(format!(
+            "--tol {}: the tolerance must be a number ≥ 0",
+            a.tol
+        )));
     }
-    let (fixed, swept) = plan(&a.pots)?;
+    let pot_plan = plan(&a.pots)?;
+    let (fixed, swept) = (&pot_plan.fixed, &pot_plan.swept);
     if swept.is_some() && a.expect.is_some() {
-        return Err(Error::Input("--expect compares one run; give every --pot a single value".into()));
+        return Err(Error::Input(
+            "--expect compares one run; give every --pot a single value".into(),
+        ));
     }
     if a.measure_plot.is_some() && swept.is_none() {
         return Err(Error::Input(
@@ -119,22 +160,24 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
     }
     for ch in [&a.measure_channel, &a.reference].into_iter().flatten() {
         if !compiled.graph.channels.iter().any(|c| &c.name == ch) {
-            let names: Vec<&str> = compiled.graph.channels.iter().map(|c| c.name.as_str()).collect();
+            let names: Vec<&str> = compiled
+                .graph
+                .channels
+                .iter()
+                .map(|c| c.name.as_str())
+                .collect();
             return Err(Error::Input(format!(
                 "the patch has no recorder channel `{ch}`; its channels are: {}",
                 names.join(", ")
             )));
         }
     }
-    warn_unstable_step(&mut compiled, &fixed, a)?;
-    let values: Vec<Option<f64>> = match &swept {
-        Some((_, v)) => v.iter().copied().map(Some).collect(),
-        None => vec![None],
-    };
+    warn_unstable_step(&mut compiled, fixed, a)?;
+    let values = pot_plan.values();
     let mut runs = Vec::with_capacity(values.len());
     for v in &values {
         let mut pots = fixed.clone();
-        if let (Some((id, _)), Some(v)) = (&swept, v) {
+        if let (Some((id, _)), Some(v)) = (swept, v) {
             pots.push((id.clone(), *v));
         }
         let settings = Settings {
@@ -151,23 +194,27 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
             }
         }
         if !a.quiet {
-            if let (Some((id, _)), Some(v)) = (&swept, v) {
+            if let (Some((id, _)), Some(v)) = (swept, v) {
                 println!("── {id} = {v:.4} ──");
             }
             print!("{}", summary::summary(&compiled, &file.name, &run));
         }
         runs.push(run);
     }
-    let title = compiled.graph.title.clone().unwrap_or_else(|| file.name.clone());
-    let legend = |v: &Option<f64>| match (&swept, v) {
-        (Some((id, _)), Some(v)) => format!("{id} = {v:.4}"),
-        _ => String::new(),
-    };
+    let title = compiled
+        .graph
+        .title
+        .clone()
+        .unwrap_or_else(|| file.name.clone());
     if let Some(p) = &a.csv {
-        match &swept {
+        match swept {
             None => csv::write(p, &runs[0].trace)?,
             Some((id, v)) => {
-                let traces: Vec<(f64, &crate::trace::Trace)> = v.iter().copied().zip(runs.iter().map(|r| &r.trace)).collect();
+                let traces: Vec<(f64, &crate::trace::Trace)> = v
+                    .iter()
+                    .copied()
+                    .zip(runs.iter().map(|r| &r.trace))
+                    .collect();
                 csv::write_long(p, id, &traces)?
             }
         }
@@ -177,7 +224,7 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
             .iter()
             .zip(&runs)
             .map(|(v, r)| plot::Run {
-                legend: legend(v),
+                legend: pot_plan.legend(*v, ""),
                 trace: &r.trace,
             })
             .collect();
@@ -189,7 +236,7 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
         }
     }
     if a.measure {
-        report_measures(a, &compiled, &swept, &values, &runs, &title)?;
+        report_measures(a, &compiled, swept, &values, &runs, &title)?;
     }
     if let Some(g) = &a.expect {
         return expect(g, &runs[0].trace, a.tol);
@@ -198,7 +245,11 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
 }
 
 /// Warns before the run when the step is numerically unstable for a linear patch.
-fn warn_unstable_step(compiled: &mut Compiled, fixed: &[(String, f64)], a: &RunArgs) -> Result<(), Error> {
+fn warn_unstable_step(
+    compiled: &mut Compiled,
+    fixed: &[(String, f64)],
+    a: &RunArgs,
+) -> Result<(), Error> {
     use crate::analysis::{linear::linearise, step};
     if compiled.program.n_states > step::MAX_STATES {
         return Ok(());
@@ -263,7 +314,8 @@ fn report_measures(
     }
     // Eq. 41 normalises by the control-off run: the setting 0 if swept, else the first.
     let base = values.iter().position(|v| *v == Some(0.0)).unwrap_or(0);
-    let fmt = |v: Option<f64>, p: usize| v.map_or("—".to_string(), |x| format!("{x:.prec$}", prec = p));
+    let fmt =
+        |v: Option<f64>, p: usize| v.map_or("—".to_string(), |x| format!("{x:.prec$}", prec = p));
     println!("transient measures from t = {} s:", csv::format_time(start));
     println!(
         "  {:<12}{:>9}{:>12}{:>12}{:>11}{:>13}{:>9}{:>12}",
@@ -309,7 +361,12 @@ fn report_measures(
             .filter(|r| r.0 == ch)
             .filter_map(|r| r.1.map(|v| (v, r.2.overshoot, r.3)))
             .collect();
-        chart::measures(p, &format!("{title}: transient measures of {ch}"), pot, &pts)?;
+        chart::measures(
+            p,
+            &format!("{title}: transient measures of {ch}"),
+            pot,
+            &pts,
+        )?;
     }
     Ok(())
 }
@@ -317,7 +374,11 @@ fn report_measures(
 fn expect(golden: &Path, trace: &crate::trace::Trace, tol: f64) -> Result<i32, Error> {
     let table = csv::read(golden)?;
     let cmp = crate::golden::compare(trace, &table, tol);
-    println!("comparison with {} (tolerance {} of each channel's peak):", golden.display(), tol);
+    println!(
+        "comparison with {} (tolerance {} of each channel's peak):",
+        golden.display(),
+        tol
+    );
     for p in &cmp.problems {
         println!("  FAIL  {p}");
     }
@@ -328,14 +389,21 @@ fn expect(golden: &Path, trace: &crate::trace::Trace, tol: f64) -> Result<i32, E
             d.channel,
             d.worst,
             csv::format_time(d.at),
-            if d.peak > 0.0 { d.worst / d.peak } else { d.worst },
+            if d.peak > 0.0 {
+                d.worst / d.peak
+            } else {
+                d.worst
+            },
             d.peak
         );
     }
     if cmp.passed() {
         Ok(0)
     } else {
-        eprintln!("error: the run differs from {} beyond the tolerance", golden.display());
+        eprintln!(
+            "error: the run differs from {} beyond the tolerance",
+            golden.display()
+        );
         Ok(1)
     }
 }

@@ -73,7 +73,9 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                         slope: *slope,
                     },
                 };
-                if let (Some(owner), Def::Sine { .. } | Def::Step { .. } | Def::Ramp { .. }) = (eq.owner, &eq.def) {
+                if let (Some(owner), Def::Sine { .. } | Def::Step { .. } | Def::Ramp { .. }) =
+                    (eq.owner, &eq.def)
+                {
                     sources.push((graph.elements[owner].id.clone(), ops.len()));
                 }
                 ops.push(op);
@@ -97,7 +99,10 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                         Diagnostic::error(
                             "algebraic-loop",
                             graph.spans[first],
-                            format!("algebraic loop through a nonlinear element: {}", describe_path(&path)),
+                            format!(
+                                "algebraic loop through a nonlinear element: {}",
+                                describe_path(&path)
+                            ),
                         )
                         .with_hint("put an integrator in the loop, or break it"),
                     );
@@ -109,7 +114,9 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                 let mut ins: Vec<u32> = Vec::new();
                 let mut rows = Vec::new();
                 for &m in members {
-                    let Def::Linear(t) = &lowered.equations[m].def else { unreachable!() };
+                    let Def::Linear(t) = &lowered.equations[m].def else {
+                        unreachable!()
+                    };
                     for term in t {
                         if !out_set.contains(&term.slot) && in_set.insert(term.slot) {
                             ins.push(term.slot);
@@ -179,6 +186,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
         probes,
         breakpoints,
         reference: graph.machine.reference,
+        kernel: None,
     };
     if diagnostics.iter().any(|d| d.is_error()) {
         return Err(diagnostics);
@@ -203,7 +211,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
         return Err(vec![Diagnostic::error(
             "algebraic-loop",
             compiled.graph.spans[first],
-            format!("algebraic loop with no unique solution: {}", describe_path(&path)),
+            format!("algebraic loop with no unique solution: {}", describe_path(path)),
         )
         .with_hint("the loop gain is exactly 1, so the amplifiers would saturate; change a pot or add an integrator")]);
     }
@@ -234,10 +242,17 @@ fn too_large(
             .map(owner_name)
             .collect(),
     );
-    let mut elements: Vec<usize> = members.iter().filter_map(|&m| lowered.equations[m].owner).collect();
+    let mut elements: Vec<usize> = members
+        .iter()
+        .filter_map(|&m| lowered.equations[m].owner)
+        .collect();
     elements.sort_unstable();
     elements.dedup();
-    let mut named: Vec<&str> = path.iter().take(NAMED_MEMBERS).map(String::as_str).collect();
+    let mut named: Vec<&str> = path
+        .iter()
+        .take(NAMED_MEMBERS)
+        .map(String::as_str)
+        .collect();
     if path.len() > NAMED_MEMBERS {
         named.push("...");
     }

@@ -82,7 +82,11 @@ pub fn lower(graph: &Graph) -> Lowered {
     let mut n_states = 0;
     for el in &graph.elements {
         let n = el.kind.spec().states;
-        state_of.push((n_states..n_states + n).map(|s| s as Slot).collect::<Vec<_>>());
+        state_of.push(
+            (n_states..n_states + n)
+                .map(|s| s as Slot)
+                .collect::<Vec<_>>(),
+        );
         n_states += n;
     }
     let mut lowered = Lowered {

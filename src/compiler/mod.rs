@@ -91,10 +91,16 @@ impl Compiled {
     pub fn set_pot(&mut self, id: &str, value: f64) -> Result<(), Error> {
         let Some(p) = self.pots.iter().position(|p| p.id == id) else {
             let names: Vec<&str> = self.pots.iter().map(|p| p.id.as_str()).collect();
-            let hint = did_you_mean(id, names.iter().copied()).map(|h| format!(" ({h})")).unwrap_or_default();
+            let hint = did_you_mean(id, names.iter().copied())
+                .map(|h| format!(" ({h})"))
+                .unwrap_or_default();
             return Err(Error::Input(format!(
                 "--pot: this patch has no pot `{id}`{hint}; its pots are: {}",
-                if names.is_empty() { "(none)".to_string() } else { names.join(", ") }
+                if names.is_empty() {
+                    "(none)".to_string()
+                } else {
+                    names.join(", ")
+                }
             )));
         };
         if !(0.0..=1.0).contains(&value) {

@@ -104,13 +104,21 @@ fn tarjan(deps: &[Vec<usize>]) -> Vec<Vec<usize>> {
 /// search state is kept per member, not per equation of the whole patch.
 pub fn cycle(equations: &[Equation], scc: &[usize], n_states: usize) -> Vec<usize> {
     // Output slot → position in `scc`.
-    let member: HashMap<Slot, usize> = scc.iter().enumerate().map(|(k, &i)| (equations[i].out, k)).collect();
+    let member: HashMap<Slot, usize> = scc
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| (equations[i].out, k))
+        .collect();
     let start = 0;
     // Breadth-first search over the readers' edges inside the component, back to `start`.
     let mut prev = vec![usize::MAX; scc.len()];
     let mut queue = VecDeque::from([start]);
     while let Some(v) = queue.pop_front() {
-        for s in equations[scc[v]].def.reads().filter(|&s| s as usize >= n_states) {
+        for s in equations[scc[v]]
+            .def
+            .reads()
+            .filter(|&s| s as usize >= n_states)
+        {
             let Some(&w) = member.get(&s) else { continue };
             if w == start {
                 let mut path = vec![start, v];

@@ -45,7 +45,11 @@ pub fn resolve(patch: &Patch) -> (Option<Graph>, Vec<Diagnostic>) {
         match stmt {
             Statement::Title { text, span } => {
                 if title.is_some() {
-                    r.errors.push(Diagnostic::error("duplicate", *span, "a second `title` line"));
+                    r.errors.push(Diagnostic::error(
+                        "duplicate",
+                        *span,
+                        "a second `title` line",
+                    ));
                 }
                 title = Some(text.node.clone());
             }
@@ -66,10 +70,13 @@ pub fn resolve(patch: &Patch) -> (Option<Graph>, Vec<Diagnostic>) {
                             name.span,
                             format!("unknown machine `{}`", name.node),
                         );
-                        r.errors.push(d.with_hint(
-                            did_you_mean(&name.node, names.iter().copied())
-                                .unwrap_or_else(|| format!("known machines: {}", names.join(", "))),
-                        ));
+                        r.errors.push(
+                            d.with_hint(
+                                did_you_mean(&name.node, names.iter().copied()).unwrap_or_else(
+                                    || format!("known machines: {}", names.join(", ")),
+                                ),
+                            ),
+                        );
                     }
                 }
             }
@@ -84,34 +91,44 @@ pub fn resolve(patch: &Patch) -> (Option<Graph>, Vec<Diagnostic>) {
                 r.run_settings(args, &mut run);
             }
             Statement::Element(decl) if decl.kind.node == RECORD => records.push(decl),
-            Statement::Element(decl) => match Kind::from_keyword(&decl.kind.node) {
-                Some(kind) => {
-                    if r.check_id(decl, kind) {
-                        let index = decls.len();
-                        r.declare(&decl.id, Some(index));
-                        decls.push((decl, kind));
+            Statement::Element(decl) => {
+                match Kind::from_keyword(&decl.kind.node) {
+                    Some(kind) => {
+                        if r.check_id(decl, kind) {
+                            let index = decls.len();
+                            r.declare(&decl.id, Some(index));
+                            decls.push((decl, kind));
+                        }
+                    }
+                    None => {
+                        let mut keywords: Vec<&str> = SPECS.iter().map(|s| s.keyword).collect();
+                        keywords.push(RECORD);
+                        let d = Diagnostic::error(
+                            "unknown-kind",
+                            decl.kind.span,
+                            format!("unknown element kind `{}`", decl.kind.node),
+                        );
+                        r.errors.push(d.with_hint(
+                            did_you_mean(&decl.kind.node, keywords.iter().copied()).unwrap_or_else(
+                                || format!("element kinds: {}", keywords.join(", ")),
+                            ),
+                        ));
                     }
                 }
-                None => {
-                    let mut keywords: Vec<&str> = SPECS.iter().map(|s| s.keyword).collect();
-                    keywords.push(RECORD);
-                    let d = Diagnostic::error(
-                        "unknown-kind",
-                        decl.kind.span,
-                        format!("unknown element kind `{}`", decl.kind.node),
-                    );
-                    r.errors.push(d.with_hint(
-                        did_you_mean(&decl.kind.node, keywords.iter().copied())
-                            .unwrap_or_else(|| format!("element kinds: {}", keywords.join(", "))),
-                    ));
-                }
-            },
+            }
         }
     }
     // Amplifiers occupied through `aux` are names too, so a second use is a duplicate.
     for (decl, kind) in &decls {
         for (spec, arg) in kind.spec().params.iter().zip(params_of(decl, *kind)) {
-            if let (ParamType::Amplifier, Some(Spanned { node: Value::Word(w), span })) = (spec.ty, arg) {
+            if let (
+                ParamType::Amplifier,
+                Some(Spanned {
+                    node: Value::Word(w),
+                    span,
+                }),
+            ) = (spec.ty, arg)
+            {
                 if parse_id(w, IdForm::Amplifier) {
                     r.declare(&Spanned::new(w.clone(), *span), None);
                 }
@@ -149,8 +166,12 @@ pub fn resolve(patch: &Patch) -> (Option<Graph>, Vec<Diagnostic>) {
     }
     if decls.is_empty() && r.errors.is_empty() {
         r.errors.push(
-            Diagnostic::error("empty-patch", Span::new(0, 0), "this patch declares no computing elements")
-                .with_hint("declare elements like `integrator A01 <- A02` or `pot Q01 0.5 <- +REF`"),
+            Diagnostic::error(
+                "empty-patch",
+                Span::new(0, 0),
+                "this patch declares no computing elements",
+            )
+            .with_hint("declare elements like `integrator A01 <- A02` or `pot Q01 0.5 <- +REF`"),
         );
     }
     if !r.errors.is_empty() {
@@ -196,9 +217,13 @@ impl Resolver {
     fn declare(&mut self, id: &Spanned<String>, index: Option<usize>) {
         if let Some(&(_, prev)) = self.names.get(&id.node) {
             self.errors.push(
-                Diagnostic::error("duplicate", id.span, format!("`{}` is declared twice", id.node))
-                    .with_label(prev, "first declared here")
-                    .with_hint("every amplifier and pot on the panel has one use; pick a free number"),
+                Diagnostic::error(
+                    "duplicate",
+                    id.span,
+                    format!("`{}` is declared twice", id.node),
+                )
+                .with_label(prev, "first declared here")
+                .with_hint("every amplifier and pot on the panel has one use; pick a free number"),
             );
         } else {
             self.names.insert(id.node.clone(), (index, id.span));
@@ -230,8 +255,12 @@ impl Resolver {
                 ("method", Value::Word(w)) => match Method::from_name(w) {
                     Some(m) => run.method = m,
                     None => self.errors.push(
-                        Diagnostic::error("bad-value", arg.value.span, format!("unknown method `{w}`"))
-                            .with_hint("methods: rk4, heun, euler"),
+                        Diagnostic::error(
+                            "bad-value",
+                            arg.value.span,
+                            format!("unknown method `{w}`"),
+                        )
+                        .with_hint("methods: rk4, heun, euler"),
                     ),
                 },
                 (k @ ("time" | "dt" | "interval"), Value::Number(n)) => {
@@ -257,8 +286,15 @@ impl Resolver {
                 (k, _) => {
                     let keys = ["time", "dt", "interval", "method"];
                     self.errors.push(
-                        Diagnostic::error("unknown-setting", key.span, format!("unknown run setting `{k}`"))
-                            .with_hint(did_you_mean(k, keys).unwrap_or_else(|| format!("run settings: {}", keys.join(", ")))),
+                        Diagnostic::error(
+                            "unknown-setting",
+                            key.span,
+                            format!("unknown run setting `{k}`"),
+                        )
+                        .with_hint(
+                            did_you_mean(k, keys)
+                                .unwrap_or_else(|| format!("run settings: {}", keys.join(", "))),
+                        ),
                     )
                 }
             }
@@ -304,10 +340,16 @@ impl Resolver {
                 } else {
                     None
                 };
-                let hint = suggestion.unwrap_or_else(|| "sources are element IDs (A06, Q15, F01) or the reference +REF / -REF".into());
+                let hint = suggestion.unwrap_or_else(|| {
+                    "sources are element IDs (A06, Q15, F01) or the reference +REF / -REF".into()
+                });
                 self.errors.push(
-                    Diagnostic::error("unknown-name", name.span, format!("unknown name `{}`", name.node))
-                        .with_hint(hint),
+                    Diagnostic::error(
+                        "unknown-name",
+                        name.span,
+                        format!("unknown name `{}`", name.node),
+                    )
+                    .with_hint(hint),
                 );
                 None
             }
@@ -324,13 +366,14 @@ impl Resolver {
                 Some(k) => {
                     if !spec.params.iter().any(|p| p.name == k.node) {
                         let names: Vec<&str> = spec.params.iter().map(|p| p.name).collect();
-                        let hint = did_you_mean(&k.node, names.iter().copied()).unwrap_or_else(|| {
-                            if names.is_empty() {
-                                format!("a {} takes no settings", spec.keyword)
-                            } else {
-                                format!("a {} takes: {}", spec.keyword, names.join(", "))
-                            }
-                        });
+                        let hint =
+                            did_you_mean(&k.node, names.iter().copied()).unwrap_or_else(|| {
+                                if names.is_empty() {
+                                    format!("a {} takes no settings", spec.keyword)
+                                } else {
+                                    format!("a {} takes: {}", spec.keyword, names.join(", "))
+                                }
+                            });
                         self.errors.push(
                             Diagnostic::error(
                                 "unknown-setting",
@@ -353,12 +396,19 @@ impl Resolver {
                     Diagnostic::error(
                         "syntax",
                         arg.value.span,
-                        format!("a {} takes no bare value; write it as `key=value`", spec.keyword),
+                        format!(
+                            "a {} takes no bare value; write it as `key=value`",
+                            spec.keyword
+                        ),
                     )
                     .with_hint(format!(
                         "a {} takes: {}",
                         spec.keyword,
-                        spec.params.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                        spec.params
+                            .iter()
+                            .map(|p| p.name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     )),
                 ),
                 None => {}
@@ -376,10 +426,16 @@ impl Resolver {
                             Diagnostic::error(
                                 "missing-setting",
                                 decl.id.span,
-                                format!("{} `{}` needs `{}` ({})", spec.keyword, decl.id.node, p.name, p.doc),
+                                format!(
+                                    "{} `{}` needs `{}` ({})",
+                                    spec.keyword, decl.id.node, p.name, p.doc
+                                ),
                             )
                             .with_hint(match spec.positional {
-                                Some(name) if name == p.name => format!("e.g. `{} {} 0.5000 <- ...`", spec.keyword, decl.id.node),
+                                Some(name) if name == p.name => format!(
+                                    "e.g. `{} {} 0.5000 <- ...`",
+                                    spec.keyword, decl.id.node
+                                ),
                                 _ => format!("add `{}=...` to the line", p.name),
                             }),
                         );
@@ -395,7 +451,10 @@ impl Resolver {
                         Diagnostic::error(
                             "missing-setting",
                             decl.id.span,
-                            format!("{} `{}` needs `{}` ({})", spec.keyword, decl.id.node, p.name, p.doc),
+                            format!(
+                                "{} `{}` needs `{}` ({})",
+                                spec.keyword, decl.id.node, p.name, p.doc
+                            ),
                         )
                         .with_hint(format!("add `{}=A..` naming a free amplifier", p.name)),
                     );
@@ -407,7 +466,11 @@ impl Resolver {
                         other => self.errors.push(Diagnostic::error(
                             "bad-value",
                             v.span,
-                            format!("`{}` must name an amplifier such as `A21`, not {}", p.name, other.describe()),
+                            format!(
+                                "`{}` must name an amplifier such as `A21`, not {}",
+                                p.name,
+                                other.describe()
+                            ),
                         )),
                     }
                     params.push(f64::NAN);
@@ -424,13 +487,19 @@ impl Resolver {
                     spec.keyword, decl.id.node, n, spec.min_inputs
                 ),
             );
-            self.errors.push(d.with_hint("patch its input after `<-`, e.g. `<- A22` or `<- Q06*10`"));
+            self.errors
+                .push(d.with_hint("patch its input after `<-`, e.g. `<- A22` or `<- Q06*10`"));
         } else if n > spec.max_inputs {
-            let extra = decl.inputs[spec.max_inputs].span().to(decl.inputs[n - 1].span());
+            let extra = decl.inputs[spec.max_inputs]
+                .span()
+                .to(decl.inputs[n - 1].span());
             self.errors.push(Diagnostic::error(
                 "too-many-inputs",
                 extra,
-                format!("a {} takes at most {} input(s)", spec.keyword, spec.max_inputs),
+                format!(
+                    "a {} takes at most {} input(s)",
+                    spec.keyword, spec.max_inputs
+                ),
             ));
         }
         let mut inputs = Vec::with_capacity(n);
@@ -445,7 +514,10 @@ impl Resolver {
                             format!("a {}'s input has no gain resistor", spec.keyword),
                         )
                         .with_hint(match kind {
-                            Kind::Pot => "a pot only attenuates; put the gain on the amplifier it feeds".to_string(),
+                            Kind::Pot => {
+                                "a pot only attenuates; put the gain on the amplifier it feeds"
+                                    .to_string()
+                            }
                             _ => "use a summer for a weighted input".to_string(),
                         }),
                     );
@@ -495,8 +567,14 @@ impl Resolver {
         };
         let reference = self.machine.reference;
         let (ok, want) = match range {
-            Range::Volts => (n.abs() <= reference, format!("within ±{reference} V (the machine reference)")),
-            Range::Unit => ((0.0..=1.0).contains(&n), "between 0.0000 and 1.0000".to_string()),
+            Range::Volts => (
+                n.abs() <= reference,
+                format!("within ±{reference} V (the machine reference)"),
+            ),
+            Range::Unit => (
+                (0.0..=1.0).contains(&n),
+                "between 0.0000 and 1.0000".to_string(),
+            ),
             Range::Positive => (n > 0.0, "greater than 0".to_string()),
             Range::NonNegative => (n >= 0.0, "0 or more".to_string()),
             Range::Any => (true, String::new()),
@@ -504,7 +582,11 @@ impl Resolver {
         if ok {
             return Some(n);
         }
-        let mut d = Diagnostic::error("out-of-range", span, format!("`{name}` = {n} is out of range: it must be {want}"));
+        let mut d = Diagnostic::error(
+            "out-of-range",
+            span,
+            format!("`{name}` = {n} is out of range: it must be {want}"),
+        );
         if range == Range::Unit {
             d = d.with_hint("a pot never amplifies: for a coefficient above 1 use a pot into an input of gain 10");
         }
@@ -530,17 +612,30 @@ impl Resolver {
                 ("scale", v) => self.errors.push(Diagnostic::error(
                     "bad-value",
                     arg.value.span,
-                    format!("`scale` must be a non-zero number of units per volt, not {}", v.describe()),
+                    format!(
+                        "`scale` must be a non-zero number of units per volt, not {}",
+                        v.describe()
+                    ),
                 )),
                 ("unit", Value::Word(u) | Value::Text(u)) => unit = u.clone(),
                 ("unit", v) => self.errors.push(Diagnostic::error(
                     "bad-value",
                     arg.value.span,
-                    format!("`unit` must be a unit name such as `g` or `in/s`, not {}", v.describe()),
+                    format!(
+                        "`unit` must be a unit name such as `g` or `in/s`, not {}",
+                        v.describe()
+                    ),
                 )),
                 (k, _) => self.errors.push(
-                    Diagnostic::error("unknown-setting", key.span, format!("a recorder channel has no setting `{k}`"))
-                        .with_hint(did_you_mean(k, ["scale", "unit"]).unwrap_or_else(|| "a recorder channel takes: scale, unit".into())),
+                    Diagnostic::error(
+                        "unknown-setting",
+                        key.span,
+                        format!("a recorder channel has no setting `{k}`"),
+                    )
+                    .with_hint(
+                        did_you_mean(k, ["scale", "unit"])
+                            .unwrap_or_else(|| "a recorder channel takes: scale, unit".into()),
+                    ),
                 ),
             }
         }
@@ -553,21 +648,30 @@ impl Resolver {
                         decl.id.span,
                         format!("recorder channel `{}` has no source", decl.id.node),
                     )
-                    .with_hint(format!("e.g. `record {} <- A22 scale=0.01 unit=g`", decl.id.node)),
+                    .with_hint(format!(
+                        "e.g. `record {} <- A22 scale=0.01 unit=g`",
+                        decl.id.node
+                    )),
                 );
                 None
             }
             [one] => {
                 self.errors.push(
-                    Diagnostic::error("bad-gain", one.span(), "a recorder channel has no input gain")
-                        .with_hint("express the conversion to physical units with `scale=`"),
+                    Diagnostic::error(
+                        "bad-gain",
+                        one.span(),
+                        "a recorder channel has no input gain",
+                    )
+                    .with_hint("express the conversion to physical units with `scale=`"),
                 );
                 None
             }
             [_, second, ..] => {
                 self.errors.push(Diagnostic::error(
                     "too-many-inputs",
-                    second.span().to(decl.inputs.last().expect("non-empty").span()),
+                    second
+                        .span()
+                        .to(decl.inputs.last().expect("non-empty").span()),
                     "a recorder channel records one signal",
                 ));
                 None

@@ -42,8 +42,14 @@ pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
     let terms = weighted_inputs(el, cx, 1.0);
     cx.equation(u, Def::Linear(terms));
     let out = cx.out();
-    cx.equation(out, Def::Linear(vec![Term::constant(u, -1.0), Term::constant(v, 1.0)]));
-    cx.derivative(v, vec![Term::constant(u, 1.0 / tau), Term::constant(v, -1.0 / tau)]);
+    cx.equation(
+        out,
+        Def::Linear(vec![Term::constant(u, -1.0), Term::constant(v, 1.0)]),
+    );
+    cx.derivative(
+        v,
+        vec![Term::constant(u, 1.0 / tau), Term::constant(v, -1.0 / tau)],
+    );
     cx.monitor(out, el.id.clone());
     cx.monitor(v, el.aux[0].clone());
 }

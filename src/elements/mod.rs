@@ -50,7 +50,10 @@ pub enum Range {
 
 #[derive(Clone, Copy, Debug)]
 pub enum ParamType {
-    Number { default: Option<f64>, range: Range },
+    Number {
+        default: Option<f64>,
+        range: Range,
+    },
     /// The ID of a further amplifier the element occupies.
     Amplifier,
 }

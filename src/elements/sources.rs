@@ -2,7 +2,12 @@
 
 use super::*;
 
-const fn num(name: &'static str, default: Option<f64>, range: Range, doc: &'static str) -> ParamSpec {
+const fn num(
+    name: &'static str,
+    default: Option<f64>,
+    range: Range,
+    doc: &'static str,
+) -> ParamSpec {
     ParamSpec {
         name,
         ty: ParamType::Number { default, range },
@@ -10,7 +15,12 @@ const fn num(name: &'static str, default: Option<f64>, range: Range, doc: &'stat
     }
 }
 
-const fn source(kind: Kind, keyword: &'static str, params: &'static [ParamSpec], doc: &'static str) -> Spec {
+const fn source(
+    kind: Kind,
+    keyword: &'static str,
+    params: &'static [ParamSpec],
+    doc: &'static str,
+) -> Spec {
     Spec {
         kind,
         keyword,
@@ -42,8 +52,18 @@ pub const STEP: Spec = source(
     Kind::Step,
     "step",
     &[
-        num("time", Some(0.0), Range::NonNegative, "switching time in seconds"),
-        num("level", None, Range::Volts, "volts from the switching time on (0 before)"),
+        num(
+            "time",
+            Some(0.0),
+            Range::NonNegative,
+            "switching time in seconds",
+        ),
+        num(
+            "level",
+            None,
+            Range::Volts,
+            "volts from the switching time on (0 before)",
+        ),
     ],
     "step: out = level for t ≥ time, 0 before",
 );
@@ -52,8 +72,18 @@ pub const RAMP: Spec = source(
     Kind::Ramp,
     "ramp",
     &[
-        num("time", Some(0.0), Range::NonNegative, "start time in seconds"),
-        num("slope", None, Range::Any, "volts per second after the start"),
+        num(
+            "time",
+            Some(0.0),
+            Range::NonNegative,
+            "start time in seconds",
+        ),
+        num(
+            "slope",
+            None,
+            Range::Any,
+            "volts per second after the start",
+        ),
     ],
     "ramp: out = slope · (t − time) for t ≥ time, 0 before",
 );

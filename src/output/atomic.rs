@@ -24,11 +24,17 @@ pub fn write_atomically(
     let mut tmp = tempfile::Builder::new()
         .prefix(".analog-")
         .tempfile_in(dir)
-        .map_err(|e| Error::Output(format!("{shown}: cannot create a file in {}: {e}", dir.display())))?;
+        .map_err(|e| {
+            Error::Output(format!(
+                "{shown}: cannot create a file in {}: {e}",
+                dir.display()
+            ))
+        })?;
     {
         let mut buf = std::io::BufWriter::new(tmp.as_file_mut());
         fill(&mut buf).map_err(|e| Error::Output(format!("{shown}: {e}")))?;
-        buf.flush().map_err(|e| Error::Output(format!("{shown}: {e}")))?;
+        buf.flush()
+            .map_err(|e| Error::Output(format!("{shown}: {e}")))?;
     }
     tmp.as_file()
         .sync_all()
@@ -38,7 +44,9 @@ pub fn write_atomically(
     {
         use std::os::unix::fs::PermissionsExt;
         let mode = std::fs::metadata(path).map_or(0o644, |m| m.permissions().mode() & 0o777);
-        let _ = tmp.as_file().set_permissions(std::fs::Permissions::from_mode(mode));
+        let _ = tmp
+            .as_file()
+            .set_permissions(std::fs::Permissions::from_mode(mode));
     }
     tmp.persist(path)
         .map_err(|e| Error::Output(format!("{shown}: {}", e.error)))?;

@@ -43,6 +43,7 @@ pub fn measures(
 /// the frequency and gain axes are logarithmic (points at or below zero are left out). The
 /// first series is drawn as points joined by a line, the others as lines beneath it, with a
 /// legend when there are several. PNG or SVG by the extension; written atomically.
+#[allow(clippy::type_complexity)] // the rows as `analog freq` makes them: (Hz, gain, degrees)
 pub fn response(
     path: &Path,
     title: &str,
@@ -66,11 +67,12 @@ const MAX_SETTINGS: usize = 1000;
 /// not joined: they are more likely two different roots than one that moved.
 const MAX_JOIN: f64 = 0.25;
 
-fn response_chart(
-    title: &str,
-    series: &[(String, Vec<(f64, f64, f64)>)],
-    log: bool,
-) -> Result<Chart, String> {
+/// A named series of (frequency in Hz, gain, phase in degrees).
+type Series = (String, Vec<(f64, f64, f64)>);
+/// A pot setting with its overshoot and normalised damping time.
+type Measures = (f64, Option<f64>, Option<f64>);
+
+fn response_chart(title: &str, series: &[Series], log: bool) -> Result<Chart, String> {
     if series.iter().all(|(_, rows)| rows.is_empty()) {
         return Err("the frequency response has no points".into());
     }
@@ -166,12 +168,8 @@ fn stretches(
     out
 }
 
-fn measures_chart(
-    title: &str,
-    pot: &str,
-    points: &[(f64, Option<f64>, Option<f64>)],
-) -> Result<Chart, String> {
-    let mut rows: Vec<(f64, Option<f64>, Option<f64>)> = points
+fn measures_chart(title: &str, pot: &str, points: &[Measures]) -> Result<Chart, String> {
+    let mut rows: Vec<Measures> = points
         .iter()
         .filter(|r| r.0.is_finite())
         .map(|&(s, a, b)| {
@@ -188,7 +186,7 @@ fn measures_chart(
     rows.sort_by(|a, b| a.0.total_cmp(&b.0));
     let x = Scale::linear(rows.iter().map(|r| r.0));
     let colour = figure::colour(0);
-    let panel = |height, desc: &str, pick: fn(&(f64, Option<f64>, Option<f64>)) -> Option<f64>| {
+    let panel = |height, desc: &str, pick: fn(&Measures) -> Option<f64>| {
         let y = Scale::linear(rows.iter().filter_map(pick));
         let segs = stretches(
             rows.iter().map(|r| (r.0, pick(r).unwrap_or(f64::NAN))),

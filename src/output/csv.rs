@@ -1,6 +1,7 @@
 //! CSV traces: header `t,<channel>,...`, values in physical units, one row per output time.
 
 use super::atomic::write_atomically;
+use crate::analysis::FreqPoint;
 use crate::error::Error;
 use crate::trace::Trace;
 use std::path::Path;
@@ -38,7 +39,8 @@ pub struct Table {
 
 pub fn read(path: &Path) -> Result<Table, Error> {
     let shown = path.display().to_string();
-    let mut reader = csv::Reader::from_path(path).map_err(|e| Error::Input(format!("{shown}: {e}")))?;
+    let mut reader =
+        csv::Reader::from_path(path).map_err(|e| Error::Input(format!("{shown}: {e}")))?;
     let headers = reader
         .headers()
         .map_err(|e| Error::Input(format!("{shown}: {e}")))?
@@ -56,7 +58,10 @@ pub fn read(path: &Path) -> Result<Table, Error> {
         let record = record.map_err(|e| Error::Input(format!("{shown}:{line}: {e}")))?;
         for (col, field) in record.iter().enumerate() {
             let v: f64 = field.trim().parse().map_err(|_| {
-                Error::Input(format!("{shown}:{line}:{}: `{field}` is not a number", col + 1))
+                Error::Input(format!(
+                    "{shown}:{line}:{}: `{field}` is not a number",
+                    col + 1
+                ))
             })?;
             if col == 0 {
                 time.push(v);
@@ -73,7 +78,7 @@ pub fn read(path: &Path) -> Result<Table, Error> {
 }
 
 /// A frequency response: `freq_hz,gain,phase_deg`.
-pub fn write_response(path: &Path, rows: &[(f64, f64, f64)]) -> Result<(), Error> {
+pub fn write_response(path: &Path, rows: &[FreqPoint]) -> Result<(), Error> {
     write_atomically(path, |w| {
         let mut out = csv::Writer::from_writer(w);
         out.write_record(["freq_hz", "gain", "phase_deg"])?;
@@ -90,7 +95,11 @@ pub fn write_locus(path: &Path, pot: &str, rows: &[(f64, f64, f64)]) -> Result<(
         let mut out = csv::Writer::from_writer(w);
         out.write_record([pot, "re", "im"])?;
         for &(s, re, im) in rows {
-            out.write_record([s.to_string(), (re + 0.0).to_string(), (im + 0.0).to_string()])?;
+            out.write_record([
+                s.to_string(),
+                (re + 0.0).to_string(),
+                (im + 0.0).to_string(),
+            ])?;
         }
         out.flush()
     })
@@ -101,7 +110,9 @@ pub fn write_locus(path: &Path, pot: &str, rows: &[(f64, f64, f64)]) -> Result<(
 pub fn write_long(path: &Path, pot: &str, runs: &[(f64, &Trace)]) -> Result<(), Error> {
     write_atomically(path, |w| {
         let mut out = csv::Writer::from_writer(w);
-        let Some((_, first)) = runs.first() else { return out.flush() };
+        let Some((_, first)) = runs.first() else {
+            return out.flush();
+        };
         let mut header = vec![pot.to_string(), "t".to_string()];
         header.extend(first.channels.iter().map(|c| c.name.clone()));
         out.write_record(&header)?;
@@ -121,7 +132,12 @@ pub fn write_long(path: &Path, pot: &str, runs: &[(f64, &Trace)]) -> Result<(), 
 pub fn write_measures(
     path: &Path,
     pot: &str,
-    rows: &[(String, Option<f64>, crate::analysis::measure::Measures, Option<f64>)],
+    rows: &[(
+        String,
+        Option<f64>,
+        crate::analysis::measure::Measures,
+        Option<f64>,
+    )],
 ) -> Result<(), Error> {
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
     write_atomically(path, |w| {
@@ -155,13 +171,22 @@ pub fn write_measures(
 }
 
 /// Frequency responses at several settings of `pot`: `<pot>,freq_hz,gain,phase_deg`.
-pub fn write_response_long(path: &Path, pot: &str, curves: &[(f64, &[(f64, f64, f64)])]) -> Result<(), Error> {
+pub fn write_response_long(
+    path: &Path,
+    pot: &str,
+    curves: &[(f64, &[FreqPoint])],
+) -> Result<(), Error> {
     write_atomically(path, |w| {
         let mut out = csv::Writer::from_writer(w);
         out.write_record([pot, "freq_hz", "gain", "phase_deg"])?;
         for (setting, rows) in curves {
             for &(f, g, p) in rows.iter() {
-                out.write_record([setting.to_string(), f.to_string(), g.to_string(), p.to_string()])?;
+                out.write_record([
+                    setting.to_string(),
+                    f.to_string(),
+                    g.to_string(),
+                    p.to_string(),
+                ])?;
             }
         }
         out.flush()

@@ -271,6 +271,9 @@ impl Legend {
 /// Marker radius for plotted points.
 pub(super) const MARKER: u32 = 3;
 
+/// The values of the bold grid lines along x and along y.
+pub(super) type Ticks = (Vec<f64>, Vec<f64>);
+
 /// Draws the chart paper (light and bold grid lines and the axis lines with their tick
 /// marks) and returns the values of the bold lines along x and along y, whose labels the
 /// caller draws with the pen (see [`Pen`]).
@@ -278,7 +281,7 @@ pub(super) fn paper<DB, X, Y>(
     chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
     x_labels: usize,
     y_labels: usize,
-) -> Result<(Vec<f64>, Vec<f64>), DrawingAreaErrorKind<DB::ErrorType>>
+) -> Result<Ticks, DrawingAreaErrorKind<DB::ErrorType>>
 where
     DB: DrawingBackend,
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
@@ -656,20 +659,30 @@ pub(super) fn padded(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let Some((lo, hi)) = finite_extent(values) else {
         return (-1.0, 1.0);
     };
-    if hi > lo {
+    spannable(if hi > lo {
         let pad = (hi - lo) * 0.05;
         widen(lo, hi, pad)
     } else {
         widen(lo, hi, constant_pad(lo))
-    }
+    })
 }
 
 /// Min..max of the finite values (the time axis is not padded).
 pub(super) fn tight(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    match finite_extent(values) {
+    spannable(match finite_extent(values) {
         Some((lo, hi)) if hi > lo => (lo, hi),
         Some((v, _)) => widen(v, v, constant_pad(v)),
         None => (0.0, 1.0),
+    })
+}
+
+/// Halves a range whose width overflows: plotters never finishes ruling an axis of infinite
+/// width (values beyond ±f64::MAX/2 then fall off the paper).
+fn spannable((lo, hi): (f64, f64)) -> (f64, f64) {
+    if (hi - lo).is_finite() {
+        (lo, hi)
+    } else {
+        (lo / 2.0, hi / 2.0)
     }
 }
 
@@ -844,7 +857,8 @@ impl Scale {
     }
 
     /// Grid values on a log axis: decades (every `stride`-th when there are many), or the
-    /// 1-2-5 sequence over a short range; `None` when even that gives fewer than two lines.
+    /// 1-2-5 sequence over fewer than three decades (when it fits); `None` when even that
+    /// gives fewer than two lines.
     fn log_points(&self, bold: usize, light: Option<usize>) -> Option<Vec<f64>> {
         let (a, b) = (self.lo.log10(), self.hi.log10());
         let (k0, k1) = (a.floor() as i32, b.ceil() as i32);
@@ -858,7 +872,8 @@ impl Scale {
         };
         let bold = bold.max(1);
         let decades = series(&[1], 1);
-        let points = if decades.len() >= 2 {
+        let marked = series(&[1, 2, 5], 1);
+        let points = if decades.len() >= 3 || (decades.len() == 2 && marked.len() > bold) {
             let stride = decades.len().div_ceil(bold) as i32;
             match light {
                 None => series(&[1], stride),
@@ -874,11 +889,9 @@ impl Scale {
                     }
                 }
             }
+        } else if marked.len() < 2 || marked.len() > bold {
+            return None;
         } else {
-            let marked = series(&[1, 2, 5], 1);
-            if marked.len() < 2 || marked.len() > bold {
-                return None;
-            }
             match light {
                 None => marked,
                 Some(_) => series(&[1, 2, 3, 4, 5, 6, 7, 8, 9], 1),
@@ -1004,7 +1017,9 @@ mod tests {
         assert!((a - 4.5).abs() < 1e-12 && (b - 5.5).abs() < 1e-12);
         assert_eq!(padded([f64::NAN, f64::INFINITY].into_iter()), (-1.0, 1.0));
         let (a, b) = padded([f64::MAX, -f64::MAX].into_iter());
-        assert!(a.is_finite() && b.is_finite() && b > a);
+        assert!(a.is_finite() && b.is_finite() && b > a && (b - a).is_finite());
+        let (a, b) = tight([f64::MAX, -f64::MAX].into_iter());
+        assert!((b - a).is_finite() && b > a);
         let (a, b) = padded([1e300, 1e300].into_iter());
         assert!(b > a);
     }
@@ -1098,7 +1113,11 @@ mod tests {
         assert_eq!(bold(&s, 6), [1e-6, 1e-3, 1.0, 1e3, 1e6]);
         assert_eq!(light(&s, 6, 4).len(), 13);
 
-        // Less than two decades: 1, 2, 5.
+        // Fewer than three decades: 1, 2, 5 when they fit.
+        let s = Scale::log([0.035, 3.2].into_iter()).unwrap();
+        assert_eq!(bold(&s, 6), [0.05, 0.1, 0.2, 0.5, 1.0, 2.0]);
+        assert_eq!(bold(&s, 4), [0.1, 1.0]);
+        assert!(light(&s, 6, 4).contains(&0.03));
         let s = Scale::log([0.3, 3.0].into_iter()).unwrap();
         assert_eq!(bold(&s, 12), [0.5, 1.0, 2.0]);
         assert_eq!(s.labels(&bold(&s, 12)), ["0.5", "1", "2"]);

@@ -20,12 +20,19 @@ pub fn summary(compiled: &Compiled, file: &str, run: &Run) -> String {
     } else {
         let _ = writeln!(s, "pots:");
         for (id, v) in &run.pots {
-            let label = compiled.pot(id).and_then(|p| p.label.clone()).unwrap_or_default();
+            let label = compiled
+                .pot(id)
+                .and_then(|p| p.label.clone())
+                .unwrap_or_default();
             let _ = writeln!(s, "  {id:<6} {v:.4}  {label}");
         }
     }
     if !run.trace.channels.is_empty() {
-        let _ = writeln!(s, "channels:{:>14}{:>12}{:>12}{:>12}", "unit", "min", "max", "final");
+        let _ = writeln!(
+            s,
+            "channels:{:>14}{:>12}{:>12}{:>12}",
+            "unit", "min", "max", "final"
+        );
         for (meta, col) in run.trace.channels.iter().zip(&run.trace.columns) {
             if let Some(st) = stats(col) {
                 let _ = writeln!(
@@ -62,7 +69,12 @@ pub fn summary(compiled: &Compiled, file: &str, run: &Run) -> String {
     if over.is_empty() {
         let _ = writeln!(s, "overloads: none");
     } else {
-        let _ = writeln!(s, "overloads: {} amplifier(s) beyond ±{} V", over.len(), compiled.program.reference);
+        let _ = writeln!(
+            s,
+            "overloads: {} amplifier(s) beyond ±{} V",
+            over.len(),
+            compiled.program.reference
+        );
         for (name, a) in over {
             let _ = writeln!(
                 s,

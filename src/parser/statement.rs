@@ -5,7 +5,8 @@ use super::token::{Tok, Token};
 use crate::diagnostic::Diagnostic;
 use crate::span::{Span, Spanned};
 
-const SHAPE: &str = "a patch line is `kind ID [\"label\"] [value] [key=value]... [<- SOURCE[*GAIN], ...]`";
+const SHAPE: &str =
+    "a patch line is `kind ID [\"label\"] [value] [key=value]... [<- SOURCE[*GAIN], ...]`";
 
 fn unexpected(t: &Token, wanted: &str) -> Diagnostic {
     Diagnostic::error(
@@ -62,12 +63,16 @@ pub fn parse_line(toks: &[Token]) -> Result<Option<Statement>, Diagnostic> {
     };
     let span = first.span.to(end_of(toks));
     let Tok::Word(keyword) = &first.tok else {
-        return Err(unexpected(first, "a keyword such as `integrator`, `pot` or `record`").with_hint(SHAPE));
+        return Err(
+            unexpected(first, "a keyword such as `integrator`, `pot` or `record`").with_hint(SHAPE),
+        );
     };
     let mut c = Cursor { toks, pos: 1 };
     let stmt = match keyword.as_str() {
         "title" => {
-            let t = c.next().ok_or_else(|| c.missing("the title in double quotes"))?;
+            let t = c
+                .next()
+                .ok_or_else(|| c.missing("the title in double quotes"))?;
             let Tok::Text(text) = &t.tok else {
                 return Err(unexpected(t, "the title in double quotes"));
             };
@@ -77,7 +82,9 @@ pub fn parse_line(toks: &[Token]) -> Result<Option<Statement>, Diagnostic> {
             }
         }
         "machine" => {
-            let t = c.next().ok_or_else(|| c.missing("a machine name such as `pace231r`"))?;
+            let t = c
+                .next()
+                .ok_or_else(|| c.missing("a machine name such as `pace231r`"))?;
             let Tok::Word(name) = &t.tok else {
                 return Err(unexpected(t, "a machine name such as `pace231r`"));
             };
@@ -118,12 +125,17 @@ fn keyed_arg(c: &mut Cursor) -> Result<Arg, Diagnostic> {
 }
 
 fn element(c: &mut Cursor, kind: &Token, span: Span) -> Result<ElementDecl, Diagnostic> {
-    let Tok::Word(kind_name) = &kind.tok else { unreachable!("checked by caller") };
+    let Tok::Word(kind_name) = &kind.tok else {
+        unreachable!("checked by caller")
+    };
     let id_tok = c
         .next()
         .ok_or_else(|| c.missing(&format!("the ID of this {kind_name} (e.g. A06, Q15)")))?;
     let Tok::Word(id) = &id_tok.tok else {
-        return Err(unexpected(id_tok, &format!("the ID of this {kind_name} (e.g. A06, Q15)")));
+        return Err(unexpected(
+            id_tok,
+            &format!("the ID of this {kind_name} (e.g. A06, Q15)"),
+        ));
     };
     let mut decl = ElementDecl {
         kind: Spanned::new(kind_name.clone(), kind.span),
@@ -138,8 +150,10 @@ fn element(c: &mut Cursor, kind: &Token, span: Span) -> Result<ElementDecl, Diag
         match &t.tok {
             Tok::Text(s) => {
                 if let Some(prev) = &decl.label {
-                    return Err(Diagnostic::error("syntax", t.span, "a second label on one line")
-                        .with_label(prev.span, "the first label"));
+                    return Err(
+                        Diagnostic::error("syntax", t.span, "a second label on one line")
+                            .with_label(prev.span, "the first label"),
+                    );
                 }
                 decl.label = Some(Spanned::new(s.clone(), t.span));
                 c.next();
@@ -162,7 +176,9 @@ fn element(c: &mut Cursor, kind: &Token, span: Span) -> Result<ElementDecl, Diag
                 };
                 if matches!(c.peek(), Some(Token { tok: Tok::Star, .. })) {
                     c.next();
-                    let g = c.next().ok_or_else(|| c.missing("an input gain after `*`"))?;
+                    let g = c
+                        .next()
+                        .ok_or_else(|| c.missing("an input gain after `*`"))?;
                     let Tok::Number(n) = g.tok else {
                         return Err(unexpected(g, "an input gain (a number) after `*`"));
                     };
@@ -181,7 +197,11 @@ fn element(c: &mut Cursor, kind: &Token, span: Span) -> Result<ElementDecl, Diag
                 let value = c.value()?;
                 decl.args.push(Arg { key: None, value });
             }
-            _ => return Err(unexpected(t, "a setting, a label or `<-` and the inputs").with_hint(SHAPE)),
+            _ => {
+                return Err(
+                    unexpected(t, "a setting, a label or `<-` and the inputs").with_hint(SHAPE)
+                )
+            }
         }
     }
     Ok(decl)

@@ -61,7 +61,10 @@ fn word(i: &str) -> IResult<&str, &str> {
 fn number(i: &str) -> IResult<&str, &str> {
     recognize((
         opt(one_of("+-")),
-        alt((recognize((digit1, opt((char('.'), opt(digit1))))), recognize((char('.'), digit1)))),
+        alt((
+            recognize((digit1, opt((char('.'), opt(digit1))))),
+            recognize((char('.'), digit1)),
+        )),
         opt((one_of("eE"), opt(one_of("+-")), digit1)),
     ))
     .parse(i)
@@ -85,14 +88,14 @@ pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
         let (tok, len) = if c == '"' {
             match rest[1..].find('"') {
                 Some(close) => (Tok::Text(rest[1..1 + close].to_string()), close + 2),
-                None => {
-                    return Err(Diagnostic::error(
-                        "unterminated-string",
-                        Span::new(start, base + line.len()),
-                        "this text has no closing quote",
-                    )
-                    .with_hint("labels are written between double quotes on one line: \"payload velocity\""))
-                }
+                None => return Err(Diagnostic::error(
+                    "unterminated-string",
+                    Span::new(start, base + line.len()),
+                    "this text has no closing quote",
+                )
+                .with_hint(
+                    "labels are written between double quotes on one line: \"payload velocity\"",
+                )),
             }
         } else if let Ok((_, w)) = word(rest) {
             (Tok::Word(w.to_string()), w.len())
@@ -103,7 +106,8 @@ pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
                 .next()
                 .is_some_and(|c| is_word_char(c) && c != '-');
             let len = if glued {
-                n.len() + rest[n.len()..]
+                n.len()
+                    + rest[n.len()..]
                         .find(|c: char| !is_word_char(c))
                         .unwrap_or(rest.len() - n.len())
             } else {
@@ -153,4 +157,3 @@ pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
     }
     Ok(out)
 }
-

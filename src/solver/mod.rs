@@ -27,7 +27,10 @@ pub struct RunConfig {
 pub enum Outcome {
     Completed,
     /// Monitor `monitor` went non-finite or beyond any physical value at time `t`.
-    Diverged { monitor: usize, t: f64 },
+    Diverged {
+        monitor: usize,
+        t: f64,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -46,6 +49,8 @@ const DIVERGED: f64 = 1e6;
 
 struct Work {
     slots: Vec<f64>,
+    /// The monitored amplifier outputs at the current point.
+    watched: Vec<f64>,
     y: Vec<f64>,
     k: [Vec<f64>; 4],
 }
@@ -55,6 +60,7 @@ pub fn run(program: &Program, cfg: &RunConfig, sink: &mut impl Sink) -> RunRepor
     let n = program.n_states;
     let mut w = Work {
         slots: program.initial_slots(),
+        watched: vec![0.0; program.monitors.len()],
         y: program.initial.clone(),
         k: std::array::from_fn(|_| vec![0.0; n]),
     };
@@ -78,19 +84,19 @@ pub fn run(program: &Program, cfg: &RunConfig, sink: &mut impl Sink) -> RunRepor
     let mut outcome = Outcome::Completed;
 
     // Watches the amplifiers at (t, y); returns the first monitor that diverged.
-    let observe = |slots: &[f64], y: &[f64], amps: &mut [AmpStats], t: f64, h: f64| -> Option<usize> {
-        for (m, (stats, &slot)) in amps.iter_mut().zip(&program.monitors).enumerate() {
-            let v = slots[slot as usize];
-            if !v.is_finite() || v.abs() > blowup {
-                return Some(m);
+    let observe =
+        |watched: &[f64], y: &[f64], amps: &mut [AmpStats], t: f64, h: f64| -> Option<usize> {
+            for (m, (stats, &v)) in amps.iter_mut().zip(watched).enumerate() {
+                if !v.is_finite() || v.abs() > blowup {
+                    return Some(m);
+                }
+                stats.observe(v, t, h, limit);
             }
-            stats.observe(v, t, h, limit);
-        }
-        if y.iter().any(|v| !v.is_finite()) {
-            return Some(0);
-        }
-        None
-    };
+            if y.iter().any(|v| !v.is_finite()) {
+                return Some(0);
+            }
+            None
+        };
 
     'grid: for i in 0..=steps_total {
         let t1 = grid(i + 1);
@@ -108,8 +114,16 @@ pub fn run(program: &Program, cfg: &RunConfig, sink: &mut impl Sink) -> RunRepor
             };
             let h = target - t;
             let (k1, rest) = w.k.split_first_mut().expect("four stages");
-            program.eval(t, t, &mut w.slots, k1);
-            if t <= grid(i) + eps && (i % cfg.every == 0 || i == steps_total) {
+            let sampling = t <= grid(i) + eps && (i % cfg.every == 0 || i == steps_total);
+            // Signal values are needed at output times; in between the amplifier outputs come
+            // from the kernel's dense rows when there is one.
+            if sampling || !program.eval_watched(t, t, &mut w.slots, k1, &mut w.watched) {
+                program.eval(t, t, &mut w.slots, k1);
+                for (v, &slot) in w.watched.iter_mut().zip(&program.monitors) {
+                    *v = w.slots[slot as usize];
+                }
+            }
+            if sampling {
                 for (p, &(slot, scale)) in probes.iter_mut().zip(&program.probes) {
                     *p = w.slots[slot as usize] * scale;
                 }
@@ -118,7 +132,7 @@ pub fn run(program: &Program, cfg: &RunConfig, sink: &mut impl Sink) -> RunRepor
                     break 'grid;
                 }
             }
-            if let Some(m) = observe(&w.slots, &w.y, &mut amps, t, h.max(0.0)) {
+            if let Some(m) = observe(&w.watched, &w.y, &mut amps, t, h.max(0.0)) {
                 outcome = Outcome::Diverged { monitor: m, t };
                 break 'grid;
             }
@@ -157,39 +171,44 @@ fn step(
     k1: &mut [f64],
     rest: &mut [Vec<f64>],
 ) {
-    let n = y.len();
+    // Zipped slices: one length check per loop instead of one per element.
+    let stage = |slots: &mut [f64], y: &[f64], k: &[f64], c: f64| {
+        for ((s, y), k) in slots.iter_mut().zip(y).zip(k) {
+            *s = y + c * k;
+        }
+    };
     match method {
         Method::Euler => {
-            for j in 0..n {
-                y[j] += h * k1[j];
+            for (y, k) in y.iter_mut().zip(k1.iter()) {
+                *y += h * k;
             }
         }
         Method::Heun => {
             let k2 = &mut rest[0];
-            for j in 0..n {
-                slots[j] = y[j] + h * k1[j];
-            }
-            p.eval(t + h, t, slots, k2);
-            for j in 0..n {
-                y[j] += 0.5 * h * (k1[j] + k2[j]);
+            stage(slots, y, k1, h);
+            p.eval_derivs(t + h, t, slots, k2);
+            for ((y, a), b) in y.iter_mut().zip(k1.iter()).zip(k2.iter()) {
+                *y += 0.5 * h * (a + b);
             }
         }
         Method::Rk4 => {
-            let [k2, k3, k4] = rest else { unreachable!("three more stages") };
-            for j in 0..n {
-                slots[j] = y[j] + 0.5 * h * k1[j];
-            }
-            p.eval(t + 0.5 * h, t, slots, k2);
-            for j in 0..n {
-                slots[j] = y[j] + 0.5 * h * k2[j];
-            }
-            p.eval(t + 0.5 * h, t, slots, k3);
-            for j in 0..n {
-                slots[j] = y[j] + h * k3[j];
-            }
-            p.eval(t + h, t, slots, k4);
-            for j in 0..n {
-                y[j] += h / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
+            let [k2, k3, k4] = rest else {
+                unreachable!("three more stages")
+            };
+            stage(slots, y, k1, 0.5 * h);
+            p.eval_derivs(t + 0.5 * h, t, slots, k2);
+            stage(slots, y, k2, 0.5 * h);
+            p.eval_derivs(t + 0.5 * h, t, slots, k3);
+            stage(slots, y, k3, h);
+            p.eval_derivs(t + h, t, slots, k4);
+            for ((((y, a), b), c), d) in y
+                .iter_mut()
+                .zip(k1.iter())
+                .zip(k2.iter())
+                .zip(k3.iter())
+                .zip(k4.iter())
+            {
+                *y += h / 6.0 * (a + 2.0 * (b + c) + d);
             }
         }
     }

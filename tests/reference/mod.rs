@@ -10,7 +10,15 @@
 //! * [`simulate_fig13`] / [`simulate_fig17`]: classical fourth-order Runge–Kutta integration of
 //!   the state equations of the step-input models (1-DOF and 2-DOF payload, lead network,
 //!   second-order actuator), at a step no longer than [`Options::dt`] (10 µs by default),
-//!   landing exactly on every sample time and on the step time of the input.
+//!   landing exactly on every sample time and on the step time of the input. Besides the
+//!   recorder channels (`zdd_g`, `xdd_g`, `x1dd_g`, `x2dd_g`, `y_in`) they return internal
+//!   signals in physical units (relative coordinates, ẏ, ÿ, the lead's state, δ and the lagged
+//!   δ_b in thesis volts), which is what the patches' scaling was worked out from.
+//! * [`piston_per_input`]: the closed form of y/ż for fig12 and mode1.
+//! * [`characteristic`] and [`hurwitz_stable`]: the characteristic polynomial of T(s) and a
+//!   Routh test, for the stability limits; [`fig17_natural_hz`]: the 2-DOF coupled modes.
+//! * [`tone`]: complex amplitude of one frequency in a sampled signal (Hann-weighted single-bin
+//!   DFT over whole periods), to measure steady-state sine responses.
 //!
 //! Used by `tests/thesis.rs`; benchmarks may include it with `#[path = "../tests/reference/mod.rs"]`.
 

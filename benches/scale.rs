@@ -1,0 +1,137 @@
+//! Compile time and per-step run time against patch size: lag chains of 100 to 100 000
+//! elements (tests/scale.rs checks their results). The growth should be linear: see the
+//! table and the log-log slope in docs/robustness.md.
+//!
+//!     cargo bench --bench scale -- --warm-up-time 1 --measurement-time 3
+//!
+//! `SCALE_MEMORY=100000 cargo bench --bench scale` instead compiles and runs one size once
+//! and prints the process's peak resident memory (run it once per size: the peak only grows).
+
+use analog::compiler::compile;
+use analog::program::Program;
+use analog::solver::{self, Discard, Method, RunConfig};
+use analog::source::SourceFile;
+use criterion::{black_box, criterion_group, BenchmarkId, Criterion, Throughput};
+use std::fmt::Write;
+
+const SIZES: [usize; 4] = [100, 1_000, 10_000, 100_000];
+
+/// Steps per measured run: enough that the run's setup (one slot vector) is noise.
+const STEPS: usize = 100;
+const DT: f64 = 1e-3;
+
+/// A chain of first-order lags of `elements` + 1 elements (an integrator and a pot per stage,
+/// and the pot that feeds stage 1): the same patch as tests/scale.rs.
+fn lag_chain(elements: usize) -> String {
+    let stages = elements / 2;
+    let mut s = String::with_capacity(stages * 48 + 64);
+    s.push_str("run time=0.1 dt=1e-3\npot P0 0.5 <- +REF\n");
+    for i in 1..=stages {
+        let prev = if i == 1 {
+            "P0".to_string()
+        } else {
+            format!("A{}", i - 1)
+        };
+        writeln!(s, "integrator A{i} <- {prev}, Q{i}").unwrap();
+        writeln!(s, "pot Q{i} 0.5 <- A{i}").unwrap();
+    }
+    s
+}
+
+fn prepared(file: &SourceFile) -> Program {
+    let mut c = compile(file).expect("the lag chain compiles");
+    c.prepare().expect("no loops to solve");
+    c.program
+}
+
+fn config() -> RunConfig {
+    RunConfig {
+        time: STEPS as f64 * DT,
+        dt: DT,
+        every: usize::MAX,
+        method: Method::Rk4,
+    }
+}
+
+fn sample_size(elements: usize) -> usize {
+    if elements >= 10_000 {
+        10
+    } else {
+        30
+    }
+}
+
+fn compile_time(c: &mut Criterion) {
+    let mut g = c.benchmark_group("compile");
+    for n in SIZES {
+        let file = SourceFile::new("chain.patch", lag_chain(n));
+        g.sample_size(sample_size(n));
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &file, |b, file| {
+            b.iter(|| compile(black_box(file)).expect("compiles"))
+        });
+    }
+    g.finish();
+}
+
+fn step_time(c: &mut Criterion) {
+    let mut g = c.benchmark_group("run_100_rk4_steps");
+    for n in SIZES {
+        let program = prepared(&SourceFile::new("chain.patch", lag_chain(n)));
+        g.sample_size(sample_size(n));
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &program, |b, p| {
+            b.iter(|| {
+                let r = solver::run(black_box(p), &config(), &mut Discard);
+                assert_eq!(r.steps, STEPS);
+                r.state[0]
+            })
+        });
+    }
+    g.finish();
+}
+
+/// Peak resident memory (VmHWM) of this process, in KiB.
+fn peak_kib() -> u64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap_or(0)
+}
+
+fn memory(n: usize) {
+    let before = peak_kib();
+    let text = lag_chain(n);
+    let bytes = text.len();
+    let file = SourceFile::new("chain.patch", text);
+    let t = std::time::Instant::now();
+    let program = prepared(&file);
+    let compiled_in = t.elapsed();
+    let t = std::time::Instant::now();
+    let r = solver::run(&program, &config(), &mut Discard);
+    let ran_in = t.elapsed();
+    let peak = peak_kib();
+    println!(
+        "elements {n}: patch {bytes} bytes, compile {compiled_in:.2?}, {} steps {ran_in:.2?}, \
+         peak RSS {peak} KiB ({} KiB before), {:.0} bytes/element over the start",
+        r.steps,
+        before,
+        (peak - before) as f64 * 1024.0 / n as f64
+    );
+}
+
+criterion_group!(benches, compile_time, step_time);
+
+fn main() {
+    if let Some(n) = std::env::var("SCALE_MEMORY")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        memory(n);
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
