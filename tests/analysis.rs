@@ -155,3 +155,20 @@ fn settings_ranges_are_validated() {
     assert!(settings(0.0, f64::NAN, 0.1).is_err());
     assert_eq!(settings(0.5, 0.5, 0.1).unwrap(), vec![0.5]);
 }
+
+#[test]
+fn half_amplitude_time_of_a_response_that_creeps_back_without_swinging() {
+    // x = 1 + t·e^(−t): one peak (t = 1, deviation 1/e), then a monotone return. It has halved
+    // when t·e^(−t) = 1/(2e), at t = 2.67835 (Newton's method below), 1.67835 s after the peak.
+    let t: Vec<f64> = (0..=20_000).map(|i| i as f64 * 1e-3).collect();
+    let x: Vec<f64> = t.iter().map(|&t| 1.0 + t * (-t).exp()).collect();
+    let m = measure(&t, &x, 0.0, Some(1.0)).unwrap();
+    let mut s = 2.5f64;
+    for _ in 0..50 {
+        let f = s * (-s).exp() - 0.5 / std::f64::consts::E;
+        s -= f / ((1.0 - s) * (-s).exp());
+    }
+    assert!(!m.half_extrapolated);
+    assert!((m.half_time.unwrap() - (s - 1.0)).abs() < 1e-5, "{:?} vs {}", m.half_time, s - 1.0);
+    assert!((m.overshoot.unwrap() - 1.0 / std::f64::consts::E).abs() < 1e-6);
+}

@@ -581,15 +581,24 @@ const KINDS: &[&str] = &[
     "step",
     "ramp",
     "record",
-    "title",
-    "machine",
-    "run",
     "integrater",
 ];
 
 const IDS: &[&str] = &[
-    "A01", "A02", "A03", "A21", "Q01", "Q02", "P03", "F01", "S01", "x", "+REF", "1", "\"l\"",
-    "pace231r",
+    "A01", "A02", "A03", "A21", "Q01", "Q02", "P03", "F01", "S01", "x", "A01", "A02", "Q01", "+REF",
+];
+
+const DIRECTIVES: &[&str] = &[
+    "title \"t\"",
+    "machine pace231r",
+    "machine the-analog-thing",
+    "run time=1 dt=1e-3",
+    "run dt=0",
+    "title x",
+    "machine x",
+    "run x=1",
+    "# comment",
+    "",
 ];
 
 const ARGS: &[&str] = &[
@@ -635,16 +644,14 @@ const INPUTS: &[&str] = &[
 const NOISE: &[&str] = &["=", ",", "*", "<-", "\"", "#", "1e999", "$", "*10"];
 
 fn soup() -> impl Strategy<Value = String> {
-    let line = (
+    let element = (
         select(KINDS),
         select(IDS),
-        prop::collection::vec(select(ARGS), 0..4),
-        prop::option::of(prop::collection::vec(select(INPUTS), 0..5)),
-        prop::option::weighted(0.1, select(NOISE)),
-    );
-    prop::collection::vec(line, 0..14).prop_map(|lines| {
-        let mut s = String::new();
-        for (kind, id, args, inputs, noise) in lines {
+        prop::collection::vec(select(ARGS), 0..3),
+        prop::option::weighted(0.9, prop::collection::vec(select(INPUTS), 1..4)),
+        prop::option::weighted(0.03, select(NOISE)),
+    )
+        .prop_map(|(kind, id, args, inputs, noise)| {
             let mut words = vec![kind.to_string(), id.to_string()];
             words.extend(args.iter().map(|a| a.to_string()));
             if let Some(inputs) = inputs {
@@ -654,11 +661,10 @@ fn soup() -> impl Strategy<Value = String> {
                 let at = words.len() / 2;
                 words.insert(at, n.to_string());
             }
-            s.push_str(&words.join(" "));
-            s.push('\n');
-        }
-        s
-    })
+            words.join(" ")
+        });
+    let line = prop_oneof![6 => element, 1 => select(DIRECTIVES).prop_map(str::to_string)];
+    prop::collection::vec(line, 0..10).prop_map(|lines| lines.join("\n"))
 }
 
 /// `cases` per property, unless `PROPTEST_CASES` asks for a longer campaign.

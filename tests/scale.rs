@@ -471,7 +471,7 @@ fn a_hundred_thousand_bad_lines_are_each_reported_once() {
 
 #[test]
 fn one_line_of_a_million_inputs() {
-    // 6 MB on one line: one error for the extra inputs, found in linear time.
+    // 4 MB on one line: one error for the extra inputs, found in linear time.
     let n = 1_000_000;
     let mut s = String::from("integrator A2 <- A1\nsummer A1 <- ");
     s.push_str(&"A2, ".repeat(n));

@@ -60,8 +60,13 @@ pub fn measure(t: &[f64], x: &[f64], start: f64, reference: Option<f64>) -> Opti
         .filter(|(_, v)| v.is_finite())
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
     let peak_time = t[peak_i];
-    let steady = steady_level(&extrema(t, x)).unwrap_or(*x.last()?);
-    let reference = reference.unwrap_or(steady).abs();
+    // A given reference (the input's level) is where the response must settle; otherwise
+    // the response's own swings say where it centres.
+    let steady = match reference {
+        Some(r) => r,
+        None => steady_level(&extrema(t, x)).unwrap_or(*x.last()?),
+    };
+    let reference = steady.abs();
     let overshoot = (reference > 1e-9 * peak.max(1e-300)).then(|| (peak - reference) / reference);
     let d: Vec<f64> = x.iter().map(|v| v - steady).collect();
     let peak_dev = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -70,7 +75,7 @@ pub fn measure(t: &[f64], x: &[f64], start: f64, reference: Option<f64>) -> Opti
         .map(|(tt, v, _)| (tt, v.abs()))
         .filter(|&(_, v)| v > 1e-6 * peak_dev)
         .collect();
-    let (half_time, half_extrapolated) = half_amplitude(&swings);
+    let (half_time, half_extrapolated) = half_amplitude(&swings, t, &d);
     let band = 0.02 * peak_dev;
     let settling_time = match d.iter().rposition(|v| v.abs() > band) {
         None => Some(0.0),
@@ -104,20 +109,40 @@ fn steady_level(ext: &[(f64, f64, bool)]) -> Option<f64> {
     }
 }
 
-/// The time for the swing amplitudes to fall from the first to half of it, interpolated
+/// The time for the swing amplitudes to fall from the largest to half of it, interpolated
 /// exponentially between the swings that bracket one half; failing that, ln 2 over the decay
 /// rate fitted to all swings.
-fn half_amplitude(swings: &[(f64, f64)]) -> (Option<f64>, bool) {
-    let Some(&(t1, a1)) = swings.first() else {
+fn half_amplitude(swings: &[(f64, f64)], t: &[f64], d: &[f64]) -> (Option<f64>, bool) {
+    // The amplitude that halves is the largest swing (the first peak of a step response);
+    // ripples before it do not count.
+    let Some(first) = (0..swings.len()).max_by(|&a, &b| swings[a].1.total_cmp(&swings[b].1)) else {
         return (None, false);
     };
+    let swings = &swings[first..];
+    let (t1, a1) = swings[0];
     let half = 0.5 * a1;
+    // When |d| last falls through half of the largest swing: the envelope's crossing as far
+    // as the samples show it.
+    // An oscillation must show a swing after that point, or the run merely ended in a trough.
+    let through = d.iter().rposition(|v| v.abs() > half).and_then(|i| {
+        let confirmed = swings.len() == 1 || swings.last().is_some_and(|s| s.0 > t[i]);
+        (i + 1 < d.len() && t[i] >= t1 && confirmed).then(|| {
+            let (a, b) = (d[i].abs(), d[i + 1].abs());
+            let f = if a > b { (a - half) / (a - b) } else { 0.0 };
+            t[i] + f * (t[i + 1] - t[i])
+        })
+    });
+    // Between the swings that bracket one half, a decaying oscillation's envelope is
+    // exponential: interpolate there. The envelope cannot cross before the signal has.
     for w in swings.windows(2) {
         let ((ta, a), (tb, b)) = (w[0], w[1]);
         if a > half && b <= half {
             let t = ta + (tb - ta) * (a / half).ln() / (a / b).ln();
-            return (Some(t - t1), false);
+            return (Some(t.max(through.unwrap_or(t)) - t1), false);
         }
+    }
+    if let Some(t) = through {
+        return (Some(t - t1), false);
     }
     if swings.len() < 3 {
         return (None, false);
