@@ -48,6 +48,11 @@ impl SourceFile {
                 "{name}:{line}: not valid UTF-8 text; save the patch as UTF-8"
             ))
         })?;
+        // Editors on some systems start UTF-8 files with a byte-order mark; it is not text.
+        let text = match text.strip_prefix('\u{feff}') {
+            Some(rest) => rest.to_string(),
+            None => text,
+        };
         Ok(SourceFile { name, text })
     }
 

@@ -344,3 +344,17 @@ fn expect_compares_with_a_golden_trace() {
     assert_eq!(code(&o), 1);
     assert!(stdout(&o).contains("covers"), "{}", stdout(&o));
 }
+
+#[test]
+fn a_byte_order_mark_is_not_an_error_and_a_file_of_bad_lines_is_not_also_empty() {
+    let dir = tempfile::tempdir().unwrap();
+    let bom = dir.path().join("bom.patch");
+    std::fs::write(&bom, "\u{feff}run time=0.1\nintegrator A01 ic=1 <- A01\nrecord x <- A01\n").unwrap();
+    let o = analog(&["run", bom.to_str().unwrap(), "-q"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let bad = write(dir.path(), "bad.patch", "$$$\n!!!\n");
+    let o = analog(&["run", bad.to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    assert!(!stderr(&o).contains("empty-patch"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("error: 2 error(s)"), "{}", stderr(&o));
+}

@@ -820,41 +820,6 @@ fn empty_and_blank_inputs() {
     }
 }
 
-/// How far each generator's inputs get (parse errors, compile errors by code, a run):
-/// `cargo test --release --test fuzz reach -- --ignored --nocapture`.
-#[test]
-#[ignore]
-fn reach() {
-    use proptest::strategy::ValueTree;
-    use proptest::test_runner::TestRunner;
-    let mut runner = TestRunner::default();
-    let mut counts = std::collections::BTreeMap::new();
-    let mut count = |what: &str, r: Reached| {
-        let key = match r {
-            Reached::CompileErrors(c) => format!("{what}: compile error {}", c[0]),
-            r => format!("{what}: {r:?}"),
-        };
-        *counts.entry(key).or_insert(0) += 1;
-    };
-    for _ in 0..2000 {
-        let d = design().new_tree(&mut runner).unwrap().current();
-        count("generated", exercise(&d.text()).unwrap());
-        let ms = prop::collection::vec(mutation(), 1..6)
-            .new_tree(&mut runner)
-            .unwrap()
-            .current();
-        let mut text = BASE.to_string();
-        for m in &ms {
-            apply(&mut text, m);
-        }
-        count("mutated", exercise(&text).unwrap());
-        let t = soup().new_tree(&mut runner).unwrap().current();
-        count("soup", exercise(&t).unwrap());
-    }
-    for (k, v) in counts {
-        println!("{v:6} {k}");
-    }
-}
 
 #[test]
 fn line_col_of_an_offset_inside_a_character() {

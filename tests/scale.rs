@@ -460,13 +460,12 @@ fn a_hundred_thousand_bad_lines_are_each_reported_once() {
     let n = 100_000;
     let s = "summer A1 <- A2 $\n".repeat(n);
     let d = errors(&s);
-    // One per line, and the compiler's note that no element was left.
-    assert_eq!(d.len(), n + 1);
+    // One per line, and no "empty patch" on top of them.
+    assert_eq!(d.len(), n);
     assert!(d[..n]
         .iter()
         .enumerate()
         .all(|(i, d)| d.code == "unexpected-char" && d.span.start == 18 * i + 16));
-    assert_eq!(d[n].code, "empty-patch");
 }
 
 #[test]

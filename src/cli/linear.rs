@@ -36,13 +36,14 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
         let model = linearise(&compiled);
         let ev = model.eigenvalues();
         let stable = model.stability() == Stability::Stable;
+        // The response first: a bad channel is an error before anything is printed.
+        if a.input.is_some() {
+            curves.push((*v, response(a, &model)?));
+        }
         if a.json {
             json.push(serde_json::json!({ "eigenvalues": ev, "stable": stable }));
         } else {
             print_model(&compiled, &file.name, &model);
-        }
-        if a.input.is_some() {
-            curves.push((*v, response(a, &model)?));
         }
     }
     if a.json {

@@ -270,8 +270,12 @@ fn warn_unstable_step(
     if let Some((h, l)) = step::unstable_step(&model, config.method, config.dt) {
         eprintln!(
             "warning: dt = {} s is unstable for this patch with {}: the mode λ = {:.4}{:+.4}j 1/s would grow \
-             numerically; the largest stable step is {:.4e} s",
-            config.dt, config.method, l.re, l.im, h
+             numerically; the largest stable step is {} s",
+            config.dt,
+            config.method,
+            l.re,
+            l.im,
+            crate::output::csv::format_time(h)
         );
     }
     Ok(())

@@ -1,0 +1,144 @@
+//! `analog linear`, `analog roots` and the run-time warnings through the real binary.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn analog(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_analog"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Three inverting lags in a ring with gain 10·Q01: (s + 1)³ + 10·Q01 = 0, unstable past Q01 = 0.8.
+const RING: &str = "integrator A01 ic=1 <- A01, Q01*10\nintegrator A02 <- A02, A01\nintegrator A03 <- A03, A02\npot Q01 0.1000 <- A03\nrecord y <- A03\n";
+
+#[test]
+fn linear_json_has_the_eigenvalues_and_stability() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "ring.patch", RING);
+    let o = analog(&["linear", p.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["stable"], serde_json::Value::Bool(true));
+    let ev = v["eigenvalues"].as_array().unwrap();
+    assert_eq!(ev.len(), 3);
+    // −2, and −1/2 ± i√3/2 (|λ| = 1, ζ = 1/2).
+    let re: Vec<f64> = ev.iter().map(|e| e["re"].as_f64().unwrap()).collect();
+    assert!((re[0] + 2.0).abs() < 1e-9, "{re:?}");
+    let osc = ev.iter().find(|e| e["im"].as_f64().unwrap() > 0.0).unwrap();
+    assert!((osc["damping"].as_f64().unwrap() - 0.5).abs() < 1e-9);
+    assert!((osc["freq_hz"].as_f64().unwrap() - 1.0 / (2.0 * std::f64::consts::PI)).abs() < 1e-9);
+    let o = analog(&["linear", p.to_str().unwrap(), "--json", "--pot", "Q01=0.9"]);
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["stable"], serde_json::Value::Bool(false));
+}
+
+#[test]
+fn roots_finds_the_stability_limits_of_the_thesis() {
+    let o = analog(&["roots", "patches/mode1.patch", "--pot", "Q15=0:1:0.05"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).ends_with("stability limit: Q15 = 0.9240\n"), "{}", stdout(&o));
+    let o = analog(&["roots", "patches/fig12.patch", "--pot", "Q15=0:2:0.25", "--unbounded"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).ends_with("stability limit: Q15 = 1.3171\n"), "{}", stdout(&o));
+    assert!(stderr(&o).contains("warning: --unbounded"), "{}", stderr(&o));
+    let o = analog(&["roots", "patches/fig12.patch", "--pot", "Q15=0:1:0.25"]);
+    assert!(stdout(&o).ends_with("stable over the whole range\n"), "{}", stdout(&o));
+}
+
+#[test]
+fn roots_writes_the_locus_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "ring.patch", RING);
+    let csv = dir.path().join("l.csv");
+    let o = analog(&["roots", p.to_str().unwrap(), "--pot", "Q01=0:1:0.5", "--csv", csv.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "Q01,re,im");
+    assert_eq!(lines.len(), 1 + 3 * 3);
+    // At Q01 = 0 the three lags are one triple root at −1.
+    assert!(lines[1..4].iter().all(|l| {
+        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        f[0] == 0.0 && (f[1] + 1.0).abs() < 1e-4 && f[2].abs() < 1e-4
+    }), "{text}");
+}
+
+#[test]
+fn bad_analysis_arguments_exit_2() {
+    for (args, want) in [
+        (&["roots", "patches/fig12.patch", "--pot", "Q15=0:1:0"][..], "error: --pot range: the step must be positive, not 0 (write FROM:TO:STEP with FROM ≤ TO)\n"),
+        (&["roots", "patches/fig12.patch", "--pot", "Q15=1:0:0.1"][..], "error: --pot range: FROM 1 is above TO 0\n"),
+        (&["roots", "patches/fig12.patch", "--pot", "Q15=0:2:0.5"][..], "error: --pot Q15=0:2:0.5: 1.5 is outside a pot's 0..1; add --unbounded to analyse beyond the pot's range\n"),
+        (&["roots", "patches/fig12.patch", "--pot", "Q15=0:1"][..], "error: --pot Q15=0:1: write the range as ID=FROM:TO:STEP, e.g. --pot Q15=0:1:0.01\n"),
+        (&["roots", "patches/fig12.patch", "--pot", "Q15=0:x:0.1"][..], "error: --pot Q15=0:x:0.1: `x` is not a number\n"),
+        (&["linear", "patches/fig12.patch", "--input", "zdot_in_s", "--output", "nope", "--from", "1", "--to", "2", "--points", "3"][..],
+            "error: --output nope: the patch has no recorder channel `nope`; its channels are: zdot_in_s, xdot_in_s, xdd_g, y_in\n"),
+        (&["linear", "patches/fig12.patch", "--input", "zdot_in_s", "--output", "xdot_in_s", "--from", "2", "--to", "1", "--points", "3"][..],
+            "error: --from 2 is above --to 1; give the range low to high\n"),
+        (&["linear", "patches/fig12.patch", "--input", "zdot_in_s", "--output", "xdot_in_s", "--from", "1", "--to", "2", "--points", "0"][..],
+            "error: --points 0: a sweep needs at least one frequency\n"),
+        (&["linear", "patches/fig12.patch", "--pot", "Q15=0.1,0.2", "--pot", "Q17=0.1,0.2"][..],
+            "error: --pot Q17=0.1,0.2: only one pot can take a list of values (already sweeping Q15)\n"),
+    ] {
+        let o = analog(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert_eq!(stderr(&o), want, "{args:?}");
+        assert!(stdout(&o).is_empty(), "{args:?}: {}", stdout(&o));
+    }
+}
+
+#[test]
+fn an_unstable_step_is_warned_about_before_the_run() {
+    // ẋ = −x/1.5: RK4 is stable for h·(2/3) below 2.7853, i.e. dt < 4.178 s.
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "lag.patch",
+        "integrator A01 ic=90 <- A03\nsummer A02 <- A01, Q01\npot Q01 0.5 <- A02\ninverter A03 <- A02\nrecord x <- A01\n",
+    );
+    let o = analog(&["run", p.to_str().unwrap(), "--dt", "5", "--time", "20", "-q"]);
+    assert_eq!(o.status.code(), Some(0));
+    let err = stderr(&o);
+    assert!(err.starts_with("warning: dt = 5 s is unstable for this patch with rk4"), "{err}");
+    let h: f64 = err.split("largest stable step is ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!((h - 2.785_293_563_405_282 * 1.5).abs() < 1e-6, "{h}");
+    let o = analog(&["run", p.to_str().unwrap(), "--dt", "4", "--time", "20", "-q"]);
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+    // Euler's limit on the real axis is h·|λ| = 2: dt 3.1 is unstable, 2.9 is not.
+    let o = analog(&["run", p.to_str().unwrap(), "--dt", "3.1", "--time", "31", "--method", "euler", "-q"]);
+    assert!(stderr(&o).contains("largest stable step is 3 s"), "{}", stderr(&o));
+}
+
+#[test]
+fn overlaid_runs_write_one_long_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("o.csv");
+    let o = analog(&[
+        "run", "patches/examples/oscillator.patch", "--time", "1", "--interval", "0.5", "--pot", "Q01=0.6283,0.3142",
+        "--pot", "Q02=0.6283", "-q", "--csv", csv.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "Q01,t,x,v");
+    assert_eq!(lines.len(), 1 + 2 * 3);
+    assert!(lines[1].starts_with("0.6283,0,1,"), "{text}");
+    assert!(lines[4].starts_with("0.3142,0,1,"), "{text}");
+}
