@@ -169,6 +169,11 @@ fn half_amplitude_time_of_a_response_that_creeps_back_without_swinging() {
         s -= f / ((1.0 - s) * (-s).exp());
     }
     assert!(!m.half_extrapolated);
-    assert!((m.half_time.unwrap() - (s - 1.0)).abs() < 1e-5, "{:?} vs {}", m.half_time, s - 1.0);
+    assert!(
+        (m.half_time.unwrap() - (s - 1.0)).abs() < 1e-5,
+        "{:?} vs {}",
+        m.half_time,
+        s - 1.0
+    );
     assert!((m.overshoot.unwrap() - 1.0 / std::f64::consts::E).abs() < 1e-6);
 }

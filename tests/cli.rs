@@ -349,7 +349,11 @@ fn expect_compares_with_a_golden_trace() {
 fn a_byte_order_mark_is_not_an_error_and_a_file_of_bad_lines_is_not_also_empty() {
     let dir = tempfile::tempdir().unwrap();
     let bom = dir.path().join("bom.patch");
-    std::fs::write(&bom, "\u{feff}run time=0.1\nintegrator A01 ic=1 <- A01\nrecord x <- A01\n").unwrap();
+    std::fs::write(
+        &bom,
+        "\u{feff}run time=0.1\nintegrator A01 ic=1 <- A01\nrecord x <- A01\n",
+    )
+    .unwrap();
     let o = analog(&["run", bom.to_str().unwrap(), "-q"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let bad = write(dir.path(), "bad.patch", "$$$\n!!!\n");

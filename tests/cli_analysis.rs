@@ -53,13 +53,35 @@ fn linear_json_has_the_eigenvalues_and_stability() {
 fn roots_finds_the_stability_limits_of_the_thesis() {
     let o = analog(&["roots", "patches/mode1.patch", "--pot", "Q15=0:1:0.05"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(stdout(&o).ends_with("stability limit: Q15 = 0.9240\n"), "{}", stdout(&o));
-    let o = analog(&["roots", "patches/fig12.patch", "--pot", "Q15=0:2:0.25", "--unbounded"]);
+    assert!(
+        stdout(&o).ends_with("stability limit: Q15 = 0.9240\n"),
+        "{}",
+        stdout(&o)
+    );
+    let o = analog(&[
+        "roots",
+        "patches/fig12.patch",
+        "--pot",
+        "Q15=0:2:0.25",
+        "--unbounded",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(stdout(&o).ends_with("stability limit: Q15 = 1.3171\n"), "{}", stdout(&o));
-    assert!(stderr(&o).contains("warning: --unbounded"), "{}", stderr(&o));
+    assert!(
+        stdout(&o).ends_with("stability limit: Q15 = 1.3171\n"),
+        "{}",
+        stdout(&o)
+    );
+    assert!(
+        stderr(&o).contains("warning: --unbounded"),
+        "{}",
+        stderr(&o)
+    );
     let o = analog(&["roots", "patches/fig12.patch", "--pot", "Q15=0:1:0.25"]);
-    assert!(stdout(&o).ends_with("stable over the whole range\n"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).ends_with("stable over the whole range\n"),
+        "{}",
+        stdout(&o)
+    );
 }
 
 #[test]
@@ -67,17 +89,27 @@ fn roots_writes_the_locus_csv() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "ring.patch", RING);
     let csv = dir.path().join("l.csv");
-    let o = analog(&["roots", p.to_str().unwrap(), "--pot", "Q01=0:1:0.5", "--csv", csv.to_str().unwrap()]);
+    let o = analog(&[
+        "roots",
+        p.to_str().unwrap(),
+        "--pot",
+        "Q01=0:1:0.5",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let text = std::fs::read_to_string(&csv).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines[0], "Q01,re,im");
     assert_eq!(lines.len(), 1 + 3 * 3);
     // At Q01 = 0 the three lags are one triple root at −1.
-    assert!(lines[1..4].iter().all(|l| {
-        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
-        f[0] == 0.0 && (f[1] + 1.0).abs() < 1e-4 && f[2].abs() < 1e-4
-    }), "{text}");
+    assert!(
+        lines[1..4].iter().all(|l| {
+            let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            f[0] == 0.0 && (f[1] + 1.0).abs() < 1e-4 && f[2].abs() < 1e-4
+        }),
+        "{text}"
+    );
 }
 
 #[test]
@@ -113,17 +145,58 @@ fn an_unstable_step_is_warned_about_before_the_run() {
         "lag.patch",
         "integrator A01 ic=90 <- A03\nsummer A02 <- A01, Q01\npot Q01 0.5 <- A02\ninverter A03 <- A02\nrecord x <- A01\n",
     );
-    let o = analog(&["run", p.to_str().unwrap(), "--dt", "5", "--time", "20", "-q"]);
+    let o = analog(&[
+        "run",
+        p.to_str().unwrap(),
+        "--dt",
+        "5",
+        "--time",
+        "20",
+        "-q",
+    ]);
     assert_eq!(o.status.code(), Some(0));
     let err = stderr(&o);
-    assert!(err.starts_with("warning: dt = 5 s is unstable for this patch with rk4"), "{err}");
-    let h: f64 = err.split("largest stable step is ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!(
+        err.starts_with("warning: dt = 5 s is unstable for this patch with rk4"),
+        "{err}"
+    );
+    let h: f64 = err
+        .split("largest stable step is ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
     assert!((h - 2.785_293_563_405_282 * 1.5).abs() < 1e-6, "{h}");
-    let o = analog(&["run", p.to_str().unwrap(), "--dt", "4", "--time", "20", "-q"]);
+    let o = analog(&[
+        "run",
+        p.to_str().unwrap(),
+        "--dt",
+        "4",
+        "--time",
+        "20",
+        "-q",
+    ]);
     assert!(stderr(&o).is_empty(), "{}", stderr(&o));
     // Euler's limit on the real axis is h·|λ| = 2: dt 3.1 is unstable, 2.9 is not.
-    let o = analog(&["run", p.to_str().unwrap(), "--dt", "3.1", "--time", "31", "--method", "euler", "-q"]);
-    assert!(stderr(&o).contains("largest stable step is 3 s"), "{}", stderr(&o));
+    let o = analog(&[
+        "run",
+        p.to_str().unwrap(),
+        "--dt",
+        "3.1",
+        "--time",
+        "31",
+        "--method",
+        "euler",
+        "-q",
+    ]);
+    assert!(
+        stderr(&o).contains("largest stable step is 3 s"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -131,8 +204,19 @@ fn overlaid_runs_write_one_long_csv() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("o.csv");
     let o = analog(&[
-        "run", "patches/examples/oscillator.patch", "--time", "1", "--interval", "0.5", "--pot", "Q01=0.6283,0.3142",
-        "--pot", "Q02=0.6283", "-q", "--csv", csv.to_str().unwrap(),
+        "run",
+        "patches/examples/oscillator.patch",
+        "--time",
+        "1",
+        "--interval",
+        "0.5",
+        "--pot",
+        "Q01=0.6283,0.3142",
+        "--pot",
+        "Q02=0.6283",
+        "-q",
+        "--csv",
+        csv.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let text = std::fs::read_to_string(&csv).unwrap();

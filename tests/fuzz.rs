@@ -820,7 +820,6 @@ fn empty_and_blank_inputs() {
     }
 }
 
-
 #[test]
 fn line_col_of_an_offset_inside_a_character() {
     // Once a panic (a string sliced inside `∫`): the column is that of the character.

@@ -76,7 +76,11 @@ pub fn compile(file: &SourceFile) -> Result<Compiled, Error> {
     let (graph, resolve_diags) = resolve::resolve(&ast);
     // A file whose every line failed to parse is not also "empty".
     let parse_failed = !diagnostics.is_empty();
-    diagnostics.extend(resolve_diags.into_iter().filter(|d| !(parse_failed && d.code == "empty-patch")));
+    diagnostics.extend(
+        resolve_diags
+            .into_iter()
+            .filter(|d| !(parse_failed && d.code == "empty-patch")),
+    );
     let graph = match graph {
         Some(g) if diagnostics.iter().all(|d| !d.is_error()) => g,
         _ => return Err(fail(diagnostics)),
