@@ -1,29 +1,7 @@
 //! `analog linear`, `analog roots` and the run-time warnings through the real binary.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn analog(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_analog"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
+mod common;
+use common::*;
 
 /// Three inverting lags in a ring with gain 10·Q01: (s + 1)³ + 10·Q01 = 0, unstable past Q01 = 0.8.
 const RING: &str = "integrator A01 ic=1 <- A01, Q01*10\nintegrator A02 <- A02, A01\nintegrator A03 <- A03, A02\npot Q01 0.1000 <- A03\nrecord y <- A03\n";

@@ -8,8 +8,7 @@ use analog::compiler::{compile, Compiled};
 use analog::source::SourceFile;
 use nalgebra::Complex;
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
 /// First-order lag y/u = −2/(s + 2). The generator is off in the patch (amplitude 0), so the
 /// sweep drives it at half the reference.
@@ -358,27 +357,8 @@ fn fig12_matches_the_linear_model_and_the_reconstruction() {
 
 // ── the binary ──
 
-fn analog(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_analog"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
+mod common;
+use common::*;
 
 #[test]
 fn the_binary_prints_the_table_and_writes_the_csv() {
