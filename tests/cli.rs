@@ -342,8 +342,15 @@ fn a_patch_over_the_size_cap_is_refused_before_it_is_read() {
     let dir = tempfile::tempdir().unwrap();
     let big = dir.path().join("big.patch");
     // A sparse file: the cap is checked on the size, before any byte is read.
-    std::fs::File::create(&big).unwrap().set_len(analog::source::MAX_PATCH_BYTES + 1).unwrap();
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(analog::source::MAX_PATCH_BYTES + 1)
+        .unwrap();
     let o = analog(&["run", big.to_str().unwrap()]);
     assert_eq!(code(&o), 2);
-    assert!(stderr(&o).contains("is over the 64 MiB limit for a patch file"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("is over the 64 MiB limit for a patch file"),
+        "{}",
+        stderr(&o)
+    );
 }

@@ -1,7 +1,6 @@
 //! The analyses on the thesis patches against the closed forms of RECONSTRUCTION.md.
 
 #[path = "reference/mod.rs"]
-#[allow(dead_code)]
 mod reference;
 
 use analog::analysis::linear::linearise;
@@ -13,7 +12,9 @@ use std::f64::consts::PI;
 const F_M: f64 = 30.0 / (2.0 * PI);
 
 fn patch(name: &str, q15: f64) -> Compiled {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("patches").join(name);
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("patches")
+        .join(name);
     let mut c = compile(&SourceFile::load(&path).unwrap()).unwrap();
     c.set_pot("Q15", q15).unwrap();
     c.prepare().unwrap();
@@ -22,11 +23,17 @@ fn patch(name: &str, q15: f64) -> Compiled {
 
 #[test]
 fn linear_model_of_fig12_and_mode1_is_the_closed_form_transmissibility() {
-    for (name, q15s, mode1) in [("fig12.patch", [0.0, 0.0231, 0.231], false), ("mode1.patch", [0.0, 0.0231, 0.5], true)] {
+    for (name, q15s, mode1) in [
+        ("fig12.patch", [0.0, 0.0231, 0.231], false),
+        ("mode1.patch", [0.0, 0.0231, 0.5], true),
+    ] {
         for q15 in q15s {
             let c = patch(name, q15);
             let m = linearise(&c);
-            let (i, o) = (m.output_index("zdot_in_s", "").unwrap(), m.output_index("xdot_in_s", "").unwrap());
+            let (i, o) = (
+                m.output_index("zdot_in_s", "").unwrap(),
+                m.output_index("xdot_in_s", "").unwrap(),
+            );
             for k in 0..40 {
                 let f = F_M * 0.2 * 20f64.powf(k as f64 / 39.0);
                 let w = 2.0 * PI * f;
@@ -36,7 +43,10 @@ fn linear_model_of_fig12_and_mode1_is_the_closed_form_transmissibility() {
                     reference::transmissibility_mode2(w, reference::kc_mode2(q15))
                 };
                 let got = m.transfer(o, i, 0, f);
-                assert!((got - exact).norm() <= 1e-6 * exact.norm(), "{name} Q15={q15} f={f}: {got} vs {exact}");
+                assert!(
+                    (got - exact).norm() <= 1e-6 * exact.norm(),
+                    "{name} Q15={q15} f={f}: {got} vs {exact}"
+                );
             }
         }
     }
@@ -47,9 +57,16 @@ fn fig17_natural_frequencies_at_control_off() {
     // Equal stages, K/M = 900: ω² = 900·(3 ∓ √5)/2, i.e. ω = 30·(√5 ∓ 1)/2 rad/s.
     let m = linearise(&patch("fig17.patch", 0.0));
     let ev = m.eigenvalues();
-    for want in [30.0 * (5f64.sqrt() - 1.0) / 2.0, 30.0 * (5f64.sqrt() + 1.0) / 2.0] {
+    for want in [
+        30.0 * (5f64.sqrt() - 1.0) / 2.0,
+        30.0 * (5f64.sqrt() + 1.0) / 2.0,
+    ] {
         let f = want / (2.0 * PI);
-        assert!(ev.iter().any(|e| e.im > 0.0 && (e.freq_hz - f).abs() < 1e-4), "no mode at {f} Hz in {ev:?}");
+        assert!(
+            ev.iter()
+                .any(|e| e.im > 0.0 && (e.freq_hz - f).abs() < 1e-4),
+            "no mode at {f} Hz in {ev:?}"
+        );
     }
     assert!((30.0 * (5f64.sqrt() - 1.0) / 2.0 / (2.0 * PI) - 2.9509).abs() < 1e-4);
     assert!((30.0 * (5f64.sqrt() + 1.0) / 2.0 / (2.0 * PI) - 7.7255).abs() < 1e-4);
@@ -57,7 +74,10 @@ fn fig17_natural_frequencies_at_control_off() {
 
 #[test]
 fn fig17_sweep_of_both_masses_matches_the_linear_model() {
-    for (q15, freqs) in [(0.231, &[1.0, 2.95, 5.0, 7.73, 12.0][..]), (0.0, &[5.0][..])] {
+    for (q15, freqs) in [
+        (0.231, &[1.0, 2.95, 5.0, 7.73, 12.0][..]),
+        (0.0, &[5.0][..]),
+    ] {
         let c = patch("fig17.patch", q15);
         let m = linearise(&c);
         let src = m.input_index(Some("F01")).unwrap();
@@ -65,7 +85,10 @@ fn fig17_sweep_of_both_masses_matches_the_linear_model() {
             let plan = Plan::new(&c, "zdd_g", out, Some("F01"), None).unwrap();
             plan.check(freqs).unwrap();
             let points = sweep::sweep(&plan, freqs, &|| {}).unwrap();
-            let (i, o) = (m.output_index("zdd_g", "").unwrap(), m.output_index(out, "").unwrap());
+            let (i, o) = (
+                m.output_index("zdd_g", "").unwrap(),
+                m.output_index(out, "").unwrap(),
+            );
             for p in points {
                 let exact = m.transfer(o, i, src, p.freq_hz);
                 assert!(p.settled, "{out} at {} Hz did not settle", p.freq_hz);
