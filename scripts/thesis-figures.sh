@@ -7,9 +7,9 @@ cargo build --release --quiet
 a=target/release/analog
 out=docs/figures
 mkdir -p "$out"
-fm=4.7746   # ω_m = 30 rad/s in Hz
-lo=$(python3 -c "print(0.2*$fm)")
-hi=$(python3 -c "print(4*$fm)")
+# 0.2 and 4 × ω_m, with ω_m = 30 rad/s = 4.77465 Hz.
+lo=0.95493
+hi=19.0986
 run() { echo "+ analog ${*}"; "$a" "$@"; }
 
 # Figure 8: mode I transmissibility, k_c = 0, 2.31, 23.1, 231, 924 (k_c = 1000 × Q15).
