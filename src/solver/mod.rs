@@ -88,12 +88,12 @@ pub fn run(program: &Program, cfg: &RunConfig, sink: &mut impl Sink) -> RunRepor
         |watched: &[f64], y: &[f64], amps: &mut [AmpStats], t: f64, h: f64| -> Option<usize> {
             for (m, (stats, &v)) in amps.iter_mut().zip(watched).enumerate() {
                 let a = v.abs();
-                // Most steps set no new peak and light no lamp: one comparison. NaN fails
-                // every comparison, so it takes the slow path and is caught there.
+                // Most steps set no new peak and light no lamp: two comparisons. NaN fails
+                // both, so it takes the slow path and is caught there.
                 if a <= stats.peak && a <= limit {
                     continue;
                 }
-                if !(a <= blowup) {
+                if a.is_nan() || a > blowup {
                     return Some(m);
                 }
                 stats.observe(v, t, h, limit);
