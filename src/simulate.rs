@@ -77,11 +77,7 @@ pub fn config(compiled: &Compiled, s: &Settings) -> Result<(RunConfig, Vec<Strin
 
 /// Sets the pots, prepares the program and runs it into a trace (and into `extra`, if given).
 pub fn run(compiled: &mut Compiled, s: &Settings) -> Result<Run, Error> {
-    let (config, warnings) = config(compiled, s)?;
-    for (id, v) in &s.pots {
-        compiled.set_pot(id, *v)?;
-    }
-    compiled.prepare()?;
+    let (config, warnings) = ready(compiled, s)?;
     let mut trace = Trace::new(channel_meta(compiled));
     let report = solver::run(&compiled.program, &config, &mut trace);
     let pots = compiled
@@ -117,12 +113,18 @@ pub fn run_into(
     s: &Settings,
     sink: &mut impl Sink,
 ) -> Result<RunReport, Error> {
-    let (config, _) = config(compiled, s)?;
+    let (config, _) = ready(compiled, s)?;
+    Ok(solver::run(&compiled.program, &config, sink))
+}
+
+/// Validates the timing, sets the pots and prepares the program: everything before a run.
+pub fn ready(compiled: &mut Compiled, s: &Settings) -> Result<(RunConfig, Vec<String>), Error> {
+    let ready = config(compiled, s)?;
     for (id, v) in &s.pots {
         compiled.set_pot(id, *v)?;
     }
     compiled.prepare()?;
-    Ok(solver::run(&compiled.program, &config, sink))
+    Ok(ready)
 }
 
 impl Run {

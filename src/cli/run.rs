@@ -261,11 +261,7 @@ fn warn_unstable_step(
         interval: a.interval,
         method: a.method.map(Method::from),
     };
-    let (config, _) = simulate::config(compiled, &settings)?;
-    for (id, v) in fixed {
-        compiled.set_pot(id, *v)?;
-    }
-    compiled.prepare()?;
+    let (config, _) = simulate::ready(compiled, &settings)?;
     let model = linearise(compiled);
     if let Some((h, l)) = step::unstable_step(&model, config.method, config.dt) {
         eprintln!(
