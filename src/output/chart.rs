@@ -441,9 +441,7 @@ impl Drawing for Chart {
         pen: &Pen,
     ) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        root.fill(&WHITE).map_err(e)?;
-        figure::title(root, pen, &self.title).map_err(e)?;
-        self.legend.draw(root, pen).map_err(e)?;
+        figure::page(root, pen, &self.title, &self.legend).map_err(e)?;
 
         // Band 0 is the title and legend, then one band per panel; the last panel's band runs
         // to the bottom of the figure and so also holds the x axis.

@@ -148,6 +148,18 @@ pub(super) fn gradient(t: f64) -> RGBColor {
 }
 
 /// The figure's title, centred along the top.
+/// A fresh page: white paper, the title and the legend — how every figure starts.
+pub(super) fn page<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    pen: &Pen,
+    text: &str,
+    legend: &Legend,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
+    title(root, pen, text)?;
+    legend.draw(root, pen)
+}
+
 pub(super) fn title<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     pen: &Pen,

@@ -185,9 +185,7 @@ impl Drawing for Figure {
         pen: &Pen,
     ) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        root.fill(&WHITE).map_err(e)?;
-        figure::title(root, pen, &self.title).map_err(e)?;
-        self.legend.draw(root, pen).map_err(e)?;
+        figure::page(root, pen, &self.title, &self.legend).map_err(e)?;
 
         let top = TITLE_H + self.legend.height();
         let n = self.panels.len();
