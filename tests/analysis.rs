@@ -95,8 +95,8 @@ record y <- A03
 #[test]
 fn eigenvalues_of_a_ring_of_lags() {
     let c = compiled(RING);
-    let model = linearise(&c);
-    let ev = model.eigenvalues();
+    let model = linearise(&c).unwrap();
+    let ev = model.eigenvalues().unwrap();
     // s = −1 + ∛(10Q)·e^{iπ(2k+1)/3} with 10Q = 1: −2 and −1/2 ± i√3/2.
     let want = [
         (-2.0, 0.0),
@@ -114,7 +114,7 @@ fn eigenvalues_of_a_ring_of_lags() {
     let osc = ev.iter().find(|e| e.im > 0.0).unwrap();
     assert!((osc.freq_hz - 1.0 / (2.0 * PI)).abs() < 1e-9);
     assert!((osc.damping - 0.5).abs() < 1e-9);
-    assert_eq!(model.stability(), Stability::Stable);
+    assert_eq!(model.stability().unwrap(), Stability::Stable);
 }
 
 #[test]
@@ -136,7 +136,7 @@ fn stability_limit_of_a_ring_of_lags() {
 fn frequency_response_of_a_lag() {
     // A01 = −u/(s + 1) with u a sine; the ratio A01/u is −1/(jω + 1).
     let c = compiled("sine F01 amplitude=10 freq=1\nintegrator A01 <- A01, F01\nrecord u <- F01\nrecord y <- A01\n");
-    let m = linearise(&c);
+    let m = linearise(&c).unwrap();
     for f in [0.01, 0.159, 1.0, 10.0] {
         let h = m.transfer(1, 0, 0, f);
         let w = 2.0 * PI * f;

@@ -184,7 +184,7 @@ fn nonlinear_patch_reports_an_approximate_linearisation() {
         "integrator A01 ic=10 <- M01\nmultiplier M01 <- A01, A01\nrecord x <- A01\n",
     ))
     .unwrap();
-    assert!(!analog::analysis::linear::linearise(&c).exact);
+    assert!(!analog::analysis::linear::linearise(&c).unwrap().exact);
     // Nonlinear programs take no sparse kernel.
     assert!(c.program.kernel.is_none());
     let c = compile(&SourceFile::new(
@@ -192,7 +192,7 @@ fn nonlinear_patch_reports_an_approximate_linearisation() {
         "integrator A01 ic=10 <- A01\nrecord x <- A01\n",
     ))
     .unwrap();
-    assert!(analog::analysis::linear::linearise(&c).exact);
+    assert!(analog::analysis::linear::linearise(&c).unwrap().exact);
     assert!(c.program.kernel.is_some());
 }
 

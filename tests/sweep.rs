@@ -332,7 +332,7 @@ fn fig12_matches_the_linear_model_and_the_reconstruction() {
         plan.check(&freqs).unwrap();
         let points = sweep::sweep(&plan, &freqs, &|| {}).unwrap();
         let what = format!("fig12, Q15 = {q15}");
-        let model = linearise(&c);
+        let model = linearise(&c).unwrap();
         let (o, i) = (
             model.output_index("xdot_in_s", "--output").unwrap(),
             model.output_index("zdot_in_s", "--input").unwrap(),

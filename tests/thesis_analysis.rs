@@ -29,7 +29,7 @@ fn linear_model_of_fig12_and_mode1_is_the_closed_form_transmissibility() {
     ] {
         for q15 in q15s {
             let c = patch(name, q15);
-            let m = linearise(&c);
+            let m = linearise(&c).unwrap();
             let (i, o) = (
                 m.output_index("zdot_in_s", "").unwrap(),
                 m.output_index("xdot_in_s", "").unwrap(),
@@ -55,8 +55,8 @@ fn linear_model_of_fig12_and_mode1_is_the_closed_form_transmissibility() {
 #[test]
 fn fig17_natural_frequencies_at_control_off() {
     // Equal stages, K/M = 900: ω² = 900·(3 ∓ √5)/2, i.e. ω = 30·(√5 ∓ 1)/2 rad/s.
-    let m = linearise(&patch("fig17.patch", 0.0));
-    let ev = m.eigenvalues();
+    let m = linearise(&patch("fig17.patch", 0.0)).unwrap();
+    let ev = m.eigenvalues().unwrap();
     for want in [
         30.0 * (5f64.sqrt() - 1.0) / 2.0,
         30.0 * (5f64.sqrt() + 1.0) / 2.0,
@@ -79,7 +79,7 @@ fn fig17_sweep_of_both_masses_matches_the_linear_model() {
         (0.0, &[5.0][..]),
     ] {
         let c = patch("fig17.patch", q15);
-        let m = linearise(&c);
+        let m = linearise(&c).unwrap();
         let src = m.input_index(Some("F01")).unwrap();
         for out in ["x1dd_g", "x2dd_g"] {
             let plan = Plan::new(&c, "zdd_g", out, Some("F01"), None).unwrap();

@@ -5,6 +5,7 @@
 //! whatever the step; with a nonlinear element it is the linearisation about the initial
 //! operating point, with every piecewise element on the branch it starts on.
 
+use super::eigen;
 use crate::compiler::Compiled;
 use crate::error::Error;
 use nalgebra::{Complex, DMatrix};
@@ -66,6 +67,11 @@ pub enum Stability {
     Unstable,
 }
 
+/// Largest real part of the eigenvalues (−∞ for a patch with no states).
+pub fn abscissa(ev: &[Eigenvalue]) -> f64 {
+    ev.iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max)
+}
+
 pub fn stability(ev: &[Eigenvalue]) -> Stability {
     if ev.iter().any(Eigenvalue::is_unstable) {
         Stability::Unstable
@@ -79,10 +85,25 @@ pub fn stability(ev: &[Eigenvalue]) -> Stability {
 /// Perturbation for the central differences, in volts.
 const H: f64 = 1e-3;
 
-/// The model of `compiled` at its current (prepared) pot settings.
-pub fn linearise(compiled: &Compiled) -> LinearModel {
+/// The most states a linear model may have. A is dense (8·n² bytes), its eigenvalues cost
+/// about 25·n³ flops and each frequency of a response one complex n × n LU (≈ 11·n³ flops):
+/// at this size that is 8 MB and a few seconds, where 100 000 states would need 80 GB.
+pub const MAX_STATES: usize = 1000;
+
+/// The model of `compiled` at its current (prepared) pot settings; refused above
+/// [`MAX_STATES`].
+pub fn linearise(compiled: &Compiled) -> Result<LinearModel, Error> {
     let p = &compiled.program;
     let n = p.n_states;
+    if n > MAX_STATES {
+        return Err(Error::Input(format!(
+            "the patch has {n} states (integrators and other stateful elements), more than the {MAX_STATES} \
+             a linear model can have: its dense A matrix, eigenvalues and frequency response cost O(n³) \
+             (n = {n} would need {} of memory); analyse a smaller part of the patch (`analog run` \
+             simulates it at any size)",
+            bytes(8.0 * (n as f64).powi(2))
+        )));
+    }
     let source_ops: Vec<usize> = compiled.sources.iter().map(|s| s.1).collect();
     let m = source_ops.len();
     let q = p.probes.len();
@@ -137,7 +158,7 @@ pub fn linearise(compiled: &Compiled) -> LinearModel {
             d[(i, j)] = (gp[i] - gm[i]) / (2.0 * H);
         }
     }
-    LinearModel {
+    Ok(LinearModel {
         a,
         b,
         c,
@@ -150,36 +171,31 @@ pub fn linearise(compiled: &Compiled) -> LinearModel {
             .map(|c| c.name.clone())
             .collect(),
         exact: compiled.program.is_linear(),
-    }
+    })
+}
+
+/// A byte count for a message: "80 GB".
+fn bytes(b: f64) -> String {
+    let units = ["bytes", "kB", "MB", "GB", "TB"];
+    let k = ((b.log10() / 3.0).floor() as usize).min(units.len() - 1);
+    format!("{:.0} {}", b / 1e3f64.powi(k as i32), units[k])
 }
 
 impl LinearModel {
-    /// Eigenvalues of A, sorted by real part (least stable last), conjugates together.
-    pub fn eigenvalues(&self) -> Vec<Eigenvalue> {
-        if self.a.nrows() == 0 {
-            return Vec::new();
-        }
-        let mut ev: Vec<Eigenvalue> = self
-            .a
-            .clone()
-            .complex_eigenvalues()
-            .iter()
-            .map(|&l| Eigenvalue::new(l))
+    /// Eigenvalues of A, sorted by real part (least stable last), conjugates together; an
+    /// error (exit 3) when the bounded eigen solver finds none ([`eigen::eigenvalues`]).
+    pub fn eigenvalues(&self) -> Result<Vec<Eigenvalue>, Error> {
+        let mut ev: Vec<Eigenvalue> = eigen::eigenvalues(&self.a)
+            .map_err(|e| Error::Diverged(e.to_string()))?
+            .into_iter()
+            .map(Eigenvalue::new)
             .collect();
         ev.sort_by(|x, y| x.re.total_cmp(&y.re).then(y.im.total_cmp(&x.im)));
-        ev
+        Ok(ev)
     }
 
-    /// Largest real part of the eigenvalues (−∞ for a patch with no states).
-    pub fn abscissa(&self) -> f64 {
-        self.eigenvalues()
-            .iter()
-            .map(|e| e.re)
-            .fold(f64::NEG_INFINITY, f64::max)
-    }
-
-    pub fn stability(&self) -> Stability {
-        stability(&self.eigenvalues())
+    pub fn stability(&self) -> Result<Stability, Error> {
+        Ok(stability(&self.eigenvalues()?))
     }
 
     pub fn input_index(&self, source: Option<&str>) -> Result<usize, Error> {

@@ -2,6 +2,7 @@
 //! sweeps, transient measures. They sit on top of the compiler and the solver and never
 //! touch the text of a patch.
 
+pub mod eigen;
 pub mod linear;
 pub mod measure;
 pub mod roots;

@@ -60,7 +60,7 @@ fn unstable_at(
     unbounded: bool,
 ) -> Result<bool, Error> {
     set(compiled, pot, value, unbounded)?;
-    Ok(linearise(compiled).stability() == Stability::Unstable)
+    Ok(linearise(compiled)?.stability()? == Stability::Unstable)
 }
 
 pub fn locus(
@@ -75,7 +75,7 @@ pub fn locus(
             set(compiled, pot, s, unbounded)?;
             Ok(LocusPoint {
                 setting: s,
-                eigenvalues: linearise(compiled).eigenvalues(),
+                eigenvalues: linearise(compiled)?.eigenvalues()?,
             })
         })
         .collect()

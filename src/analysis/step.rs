@@ -1,6 +1,7 @@
 //! Whether a fixed step is numerically stable for a linear patch: every eigenvalue λ with
 //! Re λ < 0 must give |R(hλ)| ≤ 1, where R is the method's stability function.
 
+use super::eigen::gershgorin_radius;
 use super::linear::{Eigenvalue, LinearModel};
 use crate::solver::Method;
 use nalgebra::Complex;
@@ -22,14 +23,48 @@ fn stable_at(method: Method, l: &Eigenvalue, h: f64) -> bool {
     amplification(method, Complex::new(l.re, l.im) * h).norm() <= 1.0 + 1e-12
 }
 
-/// The largest step for which every decaying mode stays decaying, if `dt` is larger than it:
-/// `Some((largest stable step, the eigenvalue that limits it))`.
-pub fn unstable_step(model: &LinearModel, method: Method, dt: f64) -> Option<(f64, Eigenvalue)> {
-    if model.a.nrows() > MAX_STATES {
-        return None;
+/// What the check found.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Verdict {
+    /// Every decaying mode stays decaying at this step.
+    Stable,
+    /// `dt` is above `largest`, the largest step for which `mode` decays.
+    Unstable { largest: f64, mode: Eigenvalue },
+    /// The eigenvalues are not available (`reason`), and the Gershgorin bound `bound` on |λ|
+    /// puts a real mode at −bound outside the method's stability interval at this step: the
+    /// step may be unstable.
+    Unchecked { bound: f64, reason: String },
+}
+
+/// How far along the negative real axis each method is stable: |R(−x)| ≤ 1 for x ≤ this.
+fn real_limit(method: Method) -> f64 {
+    match method {
+        Method::Euler | Method::Heun => 2.0,
+        Method::Rk4 => 2.785_293_563_405_282,
     }
+}
+
+/// Checks `dt` against every decaying mode of `model`; `Stable` above [`MAX_STATES`].
+pub fn check(model: &LinearModel, method: Method, dt: f64) -> Verdict {
+    if model.a.nrows() > MAX_STATES {
+        return Verdict::Stable;
+    }
+    let ev = match model.eigenvalues() {
+        Ok(ev) => ev,
+        Err(e) => {
+            let bound = gershgorin_radius(&model.a);
+            return if dt * bound > real_limit(method) {
+                Verdict::Unchecked {
+                    bound,
+                    reason: e.to_string(),
+                }
+            } else {
+                Verdict::Stable
+            };
+        }
+    };
     let mut worst: Option<(f64, Eigenvalue)> = None;
-    for l in model.eigenvalues().iter().filter(|l| l.re < 0.0) {
+    for l in ev.iter().filter(|l| l.re < 0.0) {
         if stable_at(method, l, dt) {
             continue;
         }
@@ -47,5 +82,8 @@ pub fn unstable_step(model: &LinearModel, method: Method, dt: f64) -> Option<(f6
             worst = Some((lo, *l));
         }
     }
-    worst
+    match worst {
+        Some((largest, mode)) => Verdict::Unstable { largest, mode },
+        None => Verdict::Stable,
+    }
 }

@@ -162,7 +162,7 @@ impl Plan {
         source: Option<&str>,
         dt: Option<f64>,
     ) -> Result<Plan, Error> {
-        let model = linearise(compiled);
+        let model = linearise(compiled)?;
         let in_ch = model.output_index(input, "--input")?;
         let out_ch = model.output_index(output, "--output")?;
         let is_sine = |op: usize| matches!(compiled.program.ops[op], Op::Sine { .. });
@@ -253,7 +253,7 @@ impl Plan {
 
         // The slowest mode that can show in a DFT over whole cycles: a lone root at s = 0 (a
         // free DC level) cannot, so it is left out.
-        let ev = model.eigenvalues();
+        let ev = model.eigenvalues()?;
         let tiny = |re: f64, im: f64| re.hypot(im) <= 1e-9;
         let unstable = ev
             .iter()

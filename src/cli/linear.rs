@@ -1,7 +1,7 @@
 //! `analog linear`: eigenvalues, stability, the exact frequency response.
 
 use super::args::LinearArgs;
-use crate::analysis::linear::{linearise, LinearModel, Stability};
+use crate::analysis::linear::{abscissa, linearise, stability, Eigenvalue, LinearModel, Stability};
 use crate::analysis::{gain_phase, sweep, unwrap_degrees, FreqPoint};
 use crate::compiler::Compiled;
 use crate::error::Error;
@@ -33,9 +33,9 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
                 println!("── {id} = {v:.4} ──");
             }
         }
-        let model = linearise(&compiled);
-        let ev = model.eigenvalues();
-        let stable = model.stability() == Stability::Stable;
+        let model = linearise(&compiled)?;
+        let ev = model.eigenvalues()?;
+        let stable = stability(&ev) == Stability::Stable;
         // The response first: a bad channel is an error before anything is printed.
         if a.input.is_some() {
             curves.push((*v, response(a, &model)?));
@@ -43,7 +43,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
         if a.json {
             json.push(serde_json::json!({ "eigenvalues": ev, "stable": stable }));
         } else {
-            print_model(&compiled, &file.name, &model);
+            print_model(&compiled, &file.name, &model, &ev);
         }
     }
     if a.json {
@@ -103,9 +103,8 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
     Ok(0)
 }
 
-fn print_model(compiled: &Compiled, file: &str, model: &LinearModel) {
-    let ev = model.eigenvalues();
-    let abscissa = model.abscissa();
+fn print_model(compiled: &Compiled, file: &str, model: &LinearModel, ev: &[Eigenvalue]) {
+    let abscissa = abscissa(ev);
     println!("{}", compiled.graph.title.as_deref().unwrap_or(file));
     let pots: Vec<String> = compiled
         .pots
@@ -131,13 +130,13 @@ fn print_model(compiled: &Compiled, file: &str, model: &LinearModel) {
         "eigenvalues (1/s):{:>16}{:>12}{:>12}",
         "im", "freq_hz", "damping"
     );
-    for e in &ev {
+    for e in ev {
         println!(
             "  {:>14.6}{:>+16.6}{:>12.5}{:>12.6}",
             e.re, e.im, e.freq_hz, e.damping
         );
     }
-    match model.stability() {
+    match stability(ev) {
         Stability::Stable => println!("stable: yes (largest real part {abscissa:.6} 1/s)"),
         Stability::Marginal => {
             println!(

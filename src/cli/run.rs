@@ -353,17 +353,24 @@ fn warn_unstable_step(compiled: &mut Compiled, settings: &Settings) -> Result<()
         return Ok(());
     }
     let (config, _) = simulate::ready(compiled, settings)?;
-    let model = linearise(compiled);
-    if let Some((h, l)) = step::unstable_step(&model, config.method, config.dt) {
-        eprintln!(
+    let model = linearise(compiled)?;
+    match step::check(&model, config.method, config.dt) {
+        step::Verdict::Stable => {}
+        step::Verdict::Unstable { largest, mode } => eprintln!(
             "warning: dt = {} s is unstable for this patch with {}: the mode λ = {:.4}{:+.4}j 1/s would grow \
              numerically; the largest stable step is {} s",
             config.dt,
             config.method,
-            l.re,
-            l.im,
-            crate::output::csv::format_time(h)
-        );
+            mode.re,
+            mode.im,
+            crate::output::csv::format_time(largest)
+        ),
+        step::Verdict::Unchecked { bound, reason } => eprintln!(
+            "warning: dt = {} s may be unstable for this patch with {}: {reason}; every mode has \
+             |λ| ≤ {bound:.4} 1/s (Gershgorin), and dt·{bound:.4} is beyond the method's stability \
+             interval",
+            config.dt, config.method,
+        ),
     }
     Ok(())
 }
