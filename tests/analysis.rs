@@ -177,3 +177,137 @@ fn half_amplitude_time_of_a_response_that_creeps_back_without_swinging() {
     );
     assert!((m.overshoot.unwrap() - 1.0 / std::f64::consts::E).abs() < 1e-6);
 }
+
+/// A ring (`closed`) or a chain of integrators, stage k fed through pot `Qk` at `weights[k]`,
+/// with an inverter after stage k where `inverters[k]`. Stage k computes x_k' = −w_k·u_k, so
+/// the A matrix is one cycle (ring) or one subdiagonal (chain) of −w_k·(−1 per inverter).
+fn ring_patch(weights: &[f64], inverters: &[bool], closed: bool) -> String {
+    let n = weights.len();
+    let out = |k: usize| {
+        if inverters[k] {
+            format!("A{:04}", 2000 + k)
+        } else {
+            format!("A{:04}", k + 1)
+        }
+    };
+    let mut s =
+        String::from("machine \"tests/patches/wide.toml\"\nrun time=0.05 dt=1e-3 interval=1e-2\n");
+    for k in 0..n {
+        let input = match (k, closed) {
+            (0, true) => out(n - 1),
+            (0, false) => "S01".to_string(),
+            _ => out(k - 1),
+        };
+        s += &format!("pot Q{:04} {:.4} <- {input}\n", k + 1, weights[k]);
+        let ic = if k == 0 { " ic=1" } else { "" };
+        s += &format!("integrator A{:04}{ic} <- Q{:04}\n", k + 1, k + 1);
+        if inverters[k] {
+            s += &format!("inverter A{:04} <- A{:04}\n", 2000 + k, k + 1);
+        }
+    }
+    if !closed {
+        s += "step S01 time=0.01 level=1\n";
+    }
+    s += &format!("record y <- {}\n", out(n - 1));
+    s
+}
+
+/// The roots of a ring: s^n = P with P the product of the cycle's coefficients, so
+/// λ_k = |P|^(1/n)·e^{i(arg P + 2πk)/n}.
+fn ring_roots(weights: &[f64], inverters: &[bool]) -> Vec<(f64, f64)> {
+    let n = weights.len();
+    // Rounded as the patch prints them.
+    let g: f64 = weights.iter().map(|w| (w * 1e4).round() / 1e4).product();
+    // Every inverter of a ring is inside its loop.
+    let inv = inverters.iter().filter(|&&i| i).count();
+    let negative = (n + inv) % 2 == 1;
+    let arg = if negative { PI } else { 0.0 };
+    let r = g.powf(1.0 / n as f64);
+    (0..n)
+        .map(|k| {
+            let t = (arg + 2.0 * PI * k as f64) / n as f64;
+            (r * t.cos(), r * t.sin())
+        })
+        .collect()
+}
+
+fn assert_roots(ev: &[analog::analysis::linear::Eigenvalue], want: &[(f64, f64)], tol: f64) {
+    assert_eq!(ev.len(), want.len());
+    let mut left: Vec<(f64, f64)> = ev.iter().map(|e| (e.re, e.im)).collect();
+    for &(re, im) in want {
+        let (i, d) = left
+            .iter()
+            .enumerate()
+            .map(|(i, &(a, b))| (i, (a - re).hypot(b - im)))
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+            .unwrap();
+        assert!(
+            d < tol,
+            "no eigenvalue near {re}{im:+}i (nearest {d} off) in {ev:?}"
+        );
+        left.swap_remove(i);
+    }
+}
+
+#[test]
+fn a_ring_of_four_integrators_has_the_roots_of_s4_plus_gain() {
+    // y'''' + y = 0 (the ring the Schur iteration of nalgebra never finishes): λ = e^{±iπ/4},
+    // e^{±3iπ/4}; with pot weights the loop gain G scales them by G^(1/4).
+    let one = ring_patch(&[1.0; 4], &[false, false, false, true], true);
+    let ev = linearise(&compiled(&one)).unwrap().eigenvalues().unwrap();
+    let h = 0.5f64.sqrt();
+    assert_roots(&ev, &[(h, h), (h, -h), (-h, h), (-h, -h)], 1e-12);
+    assert_eq!(
+        analog::analysis::linear::stability(&ev),
+        Stability::Unstable
+    );
+    let w = [0.5, 0.2, 0.8, 0.25];
+    let ev = linearise(&compiled(&ring_patch(
+        &w,
+        &[false, false, false, true],
+        true,
+    )))
+    .unwrap()
+    .eigenvalues()
+    .unwrap();
+    let r = (0.5f64 * 0.2 * 0.8 * 0.25).powf(0.25) * h;
+    assert_roots(&ev, &[(r, r), (r, -r), (-r, r), (-r, -r)], 1e-12);
+    // … and a short run of it finishes.
+    let r = run(&mut compiled(&one), &Settings::default()).unwrap();
+    assert_eq!(r.report.steps, 50);
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config {
+        cases: 48,
+        failure_persistence: None,
+        ..Default::default()
+    })]
+
+    /// Rings and chains of 1–40 integrators with random pot weights and inverters: the
+    /// eigenvalues are found (rings: the closed form; chains: their sum is the trace, 0) and a
+    /// short run finishes.
+    #[test]
+    fn rings_and_chains_have_their_eigenvalues_and_run(
+        stages in proptest::collection::vec((0.1f64..1.0, proptest::bool::ANY), 1..=40),
+        closed in proptest::bool::ANY,
+    ) {
+        let (weights, inverters): (Vec<f64>, Vec<bool>) = stages.into_iter().unzip();
+        let src = ring_patch(&weights, &inverters, closed);
+        let mut c = compiled(&src);
+        let ev = linearise(&c).unwrap().eigenvalues().unwrap();
+        let n = weights.len();
+        if closed {
+            let want = ring_roots(&weights, &inverters);
+            let modulus = want[0].0.hypot(want[0].1);
+            assert_roots(&ev, &want, 1e-7 * modulus);
+        } else {
+            proptest::prop_assert_eq!(ev.len(), n);
+            let sum: f64 = ev.iter().map(|e| e.re).sum();
+            let im: f64 = ev.iter().map(|e| e.im).sum();
+            proptest::prop_assert!(sum.abs() < 1e-6 && im.abs() < 1e-6, "Σλ = {sum}{im:+}i\n{src}");
+        }
+        let r = run(&mut c, &Settings::default()).unwrap();
+        proptest::prop_assert_eq!(r.report.steps, 50);
+    }
+}

@@ -204,3 +204,153 @@ fn overlaid_runs_write_one_long_csv() {
     assert!(lines[1].starts_with("0.6283,0,1,"), "{text}");
     assert!(lines[4].starts_with("0.3142,0,1,"), "{text}");
 }
+
+/// y'''' + y = 0 as four integrators and an inverter in a loop: λ = e^{±iπ/4}, e^{±3iπ/4}. The
+/// Schur iteration of nalgebra cycles on it forever; `run`, `linear` and `freq` must finish.
+const RING4: &str = "run time=2 dt=1e-3 interval=1e-2\nsine F01 amplitude=1 freq=0.1\nintegrator A01 ic=1 <- A05, F01\nintegrator A02 <- A01\nintegrator A03 <- A02\nintegrator A04 <- A03\ninverter A05 <- A04\nrecord u <- F01\nrecord y <- A04\n";
+
+/// The same ring with every integrator also feeding itself back (x' = −x − …): (s + 1)⁴ + 1 = 0,
+/// stable, and y/u = 1/((s + 1)⁴ + 1) from the sine F01 into A01.
+const RING4_DAMPED: &str = "run time=2 dt=1e-3 interval=1e-2\nsine F01 amplitude=10 freq=0.1\nintegrator A01 ic=0 <- A05, A01, F01\nintegrator A02 <- A01, A02\nintegrator A03 <- A02, A03\nintegrator A04 <- A03, A04\ninverter A05 <- A04\nrecord u <- F01\nrecord y <- A04\n";
+
+#[test]
+fn a_ring_of_four_integrators_runs_and_has_its_closed_form_roots() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "ring4.patch", RING4);
+    let p = p.to_str().unwrap();
+    let o = analog(&["linear", p, "--json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["stable"], serde_json::Value::Bool(false));
+    let ev = v["eigenvalues"].as_array().unwrap();
+    assert_eq!(ev.len(), 4);
+    let h = 0.5f64.sqrt();
+    for (re, im) in [(-h, h), (-h, -h), (h, h), (h, -h)] {
+        assert!(
+            ev.iter()
+                .any(|e| (e["re"].as_f64().unwrap() - re).abs() < 1e-9
+                    && (e["im"].as_f64().unwrap() - im).abs() < 1e-9),
+            "{ev:?} lacks {re}{im:+}i"
+        );
+    }
+    // A run (which checks the step's stability first) finishes, on the closed form: with the
+    // sine at 0, A01 = cos(at)·cosh(at), a = 1/√2 (y⁗ = −y, A01(0) = 1, the rest 0), and
+    // y = A04 is its derivative.
+    let free = RING4.replace("amplitude=1", "amplitude=0");
+    let q = write(dir.path(), "free.patch", &free);
+    let o = analog(&["run", q.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = stdout(&o);
+    let line = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("y "))
+        .unwrap();
+    let last: f64 = line.split_whitespace().last().unwrap().parse().unwrap();
+    let (a, t) = (0.5f64.sqrt(), 2.0);
+    let want = a * ((a * t).cos() * (a * t).sinh() - (a * t).sin() * (a * t).cosh());
+    assert!(
+        (last - want).abs() < 1e-4,
+        "y(2) = {last}, closed form {want}\n{out}"
+    );
+    let o = analog(&["run", p, "-q"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    // `freq` finishes with the clear refusal of an unstable patch.
+    let o = analog(&[
+        "freq", p, "--input", "u", "--output", "y", "--from", "0.1", "--to", "1", "--points", "2",
+    ]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("the patch is unstable at these pot settings"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_damped_ring_of_four_sweeps_to_its_closed_form_response() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "ring4d.patch", RING4_DAMPED);
+    let p = p.to_str().unwrap();
+    let exact = |f: f64| {
+        let s = nalgebra::Complex::new(1.0, 2.0 * std::f64::consts::PI * f);
+        let h = nalgebra::Complex::new(1.0, 0.0) / (s.powi(4) + 1.0);
+        (h.norm(), h.arg().to_degrees())
+    };
+    let args = [
+        "--input", "u", "--output", "y", "--from", "0.05", "--to", "0.2", "--points", "2",
+    ];
+    for cmd in ["linear", "freq"] {
+        let csv = dir.path().join(format!("{cmd}.csv"));
+        let mut a = vec![cmd, p];
+        a.extend(args);
+        a.extend(["--csv", csv.to_str().unwrap()]);
+        let o = analog(&a);
+        assert_eq!(code(&o), 0, "{cmd}: {}", stderr(&o));
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let rows: Vec<Vec<f64>> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(rows.len(), 2, "{text}");
+        // The sweep measures over whole cycles after settling; the model is exact.
+        let tol = if cmd == "freq" { 2e-3 } else { 1e-9 };
+        for r in rows {
+            let (g, ph) = exact(r[0]);
+            assert!(
+                (r[1] - g).abs() < tol * g.max(0.01),
+                "{cmd} at {} Hz: gain {} vs {g}",
+                r[0],
+                r[1]
+            );
+            assert!(
+                (r[2] - ph).abs() < 360.0 * tol,
+                "{cmd} at {} Hz: phase {} vs {ph}",
+                r[0],
+                r[2]
+            );
+        }
+    }
+}
+
+#[test]
+fn linear_refuses_a_patch_above_its_size_limit() {
+    // 401 integrators in a chain, on a profile with room for them.
+    let dir = tempfile::tempdir().unwrap();
+    let mut src = String::from("integrator A0001 ic=1 <- A0001\n");
+    for k in 2..=401 {
+        src += &format!("integrator A{k:04} <- A{:04}\n", k - 1);
+    }
+    src += "record y <- A0401\n";
+    let p = write(dir.path(), "chain401.patch", &src);
+    let p = p.to_str().unwrap();
+    let o = analog(&["linear", p, "--machine", "tests/patches/wide.toml"]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o),
+        "error: the patch has 401 states (integrators and other stateful elements), more than the 400 a \
+         linear model can have: its dense A matrix, eigenvalues and frequency response cost O(n³) \
+         (n = 401 would need 1 MB of memory); analyse a smaller part of the patch (`analog run` \
+         simulates it at any size)\n"
+    );
+    assert!(stdout(&o).is_empty(), "{}", stdout(&o));
+    // One state fewer is analysed: 400 integrators, the first a lag at −1, the rest pure
+    // integrators: one eigenvalue −1 (the trace) and the others at 0.
+    let fewer = src
+        .replace("integrator A0401 <- A0400\n", "")
+        .replace("A0401", "A0400");
+    let p = write(dir.path(), "chain400.patch", &fewer);
+    let o = analog(&[
+        "linear",
+        p.to_str().unwrap(),
+        "--machine",
+        "tests/patches/wide.toml",
+        "--json",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    let ev = v["eigenvalues"].as_array().unwrap();
+    assert_eq!(ev.len(), 400);
+    let sum: f64 = ev.iter().map(|e| e["re"].as_f64().unwrap()).sum();
+    assert!((sum + 1.0).abs() < 1e-6, "Σ re λ = {sum}, the trace is −1");
+}

@@ -59,7 +59,9 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, EigenError> {
     if n == 0 {
         return Ok(Vec::new());
     }
-    let cap = SWEEPS_PER_EIGENVALUE * n.max(10);
+    // nalgebra converges in a few sweeps per eigenvalue when it converges at all; a third of
+    // the fallback's allowance keeps a failed attempt cheap.
+    let cap = SWEEPS_PER_EIGENVALUE / 3 * n.max(10);
     // The tolerance nalgebra's own `complex_eigenvalues` uses, so results are unchanged where it
     // converges.
     if let Some(s) = Schur::try_new(a.clone(), f64::EPSILON, cap) {
@@ -310,7 +312,11 @@ mod tests {
             a[(k, k - 1)] = -gains[k];
         }
         // Loop sign: (−1)^n from the integrators, times −1 from the inverter when n is even.
-        a[(0, n - 1)] = if n % 2 == 0 { gains[0] } else { -gains[0] };
+        a[(0, n - 1)] = if n.is_multiple_of(2) {
+            gains[0]
+        } else {
+            -gains[0]
+        };
         a
     }
 

@@ -86,9 +86,10 @@ pub fn stability(ev: &[Eigenvalue]) -> Stability {
 const H: f64 = 1e-3;
 
 /// The most states a linear model may have. A is dense (8·n² bytes), its eigenvalues cost
-/// about 25·n³ flops and each frequency of a response one complex n × n LU (≈ 11·n³ flops):
-/// at this size that is 8 MB and a few seconds, where 100 000 states would need 80 GB.
-pub const MAX_STATES: usize = 1000;
+/// O(n³) (≈ 25·n³ flops, more where the QR needs its fallback) and each frequency of a response
+/// one complex n × n LU per channel: at this size about a second for the model and a fraction
+/// of a second per frequency, where 2000 states take minutes and 100 000 would need 80 GB.
+pub const MAX_STATES: usize = 400;
 
 /// The model of `compiled` at its current (prepared) pot settings; refused above
 /// [`MAX_STATES`].

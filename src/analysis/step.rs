@@ -6,8 +6,8 @@ use super::linear::{Eigenvalue, LinearModel};
 use crate::solver::Method;
 use nalgebra::Complex;
 
-/// Patches with more states than this are not checked (the eigenvalues cost O(n³)).
-pub const MAX_STATES: usize = 400;
+/// Patches with more states than this are not checked: the linear model's limit.
+pub const MAX_STATES: usize = super::linear::MAX_STATES;
 
 /// The stability function R(z) of each method: one step multiplies a mode e^{λt} by R(hλ).
 pub fn amplification(method: Method, z: Complex<f64>) -> Complex<f64> {

@@ -6,6 +6,38 @@ use crate::analysis::{gain_phase, sweep, unwrap_degrees, FreqPoint};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::output::{chart, csv};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+
+/// From this many states a model and its response take long enough (the cost grows as n³,
+/// see `linear::MAX_STATES`) to show progress on a terminal.
+const PROGRESS_STATES: usize = 100;
+
+/// A bar over the models and response points to compute, drawn only on a terminal and only
+/// for a large patch.
+fn progress(compiled: &Compiled, a: &LinearArgs, models: usize) -> ProgressBar {
+    if compiled.program.n_states < PROGRESS_STATES || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let per_model = 1 + if a.input.is_some() {
+        a.points.unwrap_or(0)
+    } else {
+        0
+    };
+    let bar = ProgressBar::with_draw_target(
+        Some((models * per_model) as u64),
+        ProgressDrawTarget::stderr(),
+    );
+    if let Ok(style) = ProgressStyle::with_template(&format!(
+        "linear model of {} states {{bar:40}} {{pos}}/{{len}} (eigenvalues and response points), {{elapsed}} ({{eta}} left)",
+        compiled.program.n_states
+    )) {
+        bar.set_style(style);
+    }
+    // The clock moves while one long eigenvalue computation runs.
+    bar.enable_steady_tick(std::time::Duration::from_millis(250));
+    bar
+}
 
 pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
     let plan = super::run::plan(&a.pots)?;
@@ -23,6 +55,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
     }
     let swept = &plan.swept;
     let settings = plan.values();
+    let bar = progress(&compiled, a, settings.len());
     let mut curves = Vec::new();
     let mut json = Vec::new();
     for v in &settings {
@@ -35,10 +68,11 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
         }
         let model = linearise(&compiled)?;
         let ev = model.eigenvalues()?;
+        bar.inc(1);
         let stable = stability(&ev) == Stability::Stable;
         // The response first: a bad channel is an error before anything is printed.
         if a.input.is_some() {
-            curves.push((*v, response(a, &model)?));
+            curves.push((*v, response(a, &model, &bar)?));
         }
         if a.json {
             json.push(serde_json::json!({ "eigenvalues": ev, "stable": stable }));
@@ -46,6 +80,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
             print_model(&compiled, &file.name, &model, &ev);
         }
     }
+    bar.finish_and_clear();
     if a.json {
         // One object for one model, an array of them for a list of pot values.
         match json.as_slice() {
@@ -148,7 +183,11 @@ fn print_model(compiled: &Compiled, file: &str, model: &LinearModel, ev: &[Eigen
 }
 
 /// The exact response `--output`/`--input` over the requested frequencies, phase unwrapped.
-fn response(a: &LinearArgs, model: &LinearModel) -> Result<Vec<FreqPoint>, Error> {
+fn response(
+    a: &LinearArgs,
+    model: &LinearModel,
+    bar: &ProgressBar,
+) -> Result<Vec<FreqPoint>, Error> {
     let (Some(input), Some(output), Some(from), Some(to), Some(points)) =
         (&a.input, &a.output, a.from, a.to, a.points)
     else {
@@ -165,6 +204,7 @@ fn response(a: &LinearArgs, model: &LinearModel) -> Result<Vec<FreqPoint>, Error
         .iter()
         .map(|&f| {
             let (g, p) = gain_phase(model.transfer(o, i, src, f));
+            bar.inc(1);
             (f, g, p)
         })
         .collect();
