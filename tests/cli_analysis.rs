@@ -303,8 +303,10 @@ fn a_damped_ring_of_four_sweeps_to_its_closed_form_response() {
                 r[0],
                 r[1]
             );
+            // The CSV unwraps the phase; the closed form gives it in (−180°, 180°].
+            let d = (r[2] - ph).rem_euclid(360.0);
             assert!(
-                (r[2] - ph).abs() < 360.0 * tol,
+                d.min(360.0 - d) < 360.0 * tol,
                 "{cmd} at {} Hz: phase {} vs {ph}",
                 r[0],
                 r[2]

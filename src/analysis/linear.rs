@@ -229,6 +229,24 @@ impl LinearModel {
 
     /// The response of channel `output` to source `input` at `freq_hz`: C (jωI − A)⁻¹ B + D.
     pub fn response(&self, output: usize, input: usize, freq_hz: f64) -> Complex<f64> {
+        self.channel(&self.states(input, freq_hz), output, input)
+    }
+
+    /// The ratio of two channels' responses to one source: what a sine sweep measures. One
+    /// solve serves both channels (it is the O(n³) part).
+    pub fn transfer(
+        &self,
+        output: usize,
+        reference: usize,
+        input: usize,
+        freq_hz: f64,
+    ) -> Complex<f64> {
+        let x = self.states(input, freq_hz);
+        self.channel(&x, output, input) / self.channel(&x, reference, input)
+    }
+
+    /// The states' response (jωI − A)⁻¹ B to source `input` (NaN where jωI − A is singular).
+    fn states(&self, input: usize, freq_hz: f64) -> DMatrix<Complex<f64>> {
         let n = self.a.nrows();
         let w = 2.0 * std::f64::consts::PI * freq_hz;
         let m = DMatrix::from_fn(n, n, |i, j| {
@@ -240,23 +258,17 @@ impl LinearModel {
             diag - Complex::new(self.a[(i, j)], 0.0)
         });
         let b = DMatrix::from_fn(n, 1, |i, _| Complex::new(self.b[(i, input)], 0.0));
-        let x = m
-            .lu()
+        m.lu()
             .solve(&b)
-            .unwrap_or_else(|| DMatrix::from_element(n, 1, Complex::new(f64::NAN, f64::NAN)));
-        let cx: Complex<f64> = (0..n).map(|i| x[(i, 0)] * self.c[(output, i)]).sum();
-        cx + Complex::new(self.d[(output, input)], 0.0)
+            .unwrap_or_else(|| DMatrix::from_element(n, 1, Complex::new(f64::NAN, f64::NAN)))
     }
 
-    /// The ratio of two channels' responses to one source: what a sine sweep measures.
-    pub fn transfer(
-        &self,
-        output: usize,
-        reference: usize,
-        input: usize,
-        freq_hz: f64,
-    ) -> Complex<f64> {
-        self.response(output, input, freq_hz) / self.response(reference, input, freq_hz)
+    /// C x + D u of channel `output` for the states' response `x`.
+    fn channel(&self, x: &DMatrix<Complex<f64>>, output: usize, input: usize) -> Complex<f64> {
+        let cx: Complex<f64> = (0..x.nrows())
+            .map(|i| x[(i, 0)] * self.c[(output, i)])
+            .sum();
+        cx + Complex::new(self.d[(output, input)], 0.0)
     }
 }
 
