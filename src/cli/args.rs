@@ -112,7 +112,7 @@ pub struct RunArgs {
     /// the first overload). Default: the patch's `run overload=`, else warn.
     #[arg(long, value_enum)]
     pub overload: Option<OverloadArg>,
-    /// Write the recorder channels as CSV.
+    /// Write the recorder channels as CSV (`-`: standard output).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Draw the recorder channels as a strip chart (.png or .svg).
@@ -139,7 +139,7 @@ pub struct RunArgs {
     /// Overshoot relative to this channel's final value (eq. 42 uses the input, e.g. zdd_g).
     #[arg(long, value_name = "CH", requires = "measure")]
     pub reference: Option<String>,
-    /// Write the measures (per channel and pot setting) as CSV.
+    /// Write the measures (per channel and pot setting) as CSV (`-`: standard output).
     #[arg(long, value_name = "FILE", requires = "measure")]
     pub measure_csv: Option<PathBuf>,
     /// Plot overshoot and normalised damping time against the swept pot (figure 15).
@@ -148,6 +148,9 @@ pub struct RunArgs {
     /// Print nothing but errors (and the requested measures).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Replace an output file even if it is read-only (its mode is kept).
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Debug, Args)]
@@ -181,7 +184,7 @@ pub struct FreqArgs {
     /// Integration step, in seconds (default: the patch's; shortened so a period is whole steps).
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub dt: Option<f64>,
-    /// Write `freq_hz,gain,phase_deg` as CSV.
+    /// Write `freq_hz,gain,phase_deg` as CSV (`-`: standard output).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Plot gain and phase against frequency (.png or .svg).
@@ -190,6 +193,9 @@ pub struct FreqArgs {
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Replace an output file even if it is read-only (its mode is kept).
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Debug, Args)]
@@ -230,12 +236,16 @@ pub struct LinearArgs {
     /// The source that drives the response, when the patch has several.
     #[arg(long, value_name = "ID")]
     pub source: Option<String>,
-    /// Write `freq_hz,gain,phase_deg` (with a list of pot values: `<pot>,freq_hz,gain,phase_deg`).
+    /// Write `freq_hz,gain,phase_deg` (with a list of pot values: `<pot>,freq_hz,gain,phase_deg`);
+    /// `-`: standard output.
     #[arg(long, value_name = "FILE", requires = "input")]
     pub csv: Option<PathBuf>,
     /// Plot gain and phase against frequency, one curve per pot value (.png or .svg).
     #[arg(long, value_name = "FILE", requires = "input")]
     pub plot: Option<PathBuf>,
+    /// Replace an output file even if it is read-only (its mode is kept).
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Debug, Args)]
@@ -255,10 +265,13 @@ pub struct RootsArgs {
     /// Let the analysis take settings beyond a pot's 0..1 (a real pot cannot; prints a warning).
     #[arg(long)]
     pub unbounded: bool,
-    /// Write `pot,re,im` as CSV.
+    /// Write `pot,re,im` as CSV (`-`: standard output).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Plot the locus in the s-plane (.png or .svg).
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    /// Replace an output file even if it is read-only (its mode is kept).
+    #[arg(long)]
+    pub force: bool,
 }

@@ -31,10 +31,10 @@ pub fn check(a: &CheckArgs) -> Result<i32, Error> {
                     "errors": errors,
                     "warnings": diagnostics.len() - errors,
                 });
-                println!("{out:#}");
+                outln!("{out:#}");
             } else {
-                print!("{}", diagnostic::render(&files, &diagnostics, color));
-                println!(
+                out!("{}", diagnostic::render(&files, &diagnostics, color));
+                outln!(
                     "check {}: {errors} error(s); the static check and the inventory need a patch that compiles",
                     file.name
                 );
@@ -46,9 +46,9 @@ pub fn check(a: &CheckArgs) -> Result<i32, Error> {
     if a.json {
         let mut v = serde_json::to_value(&report).map_err(|e| Error::Output(e.to_string()))?;
         v["compiled"] = serde_json::Value::Bool(true);
-        println!("{v:#}");
+        outln!("{v:#}");
     } else {
-        print!("{}", text(&report, color));
+        out!("{}", text(&report, color));
     }
     Ok(if report.errors > 0 { 1 } else { 0 })
 }

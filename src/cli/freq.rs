@@ -1,7 +1,6 @@
 //! `analog freq`: a sine sweep, the way the analog computer did it.
 
 use super::args::FreqArgs;
-use super::run::{check_plot_extension, guard_output};
 use crate::analysis::sweep::{self, Plan, Point};
 use crate::analysis::{gain_phase, unwrap_degrees};
 use crate::error::Error;
@@ -11,18 +10,14 @@ use std::io::IsTerminal;
 
 pub fn freq(a: &FreqArgs) -> Result<i32, Error> {
     let (file, compiled) = super::load_with_pots(&a.patch, &a.pots)?;
-    for out in [&a.csv, &a.plot].into_iter().flatten() {
-        guard_output(out, &a.patch)?;
-    }
-    if let Some(p) = &a.plot {
-        check_plot_extension(p)?;
-    }
+    let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
+    super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
     let freqs = sweep::frequencies(a.from, a.to, a.points, a.log)?;
     let plan = Plan::new(&compiled, &a.input, &a.output, a.source.as_deref(), a.dt)?;
     plan.check(&freqs)?;
     if !a.quiet {
         for n in &plan.notes {
-            eprintln!("note: {n}");
+            errln!("note: {n}");
         }
     }
 
@@ -55,21 +50,24 @@ pub fn freq(a: &FreqArgs) -> Result<i32, Error> {
 
     if !a.quiet {
         let title = compiled.graph.title.as_deref().unwrap_or(&file.name);
-        println!("{title}");
-        println!(
+        outln!("{title}");
+        outln!(
             "  sine sweep of {} to {}: generator {} at {} V, {}, dt ≤ {} s, settled to {:e} of the ratio",
             a.output, a.input, plan.source_id, plan.amplitude, plan.method, plan.dt, plan.tol
         );
-        println!(
+        outln!(
             "{:>12}{:>14}{:>12}{:>12}",
-            "freq_hz", "gain", "phase_deg", "time_s"
+            "freq_hz",
+            "gain",
+            "phase_deg",
+            "time_s"
         );
         for (p, &(f, g, ph)) in points.iter().zip(&rows) {
             let mark = if p.settled { "" } else { "  (not settled)" };
-            println!("{f:>12.5}{g:>14.6}{ph:>12.3}{:>12.1}{mark}", p.time);
+            outln!("{f:>12.5}{g:>14.6}{ph:>12.3}{:>12.1}{mark}", p.time);
         }
         let total: f64 = points.iter().map(|p| p.time).sum();
-        println!(
+        outln!(
             "  {} points, {:.1} s of problem time in all",
             points.len(),
             total
@@ -126,7 +124,7 @@ fn warn_unsettled(plan: &Plan, points: &[Point]) {
         })
         .collect();
     if !unsettled.is_empty() {
-        eprintln!(
+        errln!(
             "warning: {} point(s) did not settle to {:e} within the cap of {:.0} s: {}",
             unsettled.len(),
             plan.tol,
@@ -152,7 +150,7 @@ fn warn_overloads(plan: &Plan, points: &[Point]) {
         }
         let peak = hits.iter().map(|h| h.1).fold(0.0, f64::max);
         let at: Vec<String> = hits.iter().map(|h| format!("{}", h.0)).collect();
-        eprintln!(
+        errln!(
             "warning: amplifier {amp} exceeded ±{} V (peak {peak:.1} V) at {} Hz: on the machine these points \
              would be invalid; lower the generator amplitude or rescale the patch",
             plan.program.overload,

@@ -15,12 +15,8 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
         .map(|(id, v)| format!("{id}={v}"))
         .collect();
     let (file, mut compiled) = super::load_with_pots(&a.patch, &fixed)?;
-    for out in [&a.csv, &a.plot].into_iter().flatten() {
-        super::run::guard_output(out, &a.patch)?;
-    }
-    if let Some(p) = &a.plot {
-        super::run::check_plot_extension(p)?;
-    }
+    let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
+    super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
     let swept = &plan.swept;
     let settings = plan.values();
     let mut curves = Vec::new();
@@ -30,7 +26,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
             compiled.set_pot(id, *v)?;
             compiled.prepare()?;
             if !a.json {
-                println!("── {id} = {v:.4} ──");
+                outln!("── {id} = {v:.4} ──");
             }
         }
         let model = linearise(&compiled);
@@ -49,8 +45,8 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
     if a.json {
         // One object for one model, an array of them for a list of pot values.
         match json.as_slice() {
-            [one] => println!("{one}"),
-            many => println!("{}", serde_json::Value::Array(many.to_vec())),
+            [one] => outln!("{one}"),
+            many => outln!("{}", serde_json::Value::Array(many.to_vec())),
         }
     }
     let legend = |v: &Option<f64>| plan.legend(*v, "exact (linear model)");
@@ -67,7 +63,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
         }
     } else if !a.json {
         for (v, rows) in &curves {
-            println!(
+            outln!(
                 "response of {} to {} ({}):\n{:>12}{:>14}{:>12}",
                 a.output.as_deref().unwrap_or(""),
                 a.input.as_deref().unwrap_or(""),
@@ -77,7 +73,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
                 "phase_deg"
             );
             for (f, g, p) in rows {
-                println!("{f:>12.5}{g:>14.6}{p:>12.3}");
+                outln!("{f:>12.5}{g:>14.6}{p:>12.3}");
             }
         }
     }
@@ -106,13 +102,13 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
 fn print_model(compiled: &Compiled, file: &str, model: &LinearModel) {
     let ev = model.eigenvalues();
     let abscissa = model.abscissa();
-    println!("{}", compiled.graph.title.as_deref().unwrap_or(file));
+    outln!("{}", compiled.graph.title.as_deref().unwrap_or(file));
     let pots: Vec<String> = compiled
         .pots
         .iter()
         .map(|p| format!("{}={:.4}", p.id, compiled.program.params[p.param]))
         .collect();
-    println!(
+    outln!(
         "  linear model of {} ({}), {} states; pots {}",
         file,
         if model.exact {
@@ -127,24 +123,27 @@ fn print_model(compiled: &Compiled, file: &str, model: &LinearModel) {
             pots.join(" ")
         }
     );
-    println!(
+    outln!(
         "eigenvalues (1/s):{:>16}{:>12}{:>12}",
-        "im", "freq_hz", "damping"
+        "im",
+        "freq_hz",
+        "damping"
     );
     for e in &ev {
-        println!(
+        outln!(
             "  {:>14.6}{:>+16.6}{:>12.5}{:>12.6}",
-            e.re, e.im, e.freq_hz, e.damping
+            e.re,
+            e.im,
+            e.freq_hz,
+            e.damping
         );
     }
     match model.stability() {
-        Stability::Stable => println!("stable: yes (largest real part {abscissa:.6} 1/s)"),
+        Stability::Stable => outln!("stable: yes (largest real part {abscissa:.6} 1/s)"),
         Stability::Marginal => {
-            println!(
-                "stable: marginally (roots on the imaginary axis; a disturbance never dies out)"
-            )
+            outln!("stable: marginally (roots on the imaginary axis; a disturbance never dies out)")
         }
-        Stability::Unstable => println!("stable: NO (largest real part {abscissa:.6} 1/s)"),
+        Stability::Unstable => outln!("stable: NO (largest real part {abscissa:.6} 1/s)"),
     }
 }
 

@@ -1,11 +1,45 @@
 //! The command-line edge: parse arguments, call the library, render results and errors.
 
+/// `println!` for the report: a closed standard output ends it quietly instead of panicking
+/// (see `output::stdout`).
+macro_rules! outln {
+    () => {
+        $crate::output::stdout::report(format_args!("\n"))
+    };
+    ($($arg:tt)*) => {
+        $crate::output::stdout::report(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// `print!` for the report.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::output::stdout::report(format_args!($($arg)*))
+    };
+}
+
+/// `eprintln!` that a closed standard error cannot turn into a panic.
+macro_rules! errln {
+    ($($arg:tt)*) => {
+        $crate::output::stdout::warn(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// `eprint!` likewise.
+macro_rules! err {
+    ($($arg:tt)*) => {
+        $crate::output::stdout::warn(format_args!($($arg)*))
+    };
+}
+
 mod args;
 mod check;
 mod freq;
 mod linear;
+mod outputs;
 mod roots;
 mod run;
+mod signals;
 
 use crate::compiler::{Compiled, Options};
 use crate::diagnostic;
@@ -40,6 +74,7 @@ pub fn main() -> i32 {
             }
         }
     }
+    let _ = signals::install();
     let result = match cli.command {
         args::Command::Run(a) => run::run(&a),
         args::Command::Freq(a) => freq::freq(&a),
@@ -47,6 +82,9 @@ pub fn main() -> i32 {
         args::Command::Roots(a) => roots::roots(&a),
         args::Command::Check(a) => check::check(&a),
     };
+    // A report that could not be shown (other than to a closed pipe) is an output failure,
+    // unless the command failed already.
+    let result = result.and_then(|code| crate::output::stdout::finish().map(|()| code));
     match result {
         Ok(code) => code,
         Err(e) => {
@@ -63,9 +101,9 @@ pub fn report(e: &Error) {
     } = e
     {
         let color = std::io::stderr().is_terminal();
-        eprint!("{}", diagnostic::render(files, diagnostics, color));
+        err!("{}", diagnostic::render(files, diagnostics, color));
     }
-    eprintln!("error: {e}");
+    errln!("error: {e}");
 }
 
 /// The machine `--machine` selected, if any.
@@ -88,7 +126,7 @@ pub fn load(path: &std::path::Path) -> Result<(SourceFile, Compiled), Error> {
     match crate::compiler::compile_with(&file, &options()) {
         Ok(c) => {
             if !c.warnings.is_empty() {
-                eprint!("{}", diagnostic::render(&c.files, &c.warnings, color));
+                err!("{}", diagnostic::render(&c.files, &c.warnings, color));
             }
             Ok((file, c))
         }

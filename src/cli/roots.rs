@@ -34,7 +34,7 @@ pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
     }
     if a.unbounded {
         if values.iter().any(|v| !(0.0..=1.0).contains(v)) {
-            eprintln!("warning: --unbounded: settings of {id} outside 0..1 are analysed, but no real pot reaches them");
+            errln!("warning: --unbounded: settings of {id} outside 0..1 are analysed, but no real pot reaches them");
         }
     } else if let Some(v) = values.iter().find(|v| !(0.0..=1.0).contains(*v)) {
         return Err(Error::Input(format!(
@@ -42,11 +42,10 @@ pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
             a.pot
         )));
     }
-    for out in [&a.csv, &a.plot].into_iter().flatten() {
-        super::run::guard_output(out, &a.patch)?;
-    }
+    let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
+    super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
     let points = locus(&mut compiled, &id, &values, a.unbounded)?;
-    println!("{:>10}{:>16}   least-damped root", id, "max Re (1/s)");
+    outln!("{:>10}{:>16}   least-damped root", id, "max Re (1/s)");
     for p in &points {
         let worst = p.eigenvalues.iter().max_by(|x, y| x.re.total_cmp(&y.re));
         let most = p
@@ -56,17 +55,22 @@ pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
             .min_by(|x, y| x.damping.total_cmp(&y.damping));
         let max_re = worst.map_or(f64::NEG_INFINITY, |e| e.re);
         match most {
-            Some(e) => println!(
+            Some(e) => outln!(
                 "{:>10.4}{:>16.6}   {:.5}{:+.5}j ({:.4} Hz, ζ = {:.5})",
-                p.setting, max_re, e.re, e.im, e.freq_hz, e.damping
+                p.setting,
+                max_re,
+                e.re,
+                e.im,
+                e.freq_hz,
+                e.damping
             ),
-            None => println!("{:>10.4}{:>16.6}", p.setting, max_re),
+            None => outln!("{:>10.4}{:>16.6}", p.setting, max_re),
         }
     }
     let limit = stability_limit(&mut compiled, &id, &points, a.unbounded, 1e-6)?;
     match limit {
-        Some(v) => println!("stability limit: {id} = {v:.4}"),
-        None => println!("stable over the whole range"),
+        Some(v) => outln!("stability limit: {id} = {v:.4}"),
+        None => outln!("stable over the whole range"),
     }
     if let Some(path) = &a.csv {
         let rows: Vec<(f64, f64, f64)> = points

@@ -10,7 +10,7 @@ use crate::realtime::Pacer;
 use crate::simulate::{self, Settings};
 use crate::solver::Method;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 impl From<MethodArg> for Method {
@@ -61,37 +61,6 @@ pub fn parse_pot_list(s: &str) -> Result<(String, Vec<f64>), Error> {
     Ok((id.trim().to_string(), values))
 }
 
-/// Refuses to write an output over the patch being run.
-pub fn guard_output(out: &Path, input: &Path) -> Result<(), Error> {
-    let canon = |p: &Path| std::fs::canonicalize(p).ok();
-    let same = match (canon(out), canon(input)) {
-        (Some(a), Some(b)) => a == b,
-        _ => false,
-    };
-    if same {
-        return Err(Error::Input(format!(
-            "{}: refusing to overwrite the input patch with an output",
-            out.display()
-        )));
-    }
-    Ok(())
-}
-
-/// Fails before the run, not after it, when the plot format is unknown.
-pub fn check_plot_extension(p: &Path) -> Result<(), Error> {
-    let ext = p
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("png" | "svg") => Ok(()),
-        _ => Err(Error::Input(format!(
-            "--plot {}: the plot format comes from the extension: .png or .svg",
-            p.display()
-        ))),
-    }
-}
-
 /// `--pot` arguments split into the pots set once and the one pot (if any) given a list.
 pub struct PotPlan {
     pub fixed: Vec<(String, f64)>,
@@ -137,13 +106,13 @@ pub fn plan(pots: &[String]) -> Result<PotPlan, Error> {
 
 pub fn run(a: &RunArgs) -> Result<i32, Error> {
     let (file, mut compiled) = super::load(&a.patch)?;
-    let outputs = [&a.csv, &a.plot, &a.measure_csv, &a.measure_plot];
-    for out in outputs.into_iter().flatten() {
-        guard_output(out, &a.patch)?;
-    }
-    for p in [&a.plot, &a.measure_plot].into_iter().flatten() {
-        check_plot_extension(p)?;
-    }
+    let outputs = super::outputs::asked(&[
+        ("--csv", &a.csv),
+        ("--plot", &a.plot),
+        ("--measure-csv", &a.measure_csv),
+        ("--measure-plot", &a.measure_plot),
+    ]);
+    super::outputs::guard(&a.patch, &compiled, a.expect.as_deref(), &outputs, a.force)?;
     if !(a.tol.is_finite() && a.tol >= 0.0) {
         return Err(Error::Input(format!(
             "--tol {}: the tolerance must be a number ≥ 0",
@@ -185,7 +154,7 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
             "--realtime={speed}: the speed must be a positive number of machine seconds per second"
         )))
         }
-        Some(_) => ctrl_c(),
+        Some(_) => Some(super::signals::live()),
         None => None,
     };
     let values = pot_plan.values();
@@ -205,14 +174,14 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
         };
         if runs.is_empty() {
             for w in &run.warnings {
-                eprintln!("warning: {w}");
+                errln!("warning: {w}");
             }
         }
         if !a.quiet {
             if let (Some((id, _)), Some(v)) = (swept, v) {
-                println!("── {id} = {v:.4} ──");
+                outln!("── {id} = {v:.4} ──");
             }
-            print!("{}", summary::summary(&compiled, &file.name, &run));
+            out!("{}", summary::summary(&compiled, &file.name, &run));
         }
         runs.push(run);
     }
@@ -253,23 +222,14 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
     if a.measure {
         report_measures(a, &compiled, swept, &values, &runs, &title)?;
     }
+    // Stopped by a signal: the outputs hold the run so far; a comparison of it would mislead.
+    if super::signals::stopped() {
+        return Ok(super::signals::INTERRUPTED);
+    }
     if let Some(g) = &a.expect {
         return expect(g, &runs[0].trace, a.tol);
     }
     Ok(0)
-}
-
-/// A flag Ctrl-C sets, so that a real-time run stops cleanly with the trace so far.
-fn ctrl_c() -> Option<Arc<AtomicBool>> {
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    match ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed)) {
-        Ok(()) => Some(stop),
-        Err(e) => {
-            eprintln!("warning: --realtime: Ctrl-C cannot stop the run cleanly here ({e})");
-            None
-        }
-    }
 }
 
 /// One run paced to the wall clock, streaming the channels to stdout (unless quiet).
@@ -280,16 +240,16 @@ fn realtime(
     quiet: bool,
     stop: &Option<Arc<AtomicBool>>,
 ) -> Result<simulate::Run, Error> {
-    let out = (!quiet).then(std::io::stdout);
+    let out = (!quiet).then_some(crate::output::stdout::Report);
     let mut pacer = Pacer::new(speed, &simulate::channel_meta(compiled), out, stop.clone());
     let run = simulate::run_live(compiled, settings, &mut pacer)?;
     let (pace, warnings) = pacer.finish();
     for w in warnings {
-        eprintln!("warning: {w}");
+        errln!("warning: {w}");
     }
     if pace.stopped {
-        eprintln!(
-            "stopped at {} s of machine time (Ctrl-C); the outputs hold the run so far",
+        errln!(
+            "stopped at {} s of machine time by a signal (Ctrl-C, SIGTERM); the outputs hold the run so far",
             csv::format_time(pace.machine)
         );
     }
@@ -355,7 +315,7 @@ fn warn_unstable_step(compiled: &mut Compiled, settings: &Settings) -> Result<()
     let (config, _) = simulate::ready(compiled, settings)?;
     let model = linearise(compiled);
     if let Some((h, l)) = step::unstable_step(&model, config.method, config.dt) {
-        eprintln!(
+        errln!(
             "warning: dt = {} s is unstable for this patch with {}: the mode λ = {:.4}{:+.4}j 1/s would grow \
              numerically; the largest stable step is {} s",
             config.dt,
@@ -407,10 +367,17 @@ fn report_measures(
     let base = values.iter().position(|v| *v == Some(0.0)).unwrap_or(0);
     let fmt =
         |v: Option<f64>, p: usize| v.map_or("—".to_string(), |x| format!("{x:.prec$}", prec = p));
-    println!("transient measures from t = {} s:", csv::format_time(start));
-    println!(
+    outln!("transient measures from t = {} s:", csv::format_time(start));
+    outln!(
         "  {:<12}{:>9}{:>12}{:>12}{:>11}{:>13}{:>9}{:>12}",
-        "channel", pot, "peak", "steady", "overshoot", "t_half (s)", "Δ", "settle (s)"
+        "channel",
+        pot,
+        "peak",
+        "steady",
+        "overshoot",
+        "t_half (s)",
+        "Δ",
+        "settle (s)"
     );
     let mut rows = Vec::new();
     for (ch, ms) in channels.iter().zip(&table) {
@@ -425,7 +392,7 @@ fn report_measures(
                 Some(t) if m.half_extrapolated => format!("{t:.4}*"),
                 other => fmt(other, 4),
             };
-            println!(
+            outln!(
                 "  {:<12}{:>9}{:>12.5}{:>12.5}{:>11}{:>13}{:>9}{:>12}",
                 ch,
                 v.map_or("—".into(), |v| format!("{v:.4}")),
@@ -440,7 +407,7 @@ fn report_measures(
         }
     }
     if rows.iter().any(|r| r.2.half_extrapolated) {
-        println!("  * extrapolated from the decay rate of the swings: the run ended before the amplitude halved");
+        outln!("  * extrapolated from the decay rate of the swings: the run ended before the amplitude halved");
     }
     if let Some(p) = &a.measure_csv {
         csv::write_measures(p, pot, &rows)?;
@@ -465,16 +432,16 @@ fn report_measures(
 fn expect(golden: &Path, trace: &crate::trace::Trace, tol: f64) -> Result<i32, Error> {
     let table = csv::read(golden)?;
     let cmp = crate::golden::compare(trace, &table, tol);
-    println!(
+    outln!(
         "comparison with {} (tolerance {} of each channel's peak):",
         golden.display(),
         tol
     );
     for p in &cmp.problems {
-        println!("  FAIL  {p}");
+        outln!("  FAIL  {p}");
     }
     for d in &cmp.deviations {
-        println!(
+        outln!(
             "  {}  {:<14} worst deviation {:.4e} at t = {} s ({:.3e} of peak {:.4e})",
             if d.passed { "ok  " } else { "FAIL" },
             d.channel,
@@ -491,7 +458,7 @@ fn expect(golden: &Path, trace: &crate::trace::Trace, tol: f64) -> Result<i32, E
     if cmp.passed() {
         Ok(0)
     } else {
-        eprintln!(
+        errln!(
             "error: the run differs from {} beyond the tolerance",
             golden.display()
         );
