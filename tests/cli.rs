@@ -354,3 +354,587 @@ fn a_patch_over_the_size_cap_is_refused_before_it_is_read() {
         stderr(&o)
     );
 }
+
+// ── outputs: what a path stands for is kept; nothing coincides; closed pipes; signals ──
+
+/// A lag driven by a sine: y' = −(y + u), so y/u = −1/(s + 1).
+const LAG: &str = "run time=2 dt=1e-3 interval=1e-2\n\
+    sine F01 amplitude=10 freq=1\n\
+    integrator A01 <- A01, F01\n\
+    record u <- F01\n\
+    record y <- A01\n";
+
+/// The rows a 2 s run of OSC records every 0.01 s (t = 0 and the end included).
+const OSC_ROWS: usize = 201;
+
+fn osc_csv(path: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "run",
+        OSC,
+        "--time",
+        "2",
+        "-q",
+        "--csv",
+        path.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    analog(&args)
+}
+
+/// A whole CSV of a 2 s run of OSC: its header and every row, each with x = cos ωt, where
+/// ω = 10 × the pots' 0.6283 = 6.283 rad/s.
+fn assert_whole_osc(text: &str) {
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "t,x,v");
+    assert_eq!(lines.len(), 1 + OSC_ROWS, "{}", lines.last().unwrap());
+    for l in &lines[1..] {
+        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        // x = cos ωt with ω = 6.283 (the pots' 0.6283 × 10), to the integration error.
+        assert!((f[1] - (6.283 * f[0]).cos()).abs() < 1e-6, "{l}");
+    }
+    assert!(lines[OSC_ROWS].starts_with("2,"), "{}", lines[OSC_ROWS]);
+}
+
+fn temporaries_in(dir: &std::path::Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".analog-"))
+        .collect()
+}
+
+#[cfg(unix)]
+#[test]
+fn a_symlinked_output_is_written_through_to_its_target() {
+    let dir = tempfile::tempdir().unwrap();
+    let sub = dir.path().join("data");
+    std::fs::create_dir(&sub).unwrap();
+    let target = write(&sub, "trace.csv", "old\n");
+    let link = dir.path().join("link.csv");
+    std::os::unix::fs::symlink("data/trace.csv", &link).unwrap();
+    let o = osc_csv(&link, &[]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert_eq!(
+        std::fs::read_link(&link).unwrap(),
+        std::path::Path::new("data/trace.csv")
+    );
+    assert_whole_osc(&std::fs::read_to_string(&target).unwrap());
+    assert!(temporaries_in(&sub).is_empty() && temporaries_in(dir.path()).is_empty());
+    // A dangling link creates its target, as `>` does.
+    let dangling = dir.path().join("new.csv");
+    std::os::unix::fs::symlink("data/fresh.csv", &dangling).unwrap();
+    let o = osc_csv(&dangling, &[]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert_whole_osc(&std::fs::read_to_string(sub.join("fresh.csv")).unwrap());
+}
+
+#[cfg(unix)]
+#[test]
+fn a_hard_linked_output_keeps_its_links() {
+    use std::os::unix::fs::MetadataExt;
+    let dir = tempfile::tempdir().unwrap();
+    let a = write(dir.path(), "a.csv", "old content, longer than nothing\n");
+    let b = dir.path().join("b.csv");
+    std::fs::hard_link(&a, &b).unwrap();
+    let ino = std::fs::metadata(&a).unwrap().ino();
+    let o = osc_csv(&b, &[]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    for p in [&a, &b] {
+        let m = std::fs::metadata(p).unwrap();
+        assert_eq!((m.ino(), m.nlink()), (ino, 2), "{}", p.display());
+        assert_whole_osc(&std::fs::read_to_string(p).unwrap());
+    }
+    assert!(temporaries_in(dir.path()).is_empty());
+}
+
+#[cfg(unix)]
+#[test]
+fn a_read_only_output_is_refused_unless_forced() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let golden = write(dir.path(), "golden.csv", "t,x\n0,1\n");
+    std::fs::set_permissions(&golden, std::fs::Permissions::from_mode(0o444)).unwrap();
+    // Refused before the run (also as root, who could write it): exit 4, the file unchanged.
+    let o = osc_csv(&golden, &[]);
+    assert_eq!(code(&o), 4, "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o),
+        format!(
+            "error: {}: the file is read-only (mode 0444); it is left as it is — add --force to replace it\n",
+            golden.display()
+        )
+    );
+    assert_eq!(std::fs::read_to_string(&golden).unwrap(), "t,x\n0,1\n");
+    // Every command that writes refuses it.
+    let g = golden.to_str().unwrap();
+    let lag = write(dir.path(), "lag.patch", LAG);
+    for args in [
+        vec![
+            "roots",
+            "patches/mode1.patch",
+            "--pot",
+            "Q15=0:1:0.5",
+            "--csv",
+            g,
+        ],
+        vec![
+            "freq",
+            lag.to_str().unwrap(),
+            "--input",
+            "u",
+            "--output",
+            "y",
+            "--from",
+            "1",
+            "--to",
+            "1",
+            "--points",
+            "1",
+            "--csv",
+            g,
+        ],
+    ] {
+        let o = analog(&args);
+        assert_eq!(code(&o), 4, "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("read-only"), "{}", stderr(&o));
+    }
+    // --force replaces it and keeps its mode.
+    let o = osc_csv(&golden, &["--force"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert_whole_osc(&std::fs::read_to_string(&golden).unwrap());
+    let mode = std::fs::metadata(&golden).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode, 0o444);
+}
+
+#[cfg(unix)]
+#[test]
+fn special_files_are_written_directly_never_replaced() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tempfile::tempdir().unwrap();
+    // A FIFO: a reader gets the whole CSV, and the FIFO stays a FIFO.
+    let fifo = dir.path().join("f");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    let o = osc_csv(&fifo, &[]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert_whole_osc(&reader.join().unwrap());
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
+    assert!(temporaries_in(dir.path()).is_empty());
+    // A character device: our own copy of the null device where we may make one (root), so a
+    // failure could never replace the real /dev/null.
+    let null = dir.path().join("null");
+    let mknod = std::process::Command::new("mknod")
+        .arg(&null)
+        .args(["c", "1", "3"])
+        .output();
+    if mknod.is_ok_and(|m| m.status.success()) {
+        let o = osc_csv(&null, &[]);
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        let t = std::fs::symlink_metadata(&null).unwrap().file_type();
+        assert!(t.is_char_device(), "{t:?}");
+        assert!(temporaries_in(dir.path()).is_empty());
+    }
+}
+
+#[test]
+fn a_dash_writes_each_csv_to_standard_output() {
+    // run: the CSV alone on stdout, the summary moved to stderr.
+    let o = analog(&["run", OSC, "--time", "2", "--csv", "-"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert_whole_osc(&stdout(&o));
+    assert!(stderr(&o).contains("overloads: none"), "{}", stderr(&o));
+    // linear: y/u = −1/(s + 1), gain 1/√(1 + ω²).
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "lag.patch", LAG);
+    let o = analog(&[
+        "linear",
+        p.to_str().unwrap(),
+        "--input",
+        "u",
+        "--output",
+        "y",
+        "--from",
+        "0.1",
+        "--to",
+        "10",
+        "--points",
+        "3",
+        "--log",
+        "--csv",
+        "-",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = stdout(&o);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines[0], "freq_hz,gain,phase_deg");
+    assert_eq!(lines.len(), 4, "{out}");
+    for l in &lines[1..] {
+        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        let w = 2.0 * std::f64::consts::PI * f[0];
+        assert!((f[1] - 1.0 / (1.0 + w * w).sqrt()).abs() < 1e-6, "{l}");
+    }
+    // roots: `pot,re,im`; mode1 has its rows for each of the 3 settings.
+    let o = analog(&[
+        "roots",
+        "patches/mode1.patch",
+        "--pot",
+        "Q15=0:1:0.5",
+        "--csv",
+        "-",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.starts_with("Q15,re,im\n"), "{out}");
+    assert!(
+        stderr(&o).contains("stability limit: Q15 = 0.9240"),
+        "{}",
+        stderr(&o)
+    );
+    // --measure-csv - as well.
+    let o = analog(&["run", OSC, "--time", "2", "--measure", "--measure-csv", "-"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(
+        stdout(&o).starts_with("channel,setting,peak,"),
+        "{}",
+        stdout(&o)
+    );
+    // Two outputs cannot share stdout, and a plot is never written there.
+    let o = analog(&["run", OSC, "--csv", "-", "--measure", "--measure-csv", "-"]);
+    assert_eq!(code(&o), 2);
+    assert!(stderr(&o).contains("are the same file"), "{}", stderr(&o));
+    let o = analog(&["run", OSC, "--plot", "-"]);
+    assert_eq!(code(&o), 2);
+    assert_eq!(
+        stderr(&o),
+        "error: --plot -: a plot is written to a file (.png or .svg); `-` (standard output) is for CSV\n"
+    );
+}
+
+#[test]
+fn outputs_that_coincide_with_each_other_or_an_input_are_refused_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let golden = write(dir.path(), "g.csv", "t,x,v\n0,1,0\n");
+    let inc = write(
+        dir.path(),
+        "osc.inc",
+        &std::fs::read_to_string(OSC).unwrap(),
+    );
+    let patch = write(dir.path(), "p.patch", "include \"osc.inc\"\n");
+    let p = patch.to_str().unwrap();
+    let g = golden.to_str().unwrap();
+    let cases: Vec<(Vec<String>, String)> = vec![
+        (
+            vec!["--csv".into(), g.into(), "--expect".into(), g.into()],
+            format!("error: --csv {g} is the golden trace of --expect {g}: the run would replace it and then compare with itself; write the trace to another file\n"),
+        ),
+        (
+            // Another spelling of the same file.
+            vec!["--csv".into(), format!("{}/./g.csv", dir.path().display()), "--expect".into(), g.into()],
+            "is the golden trace of --expect".into(),
+        ),
+        (
+            vec!["--pot".into(), "Q01=0.5,0.6".into(), "--plot".into(), d("a.svg"), "--measure".into(), "--measure-plot".into(), d("a.svg")],
+            format!("error: --plot {0} and --measure-plot {0} are the same file: one would overwrite the other; give each output its own file\n", d("a.svg")),
+        ),
+        (
+            vec!["--csv".into(), d("x"), "--measure".into(), "--measure-csv".into(), d("x")],
+            format!("error: --csv {0} and --measure-csv {0} are the same file: one would overwrite the other; give each output its own file\n", d("x")),
+        ),
+        (
+            vec!["--csv".into(), inc.to_str().unwrap().into()],
+            format!("error: {}: refusing to overwrite the included file {} with an output (--csv)\n", inc.display(), dir.path().join("osc.inc").display()),
+        ),
+        (
+            vec!["--csv".into(), p.into()],
+            format!("error: {p}: refusing to overwrite the input patch with an output (--csv)\n"),
+        ),
+    ];
+    for (extra, want) in cases {
+        let mut args = vec!["run".to_string(), p.to_string(), "-q".into()];
+        args.extend(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = analog(&args);
+        assert_eq!(code(&o), 2, "{args:?}: {}", stderr(&o));
+        if want.starts_with("error:") {
+            assert_eq!(stderr(&o), want, "{args:?}");
+        } else {
+            assert!(stderr(&o).contains(&want), "{args:?}: {}", stderr(&o));
+        }
+        assert!(stdout(&o).is_empty(), "it did not run: {}", stdout(&o));
+    }
+    assert_eq!(std::fs::read_to_string(&golden).unwrap(), "t,x,v\n0,1,0\n");
+    let mut left: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["g.csv", "osc.inc", "p.patch"]);
+    #[cfg(unix)]
+    {
+        // A hard link to the golden file, and a symlink to the patch, are the same files.
+        let hard = dir.path().join("hard.csv");
+        std::fs::hard_link(&golden, &hard).unwrap();
+        let o = analog(&[
+            "run",
+            p,
+            "-q",
+            "--csv",
+            hard.to_str().unwrap(),
+            "--expect",
+            g,
+        ]);
+        assert_eq!(code(&o), 2, "{}", stderr(&o));
+        let soft = dir.path().join("soft.patch");
+        std::os::unix::fs::symlink("p.patch", &soft).unwrap();
+        let o = analog(&["run", p, "-q", "--csv", soft.to_str().unwrap()]);
+        assert_eq!(code(&o), 2, "{}", stderr(&o));
+        assert!(stderr(&o).contains("refusing to overwrite the input patch"));
+        assert_eq!(std::fs::read_to_string(&golden).unwrap(), "t,x,v\n0,1,0\n");
+    }
+    // The analyses check their outputs the same way.
+    let o = analog(&[
+        "roots",
+        "patches/mode1.patch",
+        "--pot",
+        "Q15=0:1:0.5",
+        "--csv",
+        "patches/mode1.patch",
+    ]);
+    assert_eq!(code(&o), 2);
+    assert!(
+        stderr(&o).contains("refusing to overwrite the input patch"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// Runs `analog` with its standard output a pipe whose reader is already gone.
+#[cfg(unix)]
+fn with_closed_stdout(args: &[&str]) -> std::process::Output {
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_analog"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    child.wait_with_output().unwrap()
+}
+
+#[cfg(unix)]
+#[test]
+fn a_closed_standard_output_ends_the_report_quietly_and_costs_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("o.csv");
+    let c = csv.to_str().unwrap();
+    let lag = write(dir.path(), "lag.patch", LAG);
+    let l = lag.to_str().unwrap();
+    let quiet = |o: &std::process::Output, what: &str| {
+        assert_eq!(code(o), 0, "{what}: {}", stderr(o));
+        assert!(!stderr(o).contains("panicked"), "{what}: {}", stderr(o));
+        assert!(!stderr(o).contains("Broken pipe"), "{what}: {}", stderr(o));
+    };
+    // roots: 1001 settings, every eigenvalue of each in the CSV.
+    let o = with_closed_stdout(&[
+        "roots",
+        "patches/fig12.patch",
+        "--pot",
+        "Q15=0:1:0.001",
+        "--csv",
+        c,
+    ]);
+    quiet(&o, "roots");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let settings: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    let mut distinct = settings.clone();
+    distinct.dedup();
+    assert_eq!(distinct.len(), 1001);
+    assert_eq!(settings.len() % 1001, 0);
+    assert_eq!(*distinct.last().unwrap(), "1");
+    // run with a pot list: the long CSV holds every run.
+    let o = with_closed_stdout(&[
+        "run",
+        OSC,
+        "--time",
+        "2",
+        "--pot",
+        "Q01=0.6283,0.6283,0.6283",
+        "--csv",
+        c,
+    ]);
+    quiet(&o, "run");
+    assert_eq!(
+        std::fs::read_to_string(&csv).unwrap().lines().count(),
+        1 + 3 * OSC_ROWS
+    );
+    // linear and freq.
+    let o = with_closed_stdout(&[
+        "linear", l, "--input", "u", "--output", "y", "--from", "0.1", "--to", "10", "--points",
+        "50", "--csv", c,
+    ]);
+    quiet(&o, "linear");
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 51);
+    let o = with_closed_stdout(&[
+        "freq", l, "--input", "u", "--output", "y", "--from", "0.5", "--to", "1", "--points", "2",
+        "--csv", c,
+    ]);
+    quiet(&o, "freq");
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 3);
+    // --realtime streams its table into the closed pipe and still writes the whole trace.
+    let o = with_closed_stdout(&["run", OSC, "--time", "2", "--realtime=100", "--csv", c]);
+    quiet(&o, "realtime");
+    assert_whole_osc(&std::fs::read_to_string(&csv).unwrap());
+    // A failed comparison keeps its exit code.
+    let golden = write(dir.path(), "g.csv", "t,x,v\n0,0,0\n2,0,0\n");
+    let o = with_closed_stdout(&[
+        "run",
+        OSC,
+        "--time",
+        "2",
+        "--expect",
+        golden.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}
+
+#[cfg(unix)]
+fn signal(child: &std::process::Child, sig: &str) {
+    let ok = std::process::Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+}
+
+#[cfg(unix)]
+#[test]
+fn a_signal_while_a_large_csv_is_written_leaves_no_temporary_file() {
+    use std::process::{Command, Stdio};
+    for sig in ["-INT", "-TERM"] {
+        let dir = tempfile::tempdir().unwrap();
+        let csv = write(dir.path(), "big.csv", "the old trace\n");
+        // 2·10⁶ rows: long enough to be caught while it is written.
+        let mut child = Command::new(env!("CARGO_BIN_EXE_analog"))
+            .args([
+                "run",
+                OSC,
+                "-q",
+                "--time",
+                "200",
+                "--dt",
+                "1e-4",
+                "--interval",
+                "1e-4",
+                "--csv",
+            ])
+            .arg(&csv)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Wait for the temporary file, then interrupt.
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                panic!("{sig}: the run ended ({s}) before its temporary file was seen");
+            }
+            if !temporaries_in(dir.path()).is_empty() {
+                signal(&child, sig);
+                break child.wait().unwrap();
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        };
+        assert_eq!(status.code(), Some(130), "{sig}");
+        assert!(
+            temporaries_in(dir.path()).is_empty(),
+            "{sig}: {:?}",
+            temporaries_in(dir.path())
+        );
+        assert_eq!(
+            std::fs::read_to_string(&csv).unwrap(),
+            "the old trace\n",
+            "{sig}"
+        );
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn a_signal_stops_a_realtime_run_with_its_outputs_and_exit_130() {
+    use std::io::BufRead;
+    use std::process::{Command, Stdio};
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("rt.csv");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_analog"))
+        .args(["run", OSC, "--time", "1000", "--realtime=10", "--csv"])
+        .arg(&csv)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The table's header and first row: the run is under way.
+    let mut out = std::io::BufReader::new(child.stdout.take().unwrap());
+    let mut line = String::new();
+    for _ in 0..2 {
+        line.clear();
+        out.read_line(&mut line).unwrap();
+    }
+    signal(&child, "-INT");
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut out, &mut rest).unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let err = stderr(&o);
+    let stopped: f64 = err
+        .split("stopped at ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .unwrap_or_else(|| panic!("{err}"))
+        .parse()
+        .unwrap();
+    assert!(stopped < 1000.0, "{err}");
+    assert!(
+        rest.contains("overloads: none"),
+        "the summary follows: {rest}"
+    );
+    // The CSV is whole up to the stop: one row per 0.01 s, the last at the stopped time.
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    let last: f64 = rows
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((last - stopped).abs() < 1e-9, "{last} vs {stopped}");
+    assert_eq!(rows.len(), (stopped / 0.01).round() as usize + 1);
+    for r in &rows {
+        let f: Vec<f64> = r.split(',').map(|x| x.parse().unwrap()).collect();
+        assert!((f[1] - (6.283 * f[0]).cos()).abs() < 1e-6, "{r}");
+    }
+    assert!(temporaries_in(dir.path()).is_empty());
+}
