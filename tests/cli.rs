@@ -938,3 +938,24 @@ fn a_signal_stops_a_realtime_run_with_its_outputs_and_exit_130() {
     }
     assert!(temporaries_in(dir.path()).is_empty());
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_disk_behind_standard_output_is_an_output_error() {
+    use std::process::{Command, Stdio};
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_analog"))
+        .args(["run", OSC])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::from(full))
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 4, "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o),
+        "error: standard output: No space left on device (os error 28)\n"
+    );
+}
