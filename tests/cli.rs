@@ -364,6 +364,9 @@ const LAG: &str = "run time=2 dt=1e-3 interval=1e-2\n\
     record u <- F01\n\
     record y <- A01\n";
 
+/// OSC's ω: 10 × its pots' setting 0.6283, in rad/s.
+const OSC_OMEGA: f64 = 10.0 * 0.6283;
+
 /// The rows a 2 s run of OSC records every 0.01 s (t = 0 and the end included).
 const OSC_ROWS: usize = 201;
 
@@ -381,16 +384,15 @@ fn osc_csv(path: &std::path::Path, extra: &[&str]) -> std::process::Output {
     analog(&args)
 }
 
-/// A whole CSV of a 2 s run of OSC: its header and every row, each with x = cos ωt, where
-/// ω = 10 × the pots' 0.6283 = 6.283 rad/s.
+/// A whole CSV of a 2 s run of OSC: its header and every row, each with x = cos ωt.
 fn assert_whole_osc(text: &str) {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines[0], "t,x,v");
     assert_eq!(lines.len(), 1 + OSC_ROWS, "{}", lines.last().unwrap());
     for l in &lines[1..] {
         let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
-        // x = cos ωt with ω = 6.283 (the pots' 0.6283 × 10), to the integration error.
-        assert!((f[1] - (6.283 * f[0]).cos()).abs() < 1e-6, "{l}");
+        // To the integration error of RK4 at dt = 1 ms.
+        assert!((f[1] - (OSC_OMEGA * f[0]).cos()).abs() < 1e-6, "{l}");
     }
     assert!(lines[OSC_ROWS].starts_with("2,"), "{}", lines[OSC_ROWS]);
 }
@@ -934,7 +936,7 @@ fn a_signal_stops_a_realtime_run_with_its_outputs_and_exit_130() {
     assert_eq!(rows.len(), (stopped / 0.01).round() as usize + 1);
     for r in &rows {
         let f: Vec<f64> = r.split(',').map(|x| x.parse().unwrap()).collect();
-        assert!((f[1] - (6.283 * f[0]).cos()).abs() < 1e-6, "{r}");
+        assert!((f[1] - (OSC_OMEGA * f[0]).cos()).abs() < 1e-6, "{r}");
     }
     assert!(temporaries_in(dir.path()).is_empty());
 }
