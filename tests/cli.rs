@@ -432,6 +432,16 @@ fn a_symlinked_output_is_written_through_to_its_target() {
     let o = osc_csv(&dangling, &[]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert_whole_osc(&std::fs::read_to_string(sub.join("fresh.csv")).unwrap());
+    // A loop of links is an output error, not a hang.
+    std::os::unix::fs::symlink("loop2", dir.path().join("loop1")).unwrap();
+    std::os::unix::fs::symlink("loop1", dir.path().join("loop2")).unwrap();
+    let o = osc_csv(&dir.path().join("loop1"), &[]);
+    assert_eq!(code(&o), 4, "{}", stderr(&o));
+    assert!(
+        stderr(&o).ends_with(": too many levels of symbolic links\n"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[cfg(unix)]

@@ -278,6 +278,9 @@ impl Output {
         Error::Output(format!("{}: {e}", self.shown))
     }
 
+    /// Gives the output up: the target stays as it was (what dropping it does, said aloud).
+    pub fn abort(self) {}
+
     /// Finishes the output: flushed, synced, and moved or copied into place.
     pub fn commit(mut self) -> Result<(), Error> {
         let inner = self.inner.take().expect("an output is committed once");
