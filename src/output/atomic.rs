@@ -304,7 +304,12 @@ impl Output {
                 }
                 let mut held = temporaries();
                 let done = match self.plan.kind {
-                    Kind::InPlace => copy_into(tmp.path(), &self.plan.target).map_err(fail),
+                    Kind::InPlace => {
+                        let copied = copy_into(tmp.path(), &self.plan.target).map_err(fail);
+                        // Removed while registered: a signal cannot find it unlisted.
+                        drop(tmp);
+                        copied
+                    }
                     _ => tmp
                         .persist(&self.plan.target)
                         .map(|_| ())
@@ -313,7 +318,6 @@ impl Output {
                 if let Some(id) = self.id.take() {
                     held.retain(|(i, _)| *i != id);
                 }
-                // (An in-place copy's temporary file is removed here, when `tmp` drops.)
                 done
             }
         }
