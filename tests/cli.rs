@@ -718,6 +718,20 @@ fn outputs_that_coincide_with_each_other_or_an_input_are_refused_before_the_run(
         assert!(stderr(&o).contains("refusing to overwrite the input patch"));
         assert_eq!(std::fs::read_to_string(&golden).unwrap(), "t,x,v\n0,1,0\n");
     }
+    // The machine profile (from --machine or the patch's `machine` line) is an input too.
+    let profile = dir.path().join("m.toml");
+    std::fs::copy("patches/profiles/pace231r-gain4.toml", &profile).unwrap();
+    let before = std::fs::read(&profile).unwrap();
+    let m = profile.to_str().unwrap();
+    let o = analog(&["run", OSC, "-q", "--machine", m, "--csv", m]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o),
+        format!(
+            "error: {m}: refusing to overwrite the machine profile {m} with an output (--csv)\n"
+        )
+    );
+    assert_eq!(std::fs::read(&profile).unwrap(), before);
     // The analyses check their outputs the same way.
     let o = analog(&[
         "roots",
