@@ -6,7 +6,7 @@ use crate::analysis::{gain_phase, sweep, unwrap_degrees, FreqPoint};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::output::{chart, csv};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressFinish, ProgressStyle};
 use std::io::IsTerminal;
 
 /// From this many states a model and its response take long enough (the cost grows as n³,
@@ -24,10 +24,12 @@ fn progress(compiled: &Compiled, a: &LinearArgs, models: usize) -> ProgressBar {
     } else {
         0
     };
+    // Cleared when dropped, so an error mid-way leaves no bar above its message.
     let bar = ProgressBar::with_draw_target(
         Some((models * per_model) as u64),
         ProgressDrawTarget::stderr(),
-    );
+    )
+    .with_finish(ProgressFinish::AndClear);
     if let Ok(style) = ProgressStyle::with_template(&format!(
         "linear model of {} states {{bar:40}} {{pos}}/{{len}} (eigenvalues and response points), {{elapsed}} ({{eta}} left)",
         compiled.program.n_states
@@ -47,12 +49,8 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
         .map(|(id, v)| format!("{id}={v}"))
         .collect();
     let (file, mut compiled) = super::load_with_pots(&a.patch, &fixed)?;
-    for out in [&a.csv, &a.plot].into_iter().flatten() {
-        super::run::guard_output(out, &a.patch)?;
-    }
-    if let Some(p) = &a.plot {
-        super::run::check_plot_extension(p)?;
-    }
+    let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
+    super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
     let swept = &plan.swept;
     let settings = plan.values();
     let bar = progress(&compiled, a, settings.len());
@@ -63,7 +61,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
             compiled.set_pot(id, *v)?;
             compiled.prepare()?;
             if !a.json {
-                println!("── {id} = {v:.4} ──");
+                bar.suspend(|| outln!("── {id} = {v:.4} ──"));
             }
         }
         let model = linearise(&compiled)?;
@@ -77,15 +75,15 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
         if a.json {
             json.push(serde_json::json!({ "eigenvalues": ev, "stable": stable }));
         } else {
-            print_model(&compiled, &file.name, &model, &ev);
+            bar.suspend(|| print_model(&compiled, &file.name, &model, &ev));
         }
     }
     bar.finish_and_clear();
     if a.json {
         // One object for one model, an array of them for a list of pot values.
         match json.as_slice() {
-            [one] => println!("{one}"),
-            many => println!("{}", serde_json::Value::Array(many.to_vec())),
+            [one] => outln!("{one}"),
+            many => outln!("{}", serde_json::Value::Array(many.to_vec())),
         }
     }
     let legend = |v: &Option<f64>| plan.legend(*v, "exact (linear model)");
@@ -102,7 +100,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
         }
     } else if !a.json {
         for (v, rows) in &curves {
-            println!(
+            outln!(
                 "response of {} to {} ({}):\n{:>12}{:>14}{:>12}",
                 a.output.as_deref().unwrap_or(""),
                 a.input.as_deref().unwrap_or(""),
@@ -112,7 +110,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
                 "phase_deg"
             );
             for (f, g, p) in rows {
-                println!("{f:>12.5}{g:>14.6}{p:>12.3}");
+                outln!("{f:>12.5}{g:>14.6}{p:>12.3}");
             }
         }
     }
@@ -140,13 +138,13 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
 
 fn print_model(compiled: &Compiled, file: &str, model: &LinearModel, ev: &[Eigenvalue]) {
     let abscissa = abscissa(ev);
-    println!("{}", compiled.graph.title.as_deref().unwrap_or(file));
+    outln!("{}", compiled.graph.title.as_deref().unwrap_or(file));
     let pots: Vec<String> = compiled
         .pots
         .iter()
         .map(|p| format!("{}={:.4}", p.id, compiled.program.params[p.param]))
         .collect();
-    println!(
+    outln!(
         "  linear model of {} ({}), {} states; pots {}",
         file,
         if model.exact {
@@ -161,24 +159,27 @@ fn print_model(compiled: &Compiled, file: &str, model: &LinearModel, ev: &[Eigen
             pots.join(" ")
         }
     );
-    println!(
+    outln!(
         "eigenvalues (1/s):{:>16}{:>12}{:>12}",
-        "im", "freq_hz", "damping"
+        "im",
+        "freq_hz",
+        "damping"
     );
     for e in ev {
-        println!(
+        outln!(
             "  {:>14.6}{:>+16.6}{:>12.5}{:>12.6}",
-            e.re, e.im, e.freq_hz, e.damping
+            e.re,
+            e.im,
+            e.freq_hz,
+            e.damping
         );
     }
     match stability(ev) {
-        Stability::Stable => println!("stable: yes (largest real part {abscissa:.6} 1/s)"),
+        Stability::Stable => outln!("stable: yes (largest real part {abscissa:.6} 1/s)"),
         Stability::Marginal => {
-            println!(
-                "stable: marginally (roots on the imaginary axis; a disturbance never dies out)"
-            )
+            outln!("stable: marginally (roots on the imaginary axis; a disturbance never dies out)")
         }
-        Stability::Unstable => println!("stable: NO (largest real part {abscissa:.6} 1/s)"),
+        Stability::Unstable => outln!("stable: NO (largest real part {abscissa:.6} 1/s)"),
     }
 }
 
