@@ -354,3 +354,31 @@ fn a_patch_over_the_size_cap_is_refused_before_it_is_read() {
         stderr(&o)
     );
 }
+
+#[test]
+fn an_include_chain_deeper_than_the_cap_is_one_located_error_not_a_crash() {
+    let dir = tempfile::tempdir().unwrap();
+    // 8000 files deep overflowed the stack (exit 134) before includes were capped.
+    for i in 0..8000 {
+        write(
+            dir.path(),
+            &format!("f{i}.patch"),
+            &format!("include \"f{}.patch\"\n", i + 1),
+        );
+    }
+    write(dir.path(), "f8000.patch", "integrator A01 ic=1 <- A01\n");
+    let p = dir.path().join("f0.patch");
+    let name = |i: usize| dir.path().join(format!("f{i}.patch")).display().to_string();
+    let cap = analog::compiler::include::MAX_INCLUDE_DEPTH;
+    for cmd in ["run", "check"] {
+        let o = analog(&[cmd, p.to_str().unwrap()]);
+        assert!([1, 2].contains(&code(&o)), "{cmd}: {}", stderr(&o));
+        let err = stderr(&o);
+        let want = format!(
+            "error[include-depth]: includes are nested more than {cap} deep: {} -> {} -> {} -> ... -> {} -> {} -> {} ({} files)\n  ┌─ {}:1:9",
+            name(0), name(1), name(2), name(cap - 2), name(cap - 1), name(cap), cap + 1, name(cap)
+        );
+        assert!(err.contains(&want), "{cmd}: missing {want:?} in\n{err}");
+        assert_eq!(err.matches("error[").count(), 1, "{err}");
+    }
+}

@@ -5,7 +5,8 @@
 //! the standard library built into the program (`patches/lib/` of the source tree, addressed
 //! as `lib/NAME.patch`). A file already included is not read again (so two libraries may
 //! both include a third); a file that includes itself, directly or through others, is an
-//! `include-cycle` error.
+//! `include-cycle` error, and a chain deeper than [`MAX_INCLUDE_DEPTH`] an `include-depth`
+//! error (the walk recurses once per level, so the cap also bounds the stack).
 
 use crate::diagnostic::Diagnostic;
 use crate::parser::{self, Directive, Patch, Refile, Statement, Value};
@@ -18,6 +19,10 @@ pub const LIBRARY: &[(&str, &str)] = &[(
     "lib/filters.patch",
     include_str!("../../patches/lib/filters.patch"),
 )];
+
+/// Files included inside included files, at most this deep (as subcircuits are capped by
+/// `expand::MAX_DEPTH`); no real patch comes close, and 8000 levels would overflow the stack.
+pub const MAX_INCLUDE_DEPTH: usize = 64;
 
 /// The name the standard library's files are shown under in diagnostics.
 const LIBRARY_PREFIX: &str = "<std>/";
@@ -108,6 +113,9 @@ impl Loader<'_> {
             );
             return;
         };
+        if self.stack.len() > MAX_INCLUDE_DEPTH {
+            return self.too_deep(at);
+        }
         let (key, file, home) = match found {
             Found::Disk(p) => {
                 let key = identity(&p).unwrap_or_else(|| p.display().to_string());
@@ -183,6 +191,30 @@ impl Loader<'_> {
             ),
         );
         true
+    }
+
+    /// The chain is over [`MAX_INCLUDE_DEPTH`]: one error, the chain shortened to its ends.
+    fn too_deep(&mut self, at: Span) {
+        const SHOWN: usize = 3;
+        let names: Vec<&str> = self.stack.iter().map(|(_, n)| n.as_str()).collect();
+        let chain = if names.len() <= 2 * SHOWN {
+            names.join(" -> ")
+        } else {
+            format!(
+                "{} -> ... -> {} ({} files)",
+                names[..SHOWN].join(" -> "),
+                names[names.len() - SHOWN..].join(" -> "),
+                names.len()
+            )
+        };
+        self.errors.push(
+            Diagnostic::error(
+                "include-depth",
+                at,
+                format!("includes are nested more than {MAX_INCLUDE_DEPTH} deep: {chain}"),
+            )
+            .with_hint("include the files a patch needs from the patch itself, not each from the one before"),
+        );
     }
 
     fn bad_args(&mut self, d: &Directive) {
