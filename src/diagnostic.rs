@@ -57,9 +57,14 @@ impl Diagnostic {
     }
 }
 
+/// Diagnostics `render` shows; the rest are counted in one closing line, so that a file of
+/// thousands of bad lines costs a screenful, not megabytes.
+pub const MAX_SHOWN: usize = 50;
+
 /// Renders diagnostics as `file:line:col`, the source line and a caret under the span; a
 /// span in a subcircuit instance shows its definition's file (the instance lines are labels
-/// added by the compiler, see [`SourceMap::origins`]).
+/// added by the compiler, see [`SourceMap::origins`]). At most [`MAX_SHOWN`] are shown, then
+/// `… and 5 980 more errors`.
 pub fn render(files: &SourceMap, diagnostics: &[Diagnostic], color: bool) -> String {
     let mut buffer = if color {
         Buffer::ansi()
@@ -67,7 +72,8 @@ pub fn render(files: &SourceMap, diagnostics: &[Diagnostic], color: bool) -> Str
         Buffer::no_color()
     };
     let config = term::Config::default();
-    for d in diagnostics {
+    let (shown, rest) = diagnostics.split_at(diagnostics.len().min(MAX_SHOWN));
+    for d in shown {
         let clamp = |s: Span| {
             let len = files.text(s.file).len();
             let end = s.end.min(len);
@@ -92,5 +98,30 @@ pub fn render(files: &SourceMap, diagnostics: &[Diagnostic], color: bool) -> Str
         // Writing into an in-memory buffer cannot fail for a well-formed span.
         let _ = term::emit(&mut buffer, &config, files, &cs);
     }
-    String::from_utf8_lossy(buffer.as_slice()).into_owned()
+    let mut out = String::from_utf8_lossy(buffer.as_slice()).into_owned();
+    if !rest.is_empty() {
+        let errors = rest.iter().filter(|d| d.is_error()).count();
+        let warnings = rest.len() - errors;
+        let mut parts = Vec::new();
+        for (n, what) in [(errors, "error"), (warnings, "warning")] {
+            if n > 0 {
+                parts.push(format!("{} more {what}{}", thousands(n), if n == 1 { "" } else { "s" }));
+            }
+        }
+        out.push_str(&format!("… and {} (not shown)\n\n", parts.join(" and ")));
+    }
+    out
+}
+
+/// `5980` → `5 980`: counts of thousands are read at a glance.
+pub fn thousands(n: usize) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(' ');
+        }
+        out.push(c);
+    }
+    out
 }

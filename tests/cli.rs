@@ -382,3 +382,105 @@ fn an_include_chain_deeper_than_the_cap_is_one_located_error_not_a_crash() {
         assert_eq!(err.matches("error[").count(), 1, "{err}");
     }
 }
+
+#[test]
+fn a_file_that_is_not_a_patch_is_one_error_with_a_hint_not_a_flood() {
+    let dir = tempfile::tempdir().unwrap();
+    // A trace CSV as the patch: 2001 lines, each an error, was 1.9 MB of diagnostics.
+    let mut text = String::from("t,x,y\n");
+    for i in 0..2000 {
+        text.push_str(&format!("{},{},{}\n", i as f64 * 1e-3, i % 7, i % 5));
+    }
+    let csv = write(dir.path(), "t.csv", &text);
+    let name = csv.display();
+    let o = analog(&["run", csv.to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    let err = stderr(&o);
+    let want = format!(
+        "error[not-a-patch]: `{name}` does not look like a patch: 2 001 of its 2 001 lines fail to parse (2 001 errors; the first 3 follow)\n  ┌─ {name}:1:1\n  │\n1 │ t,x,y\n  │ ^^^^^\n  │\n  = hint: this looks like a CSV file (comma-separated columns), not a patch;"
+    );
+    assert!(err.starts_with(&want), "{err}");
+    assert_eq!(err.matches("error[").count(), 4, "{err}");
+    assert!(err.ends_with(&format!("error: 4 error(s) in {name}\n")), "{err}");
+    let o = analog(&["check", csv.to_str().unwrap()]);
+    assert_eq!(code(&o), 1);
+    assert!(stdout(&o).contains("error[not-a-patch]"), "{}", stdout(&o));
+    assert!(stdout(&o).len() < 3000, "{}", stdout(&o));
+    // Printable garbage (1 MB): one not-a-patch error, a few kept, a few kilobytes in all.
+    let mut g = String::new();
+    let mut x: u32 = 12345;
+    while g.len() < 1_000_000 {
+        x = x.wrapping_mul(1_103_515_245).wrapping_add(12345);
+        g.push(b"abcdefghij KLMNOP0123456789=<-,.\"#!$\n"[(x >> 16) as usize % 37] as char);
+    }
+    let garbage = write(dir.path(), "g.patch", &g);
+    let o = analog(&["run", garbage.to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    let err = stderr(&o);
+    assert!(err.starts_with("error[not-a-patch]"), "{err}");
+    assert!(err.contains("is this the right file?"), "{err}");
+    assert!(err.len() < 8000, "{} bytes", err.len());
+}
+
+#[test]
+fn many_errors_are_shown_up_to_the_cap_and_the_rest_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    // 300 well-formed lines, each naming a source that does not exist: a patch, not noise.
+    let mut text = String::new();
+    for i in 1..=300 {
+        text.push_str(&format!("integrator A{i:02} <- B{i:02}\n"));
+    }
+    let p = write(dir.path(), "many.patch", &text);
+    let o = analog(&["run", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    let err = stderr(&o);
+    let cap = analog::diagnostic::MAX_SHOWN;
+    assert_eq!(err.matches("error[unknown-name]").count(), cap, "{err}");
+    let name = p.display();
+    assert!(
+        err.ends_with(&format!(
+            "… and {} more errors (not shown)\n\nerror: 300 error(s) in {name}\n",
+            300 - cap
+        )),
+        "{err}"
+    );
+    // --json stays complete: every finding, for machines.
+    let o = analog(&["check", "--json", p.to_str().unwrap()]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["findings"].as_array().unwrap().len(), 300);
+}
+
+#[test]
+fn a_hint_suggests_only_a_name_of_the_same_kind() {
+    let dir = tempfile::tempdir().unwrap();
+    // Q01's line fails to parse, so Q01 is unknown where A01 reads it: A01 is one edit away
+    // but is an amplifier; the hint may only offer a pot.
+    let p = write(
+        dir.path(),
+        "h.patch",
+        "integrator A01 ic=1 <- Q01\npot Q01 0.5x <- A01\npot Q02 0.5 <- A01\nintegrator A02 <- Q02, C01\ncomparator C02 <- A01\n",
+    );
+    let o = analog(&["run", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    let err = stderr(&o);
+    let name = p.display();
+    for want in [
+        format!("error[unknown-name]: unknown name `Q01`\n  ┌─ {name}:1:24\n  │\n1 │ integrator A01 ic=1 <- Q01\n  │                        ^^^\n  │\n  = hint: did you mean `Q02`?\n"),
+        format!("error[unknown-name]: unknown name `C01`\n  ┌─ {name}:4:26\n  │\n4 │ integrator A02 <- Q02, C01\n  │                          ^^^\n  │\n  = hint: did you mean `C02`?\n"),
+    ] {
+        assert!(err.contains(&want), "missing {want:?} in\n{err}");
+    }
+    assert!(!err.contains("`A01`?"), "{err}");
+    // A line of unknown kind declares nothing: its uses point at it, with no guess.
+    let p = write(
+        dir.path(),
+        "k.patch",
+        "integrator A01 ic=1 <- Q01\npott Q01 0.5 <- A01\n",
+    );
+    let o = analog(&["run", p.to_str().unwrap()]);
+    let err = stderr(&o);
+    let name = p.display();
+    let want = format!("error[unknown-name]: `Q01` is not declared: its line has an error\n  ┌─ {name}:1:24\n  │\n1 │ integrator A01 ic=1 <- Q01\n  │                        ^^^\n2 │ pott Q01 0.5 <- A01\n  │      --- declared here with an unknown kind\n  │\n  = hint: fix that line and this use resolves\n");
+    assert!(err.contains(&want), "missing {want:?} in\n{err}");
+    assert!(err.ends_with(&format!("error: 2 error(s) in {name}\n")), "{err}");
+}

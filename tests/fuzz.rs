@@ -96,7 +96,8 @@ fn check_diagnostics(files: &SourceMap, diags: &[Diagnostic]) -> Result<(), Test
         prop_assert!(!d.message.is_empty(), "[{}] empty message", d.code);
     }
     let plain = render(files, diags, false);
-    for d in diags {
+    // Past the cap the rest are only counted.
+    for d in diags.iter().take(analog::diagnostic::MAX_SHOWN) {
         prop_assert!(
             plain.contains(d.code),
             "rendering lost [{}]:\n{plain}",

@@ -49,6 +49,7 @@ struct Loader<'a> {
 pub fn load(sources: &mut SourceMap) -> (Patch, Vec<Diagnostic>) {
     let name = sources.name(0).to_string();
     let (patch, mut first) = parser::parse(sources.text(0));
+    super::sniff::sniff(&name, sources.text(0), &mut first);
     let root = Path::new(&name);
     let key = identity(root).unwrap_or_else(|| name.clone());
     let home = Home::Disk(root.parent().map(Path::to_path_buf).unwrap_or_default());
@@ -154,6 +155,7 @@ impl Loader<'_> {
         }
         self.done.push(key.clone());
         let (mut patch, mut errors) = parser::parse(&file.text);
+        super::sniff::sniff(&file.name, &file.text, &mut errors);
         let name = file.name.clone();
         let id: FileId = self.sources.add_file(file);
         patch.refile(id);

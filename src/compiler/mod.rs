@@ -8,6 +8,7 @@ pub mod include;
 mod lower;
 mod order;
 mod resolve;
+mod sniff;
 mod suggest;
 
 pub use graph::{Channel, Expect, Graph, RunDefaults, Target};
@@ -126,7 +127,9 @@ fn build(file: &SourceFile, opts: &Options) -> Result<(Compiled, Vec<Diagnostic>
     let base = std::path::Path::new(&file.name)
         .parent()
         .unwrap_or(std::path::Path::new(""));
-    let graph = if blocking {
+    // A file that is not a patch has nothing to resolve: its lines would only add noise.
+    let not_patch = diagnostics.iter().any(|d| d.code == "not-a-patch");
+    let graph = if blocking || not_patch {
         None
     } else {
         let (graph, resolve_diags) = resolve::resolve(&ast, opts, base);

@@ -40,6 +40,9 @@ struct Resolver {
     suggest_budget: usize,
     /// Keys of the `check` lines seen so far, so that one asked twice is a duplicate.
     check_keys: HashMap<String, Span>,
+    /// IDs of element lines whose kind is unknown: a use of one points at that line rather
+    /// than guessing another name.
+    broken: HashMap<String, Span>,
 }
 
 /// Name comparisons the "did you mean" hints of one patch may make (well under a second).
@@ -56,6 +59,7 @@ pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Ve
         kinds: Vec::new(),
         suggest_budget: SUGGEST_BUDGET,
         check_keys: HashMap::new(),
+        broken: HashMap::new(),
     };
     let mut title = None;
     let mut machine_seen: Option<Span> = None;
@@ -139,6 +143,7 @@ pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Ve
                         }
                     }
                     None => {
+                        r.broken.insert(decl.id.node.clone(), decl.id.span);
                         let mut keywords: Vec<&str> = SPECS.iter().map(|s| s.keyword).collect();
                         keywords.push(RECORD);
                         let d = Diagnostic::error(
@@ -673,6 +678,19 @@ impl Resolver {
                         format!("`{}` is the internal amplifier of a network and has no output to patch", name.node),
                     )
                     .with_label(span, "occupied here"),
+                );
+                None
+            }
+            None if self.broken.contains_key(&name.node) => {
+                let at = self.broken[&name.node];
+                self.errors.push(
+                    Diagnostic::error(
+                        "unknown-name",
+                        name.span,
+                        format!("`{}` is not declared: its line has an error", name.node),
+                    )
+                    .with_label(at, "declared here with an unknown kind")
+                    .with_hint("fix that line and this use resolves"),
                 );
                 None
             }
