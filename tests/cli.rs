@@ -484,3 +484,35 @@ fn a_hint_suggests_only_a_name_of_the_same_kind() {
     assert!(err.contains(&want), "missing {want:?} in\n{err}");
     assert!(err.ends_with(&format!("error: 2 error(s) in {name}\n")), "{err}");
 }
+
+#[test]
+fn every_command_reports_every_error_of_the_file_with_its_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "t.patch",
+        "run time=0.001 dt=0.01\nintegrator A01 ic=1 <- A01*4\nrecord x <- A01\n",
+    );
+    let name = p.display();
+    let timing = format!("error[bad-timing]: the patch's dt 0.01 is longer than the run (0.001 s); make the step smaller than the run\n  ┌─ {name}:1:1\n");
+    let gain = format!("error[bad-gain]: pace231r has no input gain 4\n  ┌─ {name}:2:28\n");
+    let o = analog(&["check", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 1);
+    let out = stdout(&o);
+    assert!(!out.contains("error(s) in"), "the reason is lost:\n{out}");
+    for want in [&timing, &gain] {
+        assert!(out.contains(want.as_str()), "check: missing {want:?} in\n{out}");
+    }
+    assert!(out.ends_with("FAILED: 2 error(s), 0 warning(s)\n"), "{out}");
+    for cmd in [&["run"][..], &["linear"], &["roots", "--pot", "Q01=0:1:0.5"]] {
+        let mut args = cmd.to_vec();
+        args.insert(1, p.to_str().unwrap());
+        let o = analog(&args);
+        assert_eq!(code(&o), 2, "{cmd:?}");
+        let err = stderr(&o);
+        for want in [&timing, &gain] {
+            assert!(err.contains(want.as_str()), "{cmd:?}: missing {want:?} in\n{err}");
+        }
+        assert!(err.ends_with(&format!("error: 2 error(s) in {name}\n")), "{err}");
+    }
+}

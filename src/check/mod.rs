@@ -71,15 +71,23 @@ pub fn check(file: &SourceFile, opts: &Options, pots: &[(String, f64)]) -> Resul
     }
     compiled.prepare()?;
     // The patch's own timing must be runnable: what `run` would refuse, `check` reports.
-    if let Err(e) = crate::simulate::config(&compiled, &crate::simulate::Settings::default()) {
-        let at = compiled.graph.timing_span.unwrap_or_default();
-        recovered.push(
-            Diagnostic::error("bad-timing", at, e.to_string()).with_hint(
-                "`analog run` refuses this timing; change the `run` line (or the schedule)",
-            ),
-        );
-    }
+    recovered.extend(timing_errors(&compiled));
     Ok(report(file, &compiled, recovered))
+}
+
+/// What `run` would refuse in the patch's own timing (its `run` line, its schedule), each
+/// with its own message: located where `simulate::config` locates it, else at the `run` line.
+pub fn timing_errors(compiled: &Compiled) -> Vec<Diagnostic> {
+    match crate::simulate::config(compiled, &crate::simulate::Settings::default()) {
+        Ok(_) => Vec::new(),
+        Err(Error::Patch { diagnostics, .. }) => diagnostics,
+        Err(e) => {
+            let at = compiled.graph.timing_span.unwrap_or_default();
+            vec![Diagnostic::error("bad-timing", at, e.to_string()).with_hint(
+                "`analog run` refuses this timing; change the `run` line (or the schedule)",
+            )]
+        }
+    }
 }
 
 /// Findings of diagnostics, for a patch that did not compile far enough for a report.

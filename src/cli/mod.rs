@@ -92,7 +92,23 @@ pub fn load(path: &std::path::Path) -> Result<(SourceFile, Compiled), Error> {
             }
             Ok((file, c))
         }
-        // `report` renders the diagnostics where the error ends the command.
+        // `report` renders the diagnostics where the error ends the command; they include
+        // what `check` finds past a recoverable error (the patch's own timing), so every
+        // command reports every error of the file.
+        Err(Error::Patch {
+            file: name,
+            mut diagnostics,
+            files,
+        }) => {
+            if let Ok((c, _)) = crate::compiler::compile_lenient(&file, &options()) {
+                diagnostics.extend(crate::check::timing_errors(&c));
+            }
+            Err(Error::Patch {
+                file: name,
+                diagnostics,
+                files,
+            })
+        }
         Err(e) => Err(e),
     }
 }
