@@ -373,7 +373,8 @@ fn an_include_chain_deeper_than_the_cap_is_one_located_error_not_a_crash() {
     for cmd in ["run", "check"] {
         let o = analog(&[cmd, p.to_str().unwrap()]);
         assert!([1, 2].contains(&code(&o)), "{cmd}: {}", stderr(&o));
-        let err = stderr(&o);
+        // `check` prints its findings as its report, on stdout.
+        let err = stderr(&o) + &stdout(&o);
         let want = format!(
             "error[include-depth]: includes are nested more than {cap} deep: {} -> {} -> {} -> ... -> {} -> {} -> {} ({} files)\n  ┌─ {}:1:9",
             name(0), name(1), name(2), name(cap - 2), name(cap - 1), name(cap), cap + 1, name(cap)
@@ -466,7 +467,7 @@ fn a_hint_suggests_only_a_name_of_the_same_kind() {
     let name = p.display();
     for want in [
         format!("error[unknown-name]: unknown name `Q01`\n  ┌─ {name}:1:24\n  │\n1 │ integrator A01 ic=1 <- Q01\n  │                        ^^^\n  │\n  = hint: did you mean `Q02`?\n"),
-        format!("error[unknown-name]: unknown name `C01`\n  ┌─ {name}:4:26\n  │\n4 │ integrator A02 <- Q02, C01\n  │                          ^^^\n  │\n  = hint: did you mean `C02`?\n"),
+        format!("error[unknown-name]: unknown name `C01`\n  ┌─ {name}:4:24\n  │\n4 │ integrator A02 <- Q02, C01\n  │                        ^^^\n  │\n  = hint: did you mean `C02`?\n"),
     ] {
         assert!(err.contains(&want), "missing {want:?} in\n{err}");
     }
