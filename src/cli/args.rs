@@ -42,6 +42,10 @@ pub struct CheckArgs {
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Print no report on stdout (--json still prints); errors and warnings go to stderr,
+    /// and the exit code says whether the check passed.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -203,11 +207,14 @@ pub struct LinearArgs {
     /// Print the eigenvalues and stability as JSON.
     #[arg(long)]
     pub json: bool,
-    /// With --output, --from, --to, --points, --csv: the exact frequency response of OUTPUT to INPUT.
+    /// The recorder channel the response is relative to (with --output, --from, --to,
+    /// --points: the exact frequency response of OUTPUT to INPUT).
     #[arg(long, value_name = "CH")]
     pub input: Option<String>,
+    /// The recorder channel whose response is computed.
     #[arg(long, value_name = "CH", requires = "input")]
     pub output: Option<String>,
+    /// Lowest frequency of the response, in Hz.
     #[arg(
         long,
         value_name = "HZ",
@@ -215,6 +222,7 @@ pub struct LinearArgs {
         requires = "input"
     )]
     pub from: Option<f64>,
+    /// Highest frequency of the response, in Hz.
     #[arg(
         long,
         value_name = "HZ",
@@ -222,6 +230,7 @@ pub struct LinearArgs {
         requires = "input"
     )]
     pub to: Option<f64>,
+    /// Number of frequencies of the response.
     #[arg(long, value_name = "N", requires = "input")]
     pub points: Option<usize>,
     /// Space the frequencies logarithmically.
@@ -236,6 +245,10 @@ pub struct LinearArgs {
     /// Plot gain and phase against frequency, one curve per pot value (.png or .svg).
     #[arg(long, value_name = "FILE", requires = "input")]
     pub plot: Option<PathBuf>,
+    /// Print no eigenvalue table or response on stdout (--json still prints); files are
+    /// still written, errors still go to stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, Args)]
@@ -261,4 +274,8 @@ pub struct RootsArgs {
     /// Plot the locus in the s-plane (.png or .svg).
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    /// Print no locus table or stability limit on stdout; files are still written, errors
+    /// still go to stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
 }

@@ -10,6 +10,7 @@ use std::io::IsTerminal;
 
 pub fn check(a: &CheckArgs) -> Result<i32, Error> {
     let file = SourceFile::load(&a.patch)?;
+    super::run::set_once("--pot", &a.pots)?;
     let pots = a
         .pots
         .iter()
@@ -32,6 +33,9 @@ pub fn check(a: &CheckArgs) -> Result<i32, Error> {
                     "warnings": diagnostics.len() - errors,
                 });
                 println!("{out:#}");
+            } else if a.quiet {
+                let color = std::io::stderr().is_terminal();
+                eprint!("{}", diagnostic::render(&files, &diagnostics, color));
             } else {
                 print!("{}", diagnostic::render(&files, &diagnostics, color));
                 println!(
@@ -47,6 +51,10 @@ pub fn check(a: &CheckArgs) -> Result<i32, Error> {
         let mut v = serde_json::to_value(&report).map_err(|e| Error::Output(e.to_string()))?;
         v["compiled"] = serde_json::Value::Bool(true);
         println!("{v:#}");
+    } else if a.quiet {
+        // The findings alone, on stderr.
+        let color = std::io::stderr().is_terminal();
+        eprint!("{}", diagnostic::render(&report.files, &report.diagnostics, color));
     } else {
         print!("{}", text(&report, color));
     }

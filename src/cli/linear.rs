@@ -29,7 +29,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
         if let (Some((id, _)), Some(v)) = (swept, v) {
             compiled.set_pot(id, *v)?;
             compiled.prepare()?;
-            if !a.json {
+            if !a.json && !a.quiet {
                 println!("── {id} = {v:.4} ──");
             }
         }
@@ -42,7 +42,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
         }
         if a.json {
             json.push(serde_json::json!({ "eigenvalues": ev, "stable": stable }));
-        } else {
+        } else if !a.quiet {
             print_model(&compiled, &file.name, &model);
         }
     }
@@ -65,7 +65,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
                 csv::write_response_long(path, id, &rows)?
             }
         }
-    } else if !a.json {
+    } else if !a.json && !a.quiet {
         for (v, rows) in &curves {
             println!(
                 "response of {} to {} ({}):\n{:>12}{:>14}{:>12}",
@@ -128,8 +128,8 @@ fn print_model(compiled: &Compiled, file: &str, model: &LinearModel) {
         }
     );
     println!(
-        "eigenvalues (1/s):{:>16}{:>12}{:>12}",
-        "im", "freq_hz", "damping"
+        "eigenvalues (1/s):\n  {:>14}{:>16}{:>12}{:>12}",
+        "re", "im", "freq_hz", "damping"
     );
     for e in &ev {
         println!(

@@ -119,6 +119,7 @@ pub fn load_with_pots(
     pots: &[String],
 ) -> Result<(SourceFile, Compiled), Error> {
     let (file, mut c) = load(path)?;
+    run::set_once("--pot", pots)?;
     for p in pots {
         let (id, v) = run::parse_pot(p)?;
         c.set_pot(&id, v)?;

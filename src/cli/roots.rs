@@ -28,6 +28,13 @@ fn parse_range(s: &str) -> Result<(String, f64, f64, f64), Error> {
 pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
     let (id, from, to, step) = parse_range(&a.pot)?;
     let values = settings(from, to, step)?;
+    super::run::set_once("--set", &a.set)?;
+    if let Some(s) = a.set.iter().find(|s| s.split_once('=').map(|(i, _)| i.trim()) == Some(&id)) {
+        return Err(Error::Input(format!(
+            "--set {s}: pot {id} is the one --pot {} varies; give it once",
+            a.pot
+        )));
+    }
     let (_file, mut compiled) = super::load_with_pots(&a.patch, &a.set)?;
     if compiled.pot(&id).is_none() {
         compiled.set_pot(&id, 0.0)?; // the error names the patch's pots
@@ -46,8 +53,10 @@ pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
         super::run::guard_output(out, &a.patch)?;
     }
     let points = locus(&mut compiled, &id, &values, a.unbounded)?;
-    println!("{:>10}{:>16}   least-damped root", id, "max Re (1/s)");
-    for p in &points {
+    if !a.quiet {
+        println!("{:>10}{:>16}   least-damped root", id, "max Re (1/s)");
+    }
+    for p in points.iter().filter(|_| !a.quiet) {
         let worst = p.eigenvalues.iter().max_by(|x, y| x.re.total_cmp(&y.re));
         let most = p
             .eigenvalues
@@ -65,6 +74,7 @@ pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
     }
     let limit = stability_limit(&mut compiled, &id, &points, a.unbounded, 1e-6)?;
     match limit {
+        _ if a.quiet => {}
         Some(v) => println!("stability limit: {id} = {v:.4}"),
         None => println!("stable over the whole range"),
     }

@@ -116,8 +116,24 @@ impl PotPlan {
     }
 }
 
-/// Parses the `--pot` arguments; only one pot may take a list.
+/// Refuses a pot set twice by `flag` (`--pot Q15=0.1 --pot Q15=0.2` would keep the last
+/// silently); the message names both.
+pub fn set_once(flag: &str, pots: &[String]) -> Result<(), Error> {
+    let id = |s: &str| s.split_once('=').map(|(id, _)| id.trim().to_string());
+    for (i, s) in pots.iter().enumerate() {
+        let Some(this) = id(s) else { continue };
+        if let Some(first) = pots[..i].iter().find(|p| id(p).as_ref() == Some(&this)) {
+            return Err(Error::Input(format!(
+                "{flag} {s}: pot {this} is already set by {flag} {first}; give each pot once"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Parses the `--pot` arguments; only one pot may take a list, and each pot is given once.
 pub fn plan(pots: &[String]) -> Result<PotPlan, Error> {
+    set_once("--pot", pots)?;
     let mut fixed = Vec::new();
     let mut swept: Option<(String, Vec<f64>)> = None;
     for s in pots {
