@@ -14,6 +14,7 @@ pub mod golden;
 pub mod ir;
 pub mod machine;
 pub mod modes;
+pub mod number;
 pub mod output;
 pub mod parser;
 pub mod program;

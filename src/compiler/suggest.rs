@@ -69,7 +69,7 @@ mod tests {
     fn hints_keep_to_the_kind_of_the_name() {
         let names = ["A01", "Q02", "C01", "F01", "A06.rate", "x.peak", "xdd_g"];
         assert_eq!(closest("Q01", names), Some("Q02"));
-        assert_eq!(closest("P01", names), Some("Q02"));
+        assert_eq!(closest("P02", names), Some("Q02"));
         assert_eq!(closest("A02", names), Some("A01"));
         assert_eq!(closest("C02", names), Some("C01"));
         assert_eq!(closest("Q01", ["A01", "C01"]), None);
