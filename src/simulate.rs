@@ -5,6 +5,7 @@ use crate::compiler::Compiled;
 use crate::diagnostic::Diagnostic;
 use crate::error::Error;
 use crate::modes::{self, Schedule, Timing};
+use crate::number::g;
 use crate::solver::{self, Discard, Method, Outcome, Overload, RunConfig, RunReport, Sink, State};
 use crate::trace::{ChannelMeta, Trace};
 
@@ -70,7 +71,8 @@ fn positive(name: &str, v: f64) -> Result<f64, Error> {
         Ok(v)
     } else {
         Err(Error::Input(format!(
-            "{name} must be a positive number of seconds, not {v}"
+            "{name} must be a positive number of seconds, not {}",
+            g(v)
         )))
     }
 }
@@ -83,14 +85,16 @@ pub fn config(compiled: &Compiled, s: &Settings) -> Result<(RunConfig, Vec<Strin
         (None, t) => positive("--time", t.unwrap_or(d.time))?,
         (Some(sch), Some(t)) if sch.endless() => {
             return Err(Error::Input(format!(
-                "--time {t}: the schedule ({}) runs until stopped; give rep-op a count instead",
+                "--time {}: the schedule ({}) runs until stopped; give rep-op a count instead",
+                g(t),
                 sch.describe()
             )))
         }
         (Some(sch), Some(t)) if (t - sch.total()).abs() > 1e-9 * sch.total() => {
             return Err(Error::Input(format!(
-                "--time {t} conflicts with the mode schedule ({}), which runs {} s of machine time; \
+                "--time {} conflicts with the mode schedule ({}), which runs {} s of machine time; \
                  leave out --time or make them agree",
+                g(t),
                 sch.describe(),
                 crate::output::csv::format_time(sch.total())
             )))
@@ -119,20 +123,25 @@ pub fn config(compiled: &Compiled, s: &Settings) -> Result<(RunConfig, Vec<Strin
     };
     if dt > time {
         return Err(bad_step(format!(
-            "{dt_is} {dt} is longer than the run ({time} s); make the step smaller than the run"
+            "{dt_is} {} is longer than the run ({} s); make the step smaller than the run",
+            g(dt),
+            g(time)
         )));
     }
     if let Some(op) = schedule.map(Schedule::shortest_op).filter(|&op| dt > op) {
         return Err(bad_step(format!(
-            "{dt_is} {dt} is longer than the shortest OP segment ({op} s); make the step smaller than it"
+            "{dt_is} {} is longer than the shortest OP segment ({} s); make the step smaller than it",
+            g(dt),
+            g(op)
         )));
     }
     // A delay reads its history at t − time, which must lie before the current step.
     if let Some(d) = compiled.program.delays.iter().find(|d| d.time < 2.0 * dt) {
         return Err(bad_step(format!(
-            "a delay of {} s needs a step of at most {} s (half the delay); {dt_is} is {dt} s",
-            d.time,
-            d.time / 2.0,
+            "a delay of {} s needs a step of at most {} s (half the delay); {dt_is} is {} s",
+            g(d.time),
+            g(d.time / 2.0),
+            g(dt),
         )));
     }
     // An endless rep-op is bounded by its repetitions, each checked here.
@@ -142,7 +151,9 @@ pub fn config(compiled: &Compiled, s: &Settings) -> Result<(RunConfig, Vec<Strin
     };
     if bounded / dt > 1e9 {
         return Err(Error::Input(format!(
-            "--time {bounded} at --dt {dt} would take {:.3e} steps; the limit is 1e9",
+            "--time {} at --dt {} would take {:.3e} steps; the limit is 1e9",
+            g(bounded),
+            g(dt),
             bounded / dt
         )));
     }
@@ -152,8 +163,10 @@ pub fn config(compiled: &Compiled, s: &Settings) -> Result<(RunConfig, Vec<Strin
     let every = ratio.round().max(1.0);
     if (ratio - every).abs() > 1e-6 * ratio {
         warnings.push(format!(
-            "output interval {interval} s is not a multiple of dt {dt} s; recording every {} s instead",
-            every * dt
+            "output interval {} s is not a multiple of dt {} s; recording every {} s instead",
+            g(interval),
+            g(dt),
+            g(every * dt)
         ));
     }
     let method = s.method.unwrap_or(d.method);
@@ -180,7 +193,8 @@ fn timescale(compiled: &Compiled, s: &Settings) -> Result<f64, Error> {
         Ok(k)
     } else {
         Err(Error::Input(format!(
-            "--timescale {k}: the time scale must be a positive number (problem seconds per machine second)"
+            "--timescale {}: the time scale must be a positive number (problem seconds per machine second)",
+            g(k)
         )))
     }
 }

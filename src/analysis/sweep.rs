@@ -32,6 +32,7 @@ use super::gain_phase;
 use super::linear::{linearise, LinearModel};
 use crate::compiler::Compiled;
 use crate::error::Error;
+use crate::number::g;
 use crate::program::{Op, Program};
 use crate::solver::{self, Method, Outcome, RunConfig, Sink};
 use nalgebra::Complex;
@@ -59,17 +60,21 @@ const MAX_STEPS: f64 = 1e9;
 pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f64>, Error> {
     if !(from.is_finite() && from > 0.0) {
         return Err(Error::Input(format!(
-            "--from {from}: the lowest frequency must be a positive number of Hz"
+            "--from {}: the lowest frequency must be a positive number of Hz",
+            g(from)
         )));
     }
     if !(to.is_finite() && to > 0.0) {
         return Err(Error::Input(format!(
-            "--to {to}: the highest frequency must be a positive number of Hz"
+            "--to {}: the highest frequency must be a positive number of Hz",
+            g(to)
         )));
     }
     if from > to {
         return Err(Error::Input(format!(
-            "--from {from} is above --to {to}; give the range low to high"
+            "--from {} is above --to {}; give the range low to high",
+            g(from),
+            g(to)
         )));
     }
     if points == 0 {
@@ -330,14 +335,26 @@ impl Plan {
     pub fn check(&self, freqs: &[f64]) -> Result<(), Error> {
         for &f in freqs {
             let (k, m, cycles) = self.grid(f);
-            let (blocks, _) = self.blocks(f);
+            let (blocks, block) = self.blocks(f);
             let steps = (k * m * cycles) as f64 * blocks as f64;
             if steps > MAX_STEPS {
+                let time = blocks as f64 * cycles as f64 / f;
+                let step = 1.0 / (f * (k * m) as f64);
+                // What makes the point long: a low frequency needs its fewest blocks of slow
+                // cycles (beyond the cap), a high one a step shortened below --dt; else the step.
+                let fix = if ((self.cap / block).ceil() as usize) < MIN_BLOCKS {
+                    "a higher --from (a low frequency needs many slow cycles) or a longer --dt"
+                } else if step < self.dt * (1.0 - 1e-9) {
+                    "a lower --to (a high frequency needs a step shorter than --dt)"
+                } else {
+                    "a longer --dt"
+                };
                 return Err(Error::Input(format!(
-                    "the point at {f} Hz could take {steps:.3e} steps ({:.0} s of problem time at a step of {:e} s); \
-                     the limit is 1e9: use a longer --dt or a lower --to",
-                    blocks as f64 * cycles as f64 / f,
-                    1.0 / (f * (k * m) as f64)
+                    "the point at {} Hz could take {steps:.3e} steps ({} s of problem time at a step of {} s); \
+                     the limit is 1e9: use {fix}",
+                    g(f),
+                    g(time.round()),
+                    g(step),
                 )));
             }
             let reference = self.response(self.input, f).norm();
