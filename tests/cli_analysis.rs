@@ -106,6 +106,31 @@ fn bad_analysis_arguments_exit_2() {
             "error: --points 0: a sweep needs at least one frequency\n"),
         (&["linear", "patches/fig12.patch", "--pot", "Q15=0.1,0.2", "--pot", "Q17=0.1,0.2"][..],
             "error: --pot Q17=0.1,0.2: only one pot can take a list of values (already sweeping Q15)\n"),
+        // A pot given twice kept the last silently: refused, naming both.
+        (&["linear", "patches/fig12.patch", "--pot", "Q15=0.1", "--pot", "Q15=0.2"][..],
+            "error: --pot Q15=0.2: pot Q15 is already set by --pot Q15=0.1; give each pot once\n"),
+        (&["run", "patches/fig12.patch", "--pot", "Q15=0.1,0.3", "--pot", "Q15=0.2"][..],
+            "error: --pot Q15=0.2: pot Q15 is already set by --pot Q15=0.1,0.3; give each pot once\n"),
+        (&["check", "patches/fig12.patch", "--pot", "Q15=0.1", "--pot", "Q15=0.2"][..],
+            "error: --pot Q15=0.2: pot Q15 is already set by --pot Q15=0.1; give each pot once\n"),
+        (&["freq", "patches/fig12.patch", "--input", "zdot_in_s", "--output", "xdot_in_s", "--from", "1", "--to", "2", "--points", "2", "--pot", "Q15=0.1", "--pot", "Q15=0.2"][..],
+            "error: --pot Q15=0.2: pot Q15 is already set by --pot Q15=0.1; give each pot once\n"),
+        (&["roots", "patches/fig12.patch", "--pot", "Q15=0:1:0.5", "--set", "Q14=0.2", "--set", "Q14=0.3"][..],
+            "error: --set Q14=0.3: pot Q14 is already set by --set Q14=0.2; give each pot once\n"),
+        (&["roots", "patches/fig12.patch", "--pot", "Q15=0:1:0.5", "--set", "Q15=0.2"][..],
+            "error: --set Q15=0.2: pot Q15 is the one --pot Q15=0:1:0.5 varies; give it once\n"),
+        // Numbers in messages are rounded, %g-style: no 300-digit decimals.
+        (&["run", "patches/fig12.patch", "--time", "1e300"][..],
+            "error: --time 1e300 at --dt 0.0001 would take 1.000e304 steps; the limit is 1e9\n"),
+        (&["run", "patches/fig12.patch", "--dt", "1e-300"][..],
+            "error: --time 10 at --dt 1e-300 would take 1.000e301 steps; the limit is 1e9\n"),
+        (&["linear", "patches/fig12.patch", "--input", "zdot_in_s", "--output", "xdot_in_s", "--from", "1e300", "--to", "1e-300", "--points", "3"][..],
+            "error: --from 1e300 is above --to 1e-300; give the range low to high\n"),
+        // The step limit of a sweep names the end of the range at fault (fig12: dt = 1e-4 s;
+        // at 1e-4 Hz the fewest 12 blocks of 2 cycles take 240 000 s; at 1e8 Hz a cycle of 32
+        // steps needs a step of 1/(32·1e8) s).
+        (&["freq", "patches/fig12.patch", "--input", "zdot_in_s", "--output", "xdot_in_s", "--from", "1e-4", "--to", "2", "--points", "2"][..],
+            "error: the point at 0.0001 Hz could take 2.400e9 steps (240000 s of problem time at a step of 0.0001 s); the limit is 1e9: use a higher --from (a low frequency needs many slow cycles) or a longer --dt\n"),
     ] {
         let o = analog(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");
@@ -203,4 +228,54 @@ fn overlaid_runs_write_one_long_csv() {
     assert_eq!(lines.len(), 1 + 2 * 3);
     assert!(lines[1].starts_with("0.6283,0,1,"), "{text}");
     assert!(lines[4].starts_with("0.3142,0,1,"), "{text}");
+}
+
+#[test]
+fn quiet_analyses_print_nothing_but_still_write_their_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "ring.patch", RING);
+    let p = p.to_str().unwrap();
+    let csv = dir.path().join("r.csv");
+    let csv_s = csv.to_str().unwrap();
+    for (args, file) in [
+        (vec!["linear", p, "-q"], None),
+        (vec!["linear", "patches/fig12.patch", "--quiet", "--input", "zdot_in_s", "--output", "xdot_in_s", "--from", "1", "--to", "2", "--points", "3", "--csv", csv_s], Some(&csv)),
+        (vec!["roots", p, "--pot", "Q01=0:1:0.5", "-q", "--csv", csv_s], Some(&csv)),
+        (vec!["check", p, "-q"], None),
+    ] {
+        let _ = std::fs::remove_file(&csv);
+        let o = analog(&args);
+        assert_eq!(code(&o), 0, "{args:?}: {}", stderr(&o));
+        assert!(stdout(&o).is_empty(), "{args:?}: {}", stdout(&o));
+        if let Some(f) = file {
+            assert!(f.exists(), "{args:?} did not write {}", f.display());
+        }
+    }
+    // Without -q the same roots run prints its table and its limit: (s+1)³ + 10·Q01 = 0 is
+    // unstable past Q01 = 0.8.
+    let o = analog(&["roots", p, "--pot", "Q01=0:1:0.5"]);
+    assert!(stdout(&o).contains("stability limit: Q01 = 0.8000"), "{}", stdout(&o));
+    // check -q: no report, the findings on stderr, the exit code of the check.
+    let bad = write(dir.path(), "bad.patch", "integrator A01 ic=1 <- A01*4\nrecord y <- A01\n");
+    let o = analog(&["check", bad.to_str().unwrap(), "-q"]);
+    assert_eq!(code(&o), 1);
+    assert!(stdout(&o).is_empty(), "{}", stdout(&o));
+    assert!(stderr(&o).contains("error[bad-gain]: pace231r has no input gain 4"), "{}", stderr(&o));
+}
+
+#[test]
+fn linear_help_describes_every_option_and_the_table_labels_its_columns() {
+    let o = analog(&["linear", "--help"]);
+    let help = stdout(&o);
+    for line in help.lines().filter(|l| l.trim_start().starts_with('-')) {
+        // An option line with no description is the option and its value name only.
+        let words = line.split_whitespace().filter(|w| !w.starts_with('-') && !w.starts_with('<')).count();
+        assert!(words > 0, "no description: {line:?}\n{help}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "ring.patch", RING);
+    let o = analog(&["linear", p.to_str().unwrap()]);
+    let out = stdout(&o);
+    let header = out.lines().skip_while(|l| !l.starts_with("eigenvalues")).nth(1).unwrap();
+    assert_eq!(header.split_whitespace().collect::<Vec<_>>(), ["re", "im", "freq_hz", "damping"], "{out}");
 }
