@@ -105,7 +105,11 @@ pub fn render(files: &SourceMap, diagnostics: &[Diagnostic], color: bool) -> Str
         let mut parts = Vec::new();
         for (n, what) in [(errors, "error"), (warnings, "warning")] {
             if n > 0 {
-                parts.push(format!("{} more {what}{}", thousands(n), if n == 1 { "" } else { "s" }));
+                parts.push(format!(
+                    "{} more {what}{}",
+                    thousands(n),
+                    if n == 1 { "" } else { "s" }
+                ));
             }
         }
         out.push_str(&format!("… and {} (not shown)\n\n", parts.join(" and ")));
@@ -118,7 +122,7 @@ pub fn thousands(n: usize) -> String {
     let digits = n.to_string();
     let mut out = String::new();
     for (i, c) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i) % 3 == 0 {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
             out.push(' ');
         }
         out.push(c);

@@ -402,7 +402,10 @@ fn a_file_that_is_not_a_patch_is_one_error_with_a_hint_not_a_flood() {
     );
     assert!(err.starts_with(&want), "{err}");
     assert_eq!(err.matches("error[").count(), 4, "{err}");
-    assert!(err.ends_with(&format!("error: 4 error(s) in {name}\n")), "{err}");
+    assert!(
+        err.ends_with(&format!("error: 4 error(s) in {name}\n")),
+        "{err}"
+    );
     let o = analog(&["check", csv.to_str().unwrap()]);
     assert_eq!(code(&o), 1);
     assert!(stdout(&o).contains("error[not-a-patch]"), "{}", stdout(&o));
@@ -483,7 +486,10 @@ fn a_hint_suggests_only_a_name_of_the_same_kind() {
     let name = p.display();
     let want = format!("error[unknown-name]: `Q01` is not declared: its line has an error\n  ┌─ {name}:1:24\n  │\n1 │ integrator A01 ic=1 <- Q01\n  │                        ^^^\n2 │ pott Q01 0.5 <- A01\n  │      --- declared here with an unknown kind\n  │\n  = hint: fix that line and this use resolves\n");
     assert!(err.contains(&want), "missing {want:?} in\n{err}");
-    assert!(err.ends_with(&format!("error: 2 error(s) in {name}\n")), "{err}");
+    assert!(
+        err.ends_with(&format!("error: 2 error(s) in {name}\n")),
+        "{err}"
+    );
 }
 
 #[test]
@@ -502,18 +508,31 @@ fn every_command_reports_every_error_of_the_file_with_its_reason() {
     let out = stdout(&o);
     assert!(!out.contains("error(s) in"), "the reason is lost:\n{out}");
     for want in [&timing, &gain] {
-        assert!(out.contains(want.as_str()), "check: missing {want:?} in\n{out}");
+        assert!(
+            out.contains(want.as_str()),
+            "check: missing {want:?} in\n{out}"
+        );
     }
     assert!(out.ends_with("FAILED: 2 error(s), 0 warning(s)\n"), "{out}");
-    for cmd in [&["run"][..], &["linear"], &["roots", "--pot", "Q01=0:1:0.5"]] {
+    for cmd in [
+        &["run"][..],
+        &["linear"],
+        &["roots", "--pot", "Q01=0:1:0.5"],
+    ] {
         let mut args = cmd.to_vec();
         args.insert(1, p.to_str().unwrap());
         let o = analog(&args);
         assert_eq!(code(&o), 2, "{cmd:?}");
         let err = stderr(&o);
         for want in [&timing, &gain] {
-            assert!(err.contains(want.as_str()), "{cmd:?}: missing {want:?} in\n{err}");
+            assert!(
+                err.contains(want.as_str()),
+                "{cmd:?}: missing {want:?} in\n{err}"
+            );
         }
-        assert!(err.ends_with(&format!("error: 2 error(s) in {name}\n")), "{err}");
+        assert!(
+            err.ends_with(&format!("error: 2 error(s) in {name}\n")),
+            "{err}"
+        );
     }
 }

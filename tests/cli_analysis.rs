@@ -239,8 +239,30 @@ fn quiet_analyses_print_nothing_but_still_write_their_files() {
     let csv_s = csv.to_str().unwrap();
     for (args, file) in [
         (vec!["linear", p, "-q"], None),
-        (vec!["linear", "patches/fig12.patch", "--quiet", "--input", "zdot_in_s", "--output", "xdot_in_s", "--from", "1", "--to", "2", "--points", "3", "--csv", csv_s], Some(&csv)),
-        (vec!["roots", p, "--pot", "Q01=0:1:0.5", "-q", "--csv", csv_s], Some(&csv)),
+        (
+            vec![
+                "linear",
+                "patches/fig12.patch",
+                "--quiet",
+                "--input",
+                "zdot_in_s",
+                "--output",
+                "xdot_in_s",
+                "--from",
+                "1",
+                "--to",
+                "2",
+                "--points",
+                "3",
+                "--csv",
+                csv_s,
+            ],
+            Some(&csv),
+        ),
+        (
+            vec!["roots", p, "--pot", "Q01=0:1:0.5", "-q", "--csv", csv_s],
+            Some(&csv),
+        ),
         (vec!["check", p, "-q"], None),
     ] {
         let _ = std::fs::remove_file(&csv);
@@ -254,13 +276,25 @@ fn quiet_analyses_print_nothing_but_still_write_their_files() {
     // Without -q the same roots run prints its table and its limit: (s+1)³ + 10·Q01 = 0 is
     // unstable past Q01 = 0.8.
     let o = analog(&["roots", p, "--pot", "Q01=0:1:0.5"]);
-    assert!(stdout(&o).contains("stability limit: Q01 = 0.8000"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("stability limit: Q01 = 0.8000"),
+        "{}",
+        stdout(&o)
+    );
     // check -q: no report, the findings on stderr, the exit code of the check.
-    let bad = write(dir.path(), "bad.patch", "integrator A01 ic=1 <- A01*4\nrecord y <- A01\n");
+    let bad = write(
+        dir.path(),
+        "bad.patch",
+        "integrator A01 ic=1 <- A01*4\nrecord y <- A01\n",
+    );
     let o = analog(&["check", bad.to_str().unwrap(), "-q"]);
     assert_eq!(code(&o), 1);
     assert!(stdout(&o).is_empty(), "{}", stdout(&o));
-    assert!(stderr(&o).contains("error[bad-gain]: pace231r has no input gain 4"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("error[bad-gain]: pace231r has no input gain 4"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -269,13 +303,24 @@ fn linear_help_describes_every_option_and_the_table_labels_its_columns() {
     let help = stdout(&o);
     for line in help.lines().filter(|l| l.trim_start().starts_with('-')) {
         // An option line with no description is the option and its value name only.
-        let words = line.split_whitespace().filter(|w| !w.starts_with('-') && !w.starts_with('<')).count();
+        let words = line
+            .split_whitespace()
+            .filter(|w| !w.starts_with('-') && !w.starts_with('<'))
+            .count();
         assert!(words > 0, "no description: {line:?}\n{help}");
     }
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "ring.patch", RING);
     let o = analog(&["linear", p.to_str().unwrap()]);
     let out = stdout(&o);
-    let header = out.lines().skip_while(|l| !l.starts_with("eigenvalues")).nth(1).unwrap();
-    assert_eq!(header.split_whitespace().collect::<Vec<_>>(), ["re", "im", "freq_hz", "damping"], "{out}");
+    let header = out
+        .lines()
+        .skip_while(|l| !l.starts_with("eigenvalues"))
+        .nth(1)
+        .unwrap();
+    assert_eq!(
+        header.split_whitespace().collect::<Vec<_>>(),
+        ["re", "im", "freq_hz", "damping"],
+        "{out}"
+    );
 }

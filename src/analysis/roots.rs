@@ -16,18 +16,22 @@ pub fn settings(from: f64, to: f64, step: f64) -> Result<Vec<f64>, Error> {
     for (name, v) in [("FROM", from), ("TO", to), ("STEP", step)] {
         if !v.is_finite() {
             return Err(Error::Input(format!(
-                "--pot range: {name} must be a number, not {v}"
+                "--pot range: {name} must be a number, not {}",
+                crate::number::g(v)
             )));
         }
     }
     if step <= 0.0 {
         return Err(Error::Input(format!(
-            "--pot range: the step must be positive, not {step} (write FROM:TO:STEP with FROM ≤ TO)"
+            "--pot range: the step must be positive, not {} (write FROM:TO:STEP with FROM ≤ TO)",
+            crate::number::g(step)
         )));
     }
     if from > to {
         return Err(Error::Input(format!(
-            "--pot range: FROM {from} is above TO {to}"
+            "--pot range: FROM {} is above TO {}",
+            crate::number::g(from),
+            crate::number::g(to)
         )));
     }
     let n = ((to - from) / step + 1e-9).floor() as usize + 1;

@@ -83,9 +83,11 @@ pub fn timing_errors(compiled: &Compiled) -> Vec<Diagnostic> {
         Err(Error::Patch { diagnostics, .. }) => diagnostics,
         Err(e) => {
             let at = compiled.graph.timing_span.unwrap_or_default();
-            vec![Diagnostic::error("bad-timing", at, e.to_string()).with_hint(
-                "`analog run` refuses this timing; change the `run` line (or the schedule)",
-            )]
+            vec![
+                Diagnostic::error("bad-timing", at, e.to_string()).with_hint(
+                    "`analog run` refuses this timing; change the `run` line (or the schedule)",
+                ),
+            ]
         }
     }
 }

@@ -4,6 +4,7 @@ use super::args::CheckArgs;
 use crate::check::{self, Report};
 use crate::diagnostic;
 use crate::error::Error;
+use crate::number::g;
 use crate::source::SourceFile;
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -54,7 +55,10 @@ pub fn check(a: &CheckArgs) -> Result<i32, Error> {
     } else if a.quiet {
         // The findings alone, on stderr.
         let color = std::io::stderr().is_terminal();
-        eprint!("{}", diagnostic::render(&report.files, &report.diagnostics, color));
+        eprint!(
+            "{}",
+            diagnostic::render(&report.files, &report.diagnostics, color)
+        );
     } else {
         print!("{}", text(&report, color));
     }
@@ -86,7 +90,7 @@ fn text(r: &Report, color: bool) -> String {
             .map(|t| format!(" — {t}"))
             .unwrap_or_default()
     );
-    let gains: Vec<String> = m.gains.iter().map(|g| g.to_string()).collect();
+    let gains: Vec<String> = m.gains.iter().map(|&x| g(x)).collect();
     let _ = writeln!(
         o,
         "machine {}{}: reference ±{} V, overload ±{} V, input gains {}",
@@ -95,8 +99,8 @@ fn text(r: &Report, color: bool) -> String {
             .as_ref()
             .map(|f| format!(" ({f})"))
             .unwrap_or_default(),
-        m.reference,
-        m.overload,
+        g(m.reference),
+        g(m.overload),
         gains.join(", ")
     );
     let s = &r.statics;
@@ -166,8 +170,8 @@ fn text(r: &Report, color: bool) -> String {
                 e.key,
                 num(e.got),
                 e.unit,
-                e.expected,
-                e.tol
+                g(e.expected),
+                g(e.tol)
             );
         }
     }

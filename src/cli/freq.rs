@@ -5,6 +5,7 @@ use super::run::{check_plot_extension, guard_output};
 use crate::analysis::sweep::{self, Plan, Point};
 use crate::analysis::{gain_phase, unwrap_degrees};
 use crate::error::Error;
+use crate::number::g;
 use crate::output::{chart, csv};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -58,7 +59,7 @@ pub fn freq(a: &FreqArgs) -> Result<i32, Error> {
         println!("{title}");
         println!(
             "  sine sweep of {} to {}: generator {} at {} V, {}, dt ≤ {} s, settled to {:e} of the ratio",
-            a.output, a.input, plan.source_id, plan.amplitude, plan.method, plan.dt, plan.tol
+            a.output, a.input, plan.source_id, g(plan.amplitude), plan.method, g(plan.dt), plan.tol
         );
         println!(
             "{:>12}{:>14}{:>12}{:>12}",
@@ -121,7 +122,9 @@ fn warn_unsettled(plan: &Plan, points: &[Point]) {
         .map(|p| {
             format!(
                 "{} Hz (estimated error {:.1e} after {:.0} s)",
-                p.freq_hz, p.error, p.time
+                g(p.freq_hz),
+                p.error,
+                p.time
             )
         })
         .collect();
@@ -151,11 +154,11 @@ fn warn_overloads(plan: &Plan, points: &[Point]) {
             continue;
         }
         let peak = hits.iter().map(|h| h.1).fold(0.0, f64::max);
-        let at: Vec<String> = hits.iter().map(|h| format!("{}", h.0)).collect();
+        let at: Vec<String> = hits.iter().map(|h| g(h.0)).collect();
         eprintln!(
             "warning: amplifier {amp} exceeded ±{} V (peak {peak:.1} V) at {} Hz: on the machine these points \
              would be invalid; lower the generator amplitude or rescale the patch",
-            plan.program.overload,
+            g(plan.program.overload),
             at.join(", ")
         );
     }

@@ -29,7 +29,11 @@ pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
     let (id, from, to, step) = parse_range(&a.pot)?;
     let values = settings(from, to, step)?;
     super::run::set_once("--set", &a.set)?;
-    if let Some(s) = a.set.iter().find(|s| s.split_once('=').map(|(i, _)| i.trim()) == Some(&id)) {
+    if let Some(s) = a
+        .set
+        .iter()
+        .find(|s| s.split_once('=').map(|(i, _)| i.trim()) == Some(&id))
+    {
         return Err(Error::Input(format!(
             "--set {s}: pot {id} is the one --pot {} varies; give it once",
             a.pot
@@ -45,8 +49,9 @@ pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
         }
     } else if let Some(v) = values.iter().find(|v| !(0.0..=1.0).contains(*v)) {
         return Err(Error::Input(format!(
-            "--pot {}: {v} is outside a pot's 0..1; add --unbounded to analyse beyond the pot's range",
-            a.pot
+            "--pot {}: {} is outside a pot's 0..1; add --unbounded to analyse beyond the pot's range",
+            a.pot,
+            crate::number::g(*v)
         )));
     }
     for out in [&a.csv, &a.plot].into_iter().flatten() {

@@ -163,7 +163,7 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
     if !(a.tol.is_finite() && a.tol >= 0.0) {
         return Err(Error::Input(format!(
             "--tol {}: the tolerance must be a number ≥ 0",
-            a.tol
+            crate::number::g(a.tol)
         )));
     }
     let pot_plan = plan(&a.pots)?;
@@ -198,8 +198,9 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
     let stop = match a.realtime {
         Some(speed) if !(speed.is_finite() && speed > 0.0) => {
             return Err(Error::Input(format!(
-            "--realtime={speed}: the speed must be a positive number of machine seconds per second"
-        )))
+                "--realtime={}: the speed must be a positive number of machine seconds per second",
+                crate::number::g(speed)
+            )))
         }
         Some(_) => ctrl_c(),
         None => None,

@@ -199,7 +199,8 @@ impl Compiled {
         };
         if !(0.0..=1.0).contains(&value) {
             return Err(Error::Input(format!(
-                "--pot {id}={value}: a pot setting must be between 0.0000 and 1.0000"
+                "--pot {id}={}: a pot setting must be between 0.0000 and 1.0000",
+                crate::number::g(value)
             )));
         }
         let param = self.pots[p].param;

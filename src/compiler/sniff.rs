@@ -63,7 +63,10 @@ pub fn sniff(name: &str, text: &str, errors: &mut Vec<Diagnostic>) {
         crate::diagnostic::thousands(total),
     );
     errors.truncate(KEPT);
-    errors.insert(0, Diagnostic::error("not-a-patch", at, message).with_hint(hint));
+    errors.insert(
+        0,
+        Diagnostic::error("not-a-patch", at, message).with_hint(hint),
+    );
 }
 
 /// What the first content lines look like, as a hint.

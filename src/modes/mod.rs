@@ -110,7 +110,10 @@ fn seconds(i: usize, key: &str, v: f64) -> Result<f64, ScheduleError> {
     } else {
         Err(ScheduleError::at(
             i,
-            format!("`{key}` must be a positive number of machine seconds, not {v}"),
+            format!(
+                "`{key}` must be a positive number of machine seconds, not {}",
+                crate::number::g(v)
+            ),
         ))
     }
 }
