@@ -136,11 +136,18 @@ fn exercise(text: &str) -> Result<Reached, TestCaseError> {
                 diagnostics.iter().any(Diagnostic::is_error),
                 "failed on warnings only"
             );
-            prop_assert_eq!(
-                &diagnostics[..parse_diags.len()],
-                &parse_diags[..],
-                "the parser's errors come first, unchanged"
-            );
+            // A file that fails on most lines is summed up: `not-a-patch` and the first few
+            // of the parser's errors, unchanged.
+            if diagnostics[0].code == "not-a-patch" {
+                prop_assert!(parse_diags.len() >= 10, "not-a-patch for {} errors", parse_diags.len());
+                prop_assert_eq!(&diagnostics[1..4], &parse_diags[..3]);
+            } else {
+                prop_assert_eq!(
+                    &diagnostics[..parse_diags.len()],
+                    &parse_diags[..],
+                    "the parser's errors come first, unchanged"
+                );
+            }
             Ok(if parse_diags.is_empty() {
                 Reached::CompileErrors(diagnostics.iter().map(|d| d.code).collect())
             } else {

@@ -33,6 +33,11 @@ pub fn sniff(name: &str, text: &str, errors: &mut Vec<Diagnostic>) {
         })
         .map(|(i, _)| i)
         .collect();
+    // Lines that start like patch lines make a patch with errors, every one of them worth
+    // reporting (a render shows the first few and counts the rest).
+    if 2 * content.iter().filter(|&&i| patch_like(text, &starts, i)).count() >= content.len() {
+        return;
+    }
     let first_all_bad = content.len() >= WINDOW
         && content[..WINDOW]
             .iter()
@@ -67,6 +72,26 @@ pub fn sniff(name: &str, text: &str, errors: &mut Vec<Diagnostic>) {
         0,
         Diagnostic::error("not-a-patch", at, message).with_hint(hint),
     );
+}
+
+/// Words a patch line starts with, beyond the element kinds and the subcircuits the file
+/// defines.
+const STATEMENTS: &[&str] = &[
+    "record", "title", "machine", "run", "include", "check", "modes", "repop", "subcircuit", "end",
+];
+
+/// Whether line `i` starts with a word a patch line starts with.
+fn patch_like(text: &str, starts: &[usize], i: usize) -> bool {
+    let end = starts.get(i + 1).map_or(text.len(), |&e| e - 1);
+    let Some(word) = text[starts[i]..end].split_whitespace().next() else {
+        return false;
+    };
+    STATEMENTS.contains(&word)
+        || crate::elements::SPECS.iter().any(|s| s.keyword == word)
+        || text
+            .lines()
+            .filter_map(|l| l.trim_start().strip_prefix("subcircuit "))
+            .any(|rest| rest.split_whitespace().next() == Some(word))
 }
 
 /// What the first content lines look like, as a hint.
