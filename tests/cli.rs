@@ -985,3 +985,185 @@ fn a_full_disk_behind_standard_output_is_an_output_error() {
         "error: standard output: No space left on device (os error 28)\n"
     );
 }
+
+#[test]
+fn an_include_chain_deeper_than_the_cap_is_one_located_error_not_a_crash() {
+    let dir = tempfile::tempdir().unwrap();
+    // 8000 files deep overflowed the stack (exit 134) before includes were capped.
+    for i in 0..8000 {
+        write(
+            dir.path(),
+            &format!("f{i}.patch"),
+            &format!("include \"f{}.patch\"\n", i + 1),
+        );
+    }
+    write(dir.path(), "f8000.patch", "integrator A01 ic=1 <- A01\n");
+    let p = dir.path().join("f0.patch");
+    let name = |i: usize| dir.path().join(format!("f{i}.patch")).display().to_string();
+    let cap = analog::compiler::include::MAX_INCLUDE_DEPTH;
+    for cmd in ["run", "check"] {
+        let o = analog(&[cmd, p.to_str().unwrap()]);
+        assert!([1, 2].contains(&code(&o)), "{cmd}: {}", stderr(&o));
+        // `check` prints its findings as its report, on stdout.
+        let err = stderr(&o) + &stdout(&o);
+        let want = format!(
+            "error[include-depth]: includes are nested more than {cap} deep: {} -> {} -> {} -> ... -> {} -> {} -> {} ({} files)\n  ┌─ {}:1:9",
+            name(0), name(1), name(2), name(cap - 2), name(cap - 1), name(cap), cap + 1, name(cap)
+        );
+        assert!(err.contains(&want), "{cmd}: missing {want:?} in\n{err}");
+        assert_eq!(err.matches("error[").count(), 1, "{err}");
+    }
+}
+
+#[test]
+fn a_file_that_is_not_a_patch_is_one_error_with_a_hint_not_a_flood() {
+    let dir = tempfile::tempdir().unwrap();
+    // A trace CSV as the patch: 2001 lines, each an error, was 1.9 MB of diagnostics.
+    let mut text = String::from("t,x,y\n");
+    for i in 0..2000 {
+        text.push_str(&format!("{},{},{}\n", i as f64 * 1e-3, i % 7, i % 5));
+    }
+    let csv = write(dir.path(), "t.csv", &text);
+    let name = csv.display();
+    let o = analog(&["run", csv.to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    let err = stderr(&o);
+    let want = format!(
+        "error[not-a-patch]: `{name}` does not look like a patch: 2 001 of its 2 001 lines fail to parse (2 001 errors; the first 3 follow)\n  ┌─ {name}:1:1\n  │\n1 │ t,x,y\n  │ ^^^^^\n  │\n  = hint: this looks like a CSV file (comma-separated columns), not a patch;"
+    );
+    assert!(err.starts_with(&want), "{err}");
+    assert_eq!(err.matches("error[").count(), 4, "{err}");
+    assert!(
+        err.ends_with(&format!("error: 4 error(s) in {name}\n")),
+        "{err}"
+    );
+    let o = analog(&["check", csv.to_str().unwrap()]);
+    assert_eq!(code(&o), 1);
+    assert!(stdout(&o).contains("error[not-a-patch]"), "{}", stdout(&o));
+    assert!(stdout(&o).len() < 3000, "{}", stdout(&o));
+    // Printable garbage (1 MB): one not-a-patch error, a few kept, a few kilobytes in all.
+    let mut g = String::new();
+    let mut x: u32 = 12345;
+    while g.len() < 1_000_000 {
+        x = x.wrapping_mul(1_103_515_245).wrapping_add(12345);
+        g.push(b"abcdefghij KLMNOP0123456789=<-,.\"#!$\n"[(x >> 16) as usize % 37] as char);
+    }
+    let garbage = write(dir.path(), "g.patch", &g);
+    let o = analog(&["run", garbage.to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    let err = stderr(&o);
+    assert!(err.starts_with("error[not-a-patch]"), "{err}");
+    assert!(err.contains("is this the right file?"), "{err}");
+    assert!(err.len() < 8000, "{} bytes", err.len());
+}
+
+#[test]
+fn many_errors_are_shown_up_to_the_cap_and_the_rest_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    // 300 well-formed lines, each naming a source that does not exist: a patch, not noise.
+    let mut text = String::new();
+    for i in 1..=300 {
+        text.push_str(&format!("integrator A{i:02} <- B{i:02}\n"));
+    }
+    let p = write(dir.path(), "many.patch", &text);
+    let o = analog(&["run", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    let err = stderr(&o);
+    let cap = analog::diagnostic::MAX_SHOWN;
+    assert_eq!(err.matches("error[unknown-name]").count(), cap, "{err}");
+    let name = p.display();
+    assert!(
+        err.ends_with(&format!(
+            "… and {} more errors (not shown)\n\nerror: 300 error(s) in {name}\n",
+            300 - cap
+        )),
+        "{err}"
+    );
+    // --json stays complete: every finding, for machines.
+    let o = analog(&["check", "--json", p.to_str().unwrap()]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["findings"].as_array().unwrap().len(), 300);
+}
+
+#[test]
+fn a_hint_suggests_only_a_name_of_the_same_kind() {
+    let dir = tempfile::tempdir().unwrap();
+    // Q01's line fails to parse, so Q01 is unknown where A01 reads it: A01 is one edit away
+    // but is an amplifier; the hint may only offer a pot.
+    let p = write(
+        dir.path(),
+        "h.patch",
+        "integrator A01 ic=1 <- Q01\npot Q01 0.5x <- A01\npot Q02 0.5 <- A01\nintegrator A02 <- Q02, C01\ncomparator C02 <- A01\n",
+    );
+    let o = analog(&["run", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    let err = stderr(&o);
+    let name = p.display();
+    for want in [
+        format!("error[unknown-name]: unknown name `Q01`\n  ┌─ {name}:1:24\n  │\n1 │ integrator A01 ic=1 <- Q01\n  │                        ^^^\n  │\n  = hint: did you mean `Q02`?\n"),
+        format!("error[unknown-name]: unknown name `C01`\n  ┌─ {name}:4:24\n  │\n4 │ integrator A02 <- Q02, C01\n  │                        ^^^\n  │\n  = hint: did you mean `C02`?\n"),
+    ] {
+        assert!(err.contains(&want), "missing {want:?} in\n{err}");
+    }
+    assert!(!err.contains("`A01`?"), "{err}");
+    // A line of unknown kind declares nothing: its uses point at it, with no guess.
+    let p = write(
+        dir.path(),
+        "k.patch",
+        "integrator A01 ic=1 <- Q01\npott Q01 0.5 <- A01\n",
+    );
+    let o = analog(&["run", p.to_str().unwrap()]);
+    let err = stderr(&o);
+    let name = p.display();
+    let want = format!("error[unknown-name]: `Q01` is not declared: its line has an error\n  ┌─ {name}:1:24\n  │\n1 │ integrator A01 ic=1 <- Q01\n  │                        ^^^\n2 │ pott Q01 0.5 <- A01\n  │      --- declared here with an unknown kind\n  │\n  = hint: fix that line and this use resolves\n");
+    assert!(err.contains(&want), "missing {want:?} in\n{err}");
+    assert!(
+        err.ends_with(&format!("error: 2 error(s) in {name}\n")),
+        "{err}"
+    );
+}
+
+#[test]
+fn every_command_reports_every_error_of_the_file_with_its_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "t.patch",
+        "run time=0.001 dt=0.01\nintegrator A01 ic=1 <- A01*4\nrecord x <- A01\n",
+    );
+    let name = p.display();
+    let timing = format!("error[bad-timing]: the patch's dt 0.01 is longer than the run (0.001 s); make the step smaller than the run\n  ┌─ {name}:1:1\n");
+    let gain = format!("error[bad-gain]: pace231r has no input gain 4\n  ┌─ {name}:2:28\n");
+    let o = analog(&["check", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 1);
+    let out = stdout(&o);
+    assert!(!out.contains("error(s) in"), "the reason is lost:\n{out}");
+    for want in [&timing, &gain] {
+        assert!(
+            out.contains(want.as_str()),
+            "check: missing {want:?} in\n{out}"
+        );
+    }
+    assert!(out.ends_with("FAILED: 2 error(s), 0 warning(s)\n"), "{out}");
+    for cmd in [
+        &["run"][..],
+        &["linear"],
+        &["roots", "--pot", "Q01=0:1:0.5"],
+    ] {
+        let mut args = cmd.to_vec();
+        args.insert(1, p.to_str().unwrap());
+        let o = analog(&args);
+        assert_eq!(code(&o), 2, "{cmd:?}");
+        let err = stderr(&o);
+        for want in [&timing, &gain] {
+            assert!(
+                err.contains(want.as_str()),
+                "{cmd:?}: missing {want:?} in\n{err}"
+            );
+        }
+        assert!(
+            err.ends_with(&format!("error: 2 error(s) in {name}\n")),
+            "{err}"
+        );
+    }
+}

@@ -4,12 +4,14 @@ use super::args::CheckArgs;
 use crate::check::{self, Report};
 use crate::diagnostic;
 use crate::error::Error;
+use crate::number::g;
 use crate::source::SourceFile;
 use std::fmt::Write as _;
 use std::io::IsTerminal;
 
 pub fn check(a: &CheckArgs) -> Result<i32, Error> {
     let file = SourceFile::load(&a.patch)?;
+    super::run::set_once("--pot", &a.pots)?;
     let pots = a
         .pots
         .iter()
@@ -32,6 +34,9 @@ pub fn check(a: &CheckArgs) -> Result<i32, Error> {
                     "warnings": diagnostics.len() - errors,
                 });
                 outln!("{out:#}");
+            } else if a.quiet {
+                let color = std::io::stderr().is_terminal();
+                err!("{}", diagnostic::render(&files, &diagnostics, color));
             } else {
                 out!("{}", diagnostic::render(&files, &diagnostics, color));
                 outln!(
@@ -47,6 +52,13 @@ pub fn check(a: &CheckArgs) -> Result<i32, Error> {
         let mut v = serde_json::to_value(&report).map_err(|e| Error::Output(e.to_string()))?;
         v["compiled"] = serde_json::Value::Bool(true);
         outln!("{v:#}");
+    } else if a.quiet {
+        // The findings alone, on stderr.
+        let color = std::io::stderr().is_terminal();
+        err!(
+            "{}",
+            diagnostic::render(&report.files, &report.diagnostics, color)
+        );
     } else {
         out!("{}", text(&report, color));
     }
@@ -78,7 +90,7 @@ fn text(r: &Report, color: bool) -> String {
             .map(|t| format!(" — {t}"))
             .unwrap_or_default()
     );
-    let gains: Vec<String> = m.gains.iter().map(|g| g.to_string()).collect();
+    let gains: Vec<String> = m.gains.iter().map(|&x| g(x)).collect();
     let _ = writeln!(
         o,
         "machine {}{}: reference ±{} V, overload ±{} V, input gains {}",
@@ -87,8 +99,8 @@ fn text(r: &Report, color: bool) -> String {
             .as_ref()
             .map(|f| format!(" ({f})"))
             .unwrap_or_default(),
-        m.reference,
-        m.overload,
+        g(m.reference),
+        g(m.overload),
         gains.join(", ")
     );
     let s = &r.statics;
@@ -158,8 +170,8 @@ fn text(r: &Report, color: bool) -> String {
                 e.key,
                 num(e.got),
                 e.unit,
-                e.expected,
-                e.tol
+                g(e.expected),
+                g(e.tol)
             );
         }
     }

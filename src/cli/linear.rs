@@ -60,7 +60,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
         if let (Some((id, _)), Some(v)) = (swept, v) {
             compiled.set_pot(id, *v)?;
             compiled.prepare()?;
-            if !a.json {
+            if !a.json && !a.quiet {
                 bar.suspend(|| outln!("── {id} = {v:.4} ──"));
             }
         }
@@ -74,7 +74,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
         }
         if a.json {
             json.push(serde_json::json!({ "eigenvalues": ev, "stable": stable }));
-        } else {
+        } else if !a.quiet {
             bar.suspend(|| print_model(&compiled, &file.name, &model, &ev));
         }
     }
@@ -98,7 +98,7 @@ pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
                 csv::write_response_long(path, id, &rows)?
             }
         }
-    } else if !a.json {
+    } else if !a.json && !a.quiet {
         for (v, rows) in &curves {
             outln!(
                 "response of {} to {} ({}):\n{:>12}{:>14}{:>12}",
@@ -160,10 +160,8 @@ fn print_model(compiled: &Compiled, file: &str, model: &LinearModel, ev: &[Eigen
         }
     );
     outln!(
-        "eigenvalues (1/s):{:>16}{:>12}{:>12}",
-        "im",
-        "freq_hz",
-        "damping"
+        "eigenvalues (1/s):\n  {:>14}{:>16}{:>12}{:>12}",
+        "re", "im", "freq_hz", "damping"
     );
     for e in ev {
         outln!(

@@ -28,6 +28,17 @@ fn parse_range(s: &str) -> Result<(String, f64, f64, f64), Error> {
 pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
     let (id, from, to, step) = parse_range(&a.pot)?;
     let values = settings(from, to, step)?;
+    super::run::set_once("--set", &a.set)?;
+    if let Some(s) = a
+        .set
+        .iter()
+        .find(|s| s.split_once('=').map(|(i, _)| i.trim()) == Some(&id))
+    {
+        return Err(Error::Input(format!(
+            "--set {s}: pot {id} is the one --pot {} varies; give it once",
+            a.pot
+        )));
+    }
     let (_file, mut compiled) = super::load_with_pots(&a.patch, &a.set)?;
     if compiled.pot(&id).is_none() {
         compiled.set_pot(&id, 0.0)?; // the error names the patch's pots
@@ -38,15 +49,18 @@ pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
         }
     } else if let Some(v) = values.iter().find(|v| !(0.0..=1.0).contains(*v)) {
         return Err(Error::Input(format!(
-            "--pot {}: {v} is outside a pot's 0..1; add --unbounded to analyse beyond the pot's range",
-            a.pot
+            "--pot {}: {} is outside a pot's 0..1; add --unbounded to analyse beyond the pot's range",
+            a.pot,
+            crate::number::g(*v)
         )));
     }
     let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
     super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
     let points = locus(&mut compiled, &id, &values, a.unbounded)?;
-    outln!("{:>10}{:>16}   least-damped root", id, "max Re (1/s)");
-    for p in &points {
+    if !a.quiet {
+        outln!("{:>10}{:>16}   least-damped root", id, "max Re (1/s)");
+    }
+    for p in points.iter().filter(|_| !a.quiet) {
         let worst = p.eigenvalues.iter().max_by(|x, y| x.re.total_cmp(&y.re));
         let most = p
             .eigenvalues
@@ -69,6 +83,7 @@ pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
     }
     let limit = stability_limit(&mut compiled, &id, &points, a.unbounded, 1e-6)?;
     match limit {
+        _ if a.quiet => {}
         Some(v) => outln!("stability limit: {id} = {v:.4}"),
         None => outln!("stable over the whole range"),
     }

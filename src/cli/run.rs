@@ -85,8 +85,24 @@ impl PotPlan {
     }
 }
 
-/// Parses the `--pot` arguments; only one pot may take a list.
+/// Refuses a pot set twice by `flag` (`--pot Q15=0.1 --pot Q15=0.2` would keep the last
+/// silently); the message names both.
+pub fn set_once(flag: &str, pots: &[String]) -> Result<(), Error> {
+    let id = |s: &str| s.split_once('=').map(|(id, _)| id.trim().to_string());
+    for (i, s) in pots.iter().enumerate() {
+        let Some(this) = id(s) else { continue };
+        if let Some(first) = pots[..i].iter().find(|p| id(p).as_ref() == Some(&this)) {
+            return Err(Error::Input(format!(
+                "{flag} {s}: pot {this} is already set by {flag} {first}; give each pot once"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Parses the `--pot` arguments; only one pot may take a list, and each pot is given once.
 pub fn plan(pots: &[String]) -> Result<PotPlan, Error> {
+    set_once("--pot", pots)?;
     let mut fixed = Vec::new();
     let mut swept: Option<(String, Vec<f64>)> = None;
     for s in pots {
@@ -116,7 +132,7 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
     if !(a.tol.is_finite() && a.tol >= 0.0) {
         return Err(Error::Input(format!(
             "--tol {}: the tolerance must be a number ≥ 0",
-            a.tol
+            crate::number::g(a.tol)
         )));
     }
     let pot_plan = plan(&a.pots)?;
@@ -151,8 +167,9 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
     let stop = match a.realtime {
         Some(speed) if !(speed.is_finite() && speed > 0.0) => {
             return Err(Error::Input(format!(
-            "--realtime={speed}: the speed must be a positive number of machine seconds per second"
-        )))
+                "--realtime={}: the speed must be a positive number of machine seconds per second",
+                crate::number::g(speed)
+            )))
         }
         Some(_) => Some(super::signals::live()),
         None => None,

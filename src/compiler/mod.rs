@@ -8,6 +8,7 @@ pub mod include;
 mod lower;
 mod order;
 mod resolve;
+mod sniff;
 mod suggest;
 
 pub use graph::{Channel, Expect, Graph, RunDefaults, Target};
@@ -126,7 +127,9 @@ fn build(file: &SourceFile, opts: &Options) -> Result<(Compiled, Vec<Diagnostic>
     let base = std::path::Path::new(&file.name)
         .parent()
         .unwrap_or(std::path::Path::new(""));
-    let graph = if blocking {
+    // A file that is not a patch has nothing to resolve: its lines would only add noise.
+    let not_patch = diagnostics.iter().any(|d| d.code == "not-a-patch");
+    let graph = if blocking || not_patch {
         None
     } else {
         let (graph, resolve_diags) = resolve::resolve(&ast, opts, base);
@@ -196,7 +199,8 @@ impl Compiled {
         };
         if !(0.0..=1.0).contains(&value) {
             return Err(Error::Input(format!(
-                "--pot {id}={value}: a pot setting must be between 0.0000 and 1.0000"
+                "--pot {id}={}: a pot setting must be between 0.0000 and 1.0000",
+                crate::number::g(value)
             )));
         }
         let param = self.pots[p].param;
