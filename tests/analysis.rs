@@ -36,7 +36,8 @@ fn overshoot_and_half_amplitude_time_of_a_second_order_step() {
     let overshoot = (-PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
     let half = std::f64::consts::LN_2 / (zeta * w);
     let peak_time = 0.5 + PI / (w * (1.0 - zeta * zeta).sqrt());
-    assert!((m.steady - 1.0).abs() < 1e-3, "steady {}", m.steady);
+    let steady = m.steady.expect("settled after 40 s");
+    assert!((steady - 1.0).abs() < 1e-3, "steady {steady}");
     assert!(
         (m.overshoot.unwrap() / overshoot - 1.0).abs() < 5e-3,
         "overshoot {:?} vs {overshoot}",
@@ -72,7 +73,7 @@ fn half_amplitude_time_is_extrapolated_when_the_run_is_too_short() {
     let r = run(&mut c, &s).unwrap();
     let m = measure(&r.trace.time, r.trace.column("x").unwrap(), 0.5, Some(1.0)).unwrap();
     // Three swings, the third still above half the first: the fitted decay rate gives t̄,
-    // marked as extrapolated; the steady level comes from the swings (Aitken's Δ²).
+    // marked as extrapolated.
     let half = std::f64::consts::LN_2 / 0.2;
     assert!(m.half_extrapolated);
     assert!(
@@ -80,7 +81,16 @@ fn half_amplitude_time_is_extrapolated_when_the_run_is_too_short() {
         "{:?} vs {half}",
         m.half_time
     );
-    assert!((m.steady - 1.0).abs() < 1e-3, "{}", m.steady);
+    // 5.5 s after the step the swings are still e^(−1.1) ≈ 1/3 of the first, 0.24 against a
+    // 2 % band of 0.015: not settled, so no steady level, no settling time, and without the
+    // reference no overshoot either.
+    assert_eq!(m.steady, None);
+    assert_eq!(m.settling_time, None);
+    let own = measure(&r.trace.time, r.trace.column("x").unwrap(), 0.5, None).unwrap();
+    assert_eq!(
+        (own.steady, own.overshoot, own.settling_time),
+        (None, None, None)
+    );
 }
 
 /// Three inverting lags in a ring with gain 10·Q: (s + 1)³ + 10Q = 0, unstable beyond 10Q = 8.

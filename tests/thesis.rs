@@ -8,9 +8,12 @@
 //!   0.5 % of its peak of a 10 µs RK4 integration of the state equations; fig13 with the steady
 //!   acceleration a_s on; fig17 with the sinusoidal input; fig17's two modes at control off.
 //! * every run: no amplifier beyond the ±100 V reference.
+//! * `analog run fig13.patch --measure`: the overshoot and steady level of ẍ against the
+//!   reference integration's peak and the model's DC gain (final value theorem).
 //!
 //! Run with `cargo test --test thesis -- --nocapture` to see the measured errors.
 
+mod common;
 mod reference;
 
 use analog::compiler::{compile, Compiled};
@@ -462,4 +465,88 @@ fn reference_stability_limits() {
     // And T(0) = 1 (the payload follows slow motion), |T| = 300 at ω_m without control.
     assert!((transmissibility_mode2(1e-6, 23.1).norm() - 1.0).abs() < 1e-6);
     assert!((transmissibility_mode2(OMEGA_M, 0.0).norm() - 300.0).abs() < 0.01);
+}
+
+// ---------------------------------------------------------------------------------------------
+// fig13 transient measures through the binary
+
+/// The measures CSV of `analog run patches/fig13.patch --measure ARGS`, as rows of cells by
+/// column name.
+fn fig13_measures(args: &[&str]) -> Vec<std::collections::HashMap<String, String>> {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("m.csv");
+    let csv_arg = csv.to_str().unwrap();
+    let mut all = vec![
+        "run",
+        "patches/fig13.patch",
+        "--measure",
+        "--measure-csv",
+        csv_arg,
+    ];
+    all.extend_from_slice(args);
+    let out = common::analog(&all);
+    assert_eq!(common::code(&out), 0, "{}", common::stderr(&out));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    lines
+        .map(|l| {
+            head.iter()
+                .cloned()
+                .zip(l.split(',').map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+fn cell(row: &std::collections::HashMap<String, String>, name: &str) -> Option<f64> {
+    let v = &row[name];
+    (!v.is_empty()).then(|| v.parse().unwrap())
+}
+
+#[test]
+fn fig13_measures_match_the_model() {
+    // The model's steady level: ẍ/z̈ at s → 0, the final value theorem for a unit step. The
+    // actuator enters T(s) only through the k_c·s³ term, so fig13's second-order one changes
+    // nothing at s = 0: the payload follows the vehicle, T(0) = 1.
+    let dc = transmissibility(Complex::new(1e-9, 0.0), kc_mode2(0.0231), None);
+    assert!((dc - 1.0).norm() < 1e-6, "DC gain {dc}");
+    // The peak from the reference integration, sampled ten times finer than the recorder.
+    let times: Vec<f64> = (0..=60_000).map(|i| i as f64 * 1e-4).collect();
+    let r = simulate_fig13(&Fig13::step(kc_mode2(0.0231)), &times, Options::default());
+    let overshoot = r.peak("xdd_g") / dc.re - 1.0;
+    println!("fig13 Q15=0.0231: model overshoot {overshoot:.5}");
+    assert!(
+        (overshoot - 0.3442).abs() < 5e-5,
+        "the model's overshoot is {overshoot}"
+    );
+
+    // The default run (Q15 = 0.0231, 6 s) has settled: the level is the model's, not an
+    // extrapolation from its last swings; a single run has no control-off Δ.
+    let rows = fig13_measures(&[]);
+    let x = rows.iter().find(|r| r["channel"] == "xdd_g").unwrap();
+    let steady = cell(x, "steady").expect("xdd_g settles within 6 s");
+    assert!((steady - dc.re).abs() < 1e-3, "steady {steady}");
+    let got = cell(x, "overshoot").unwrap();
+    assert!(
+        (got - overshoot).abs() < 1e-3,
+        "overshoot {got} vs {overshoot}"
+    );
+    assert!(cell(x, "settling_time_s").is_some());
+    assert_eq!(cell(x, "normalised_damping_time"), None);
+
+    // Control off, the payload rings with ζω_m = 0.05 s⁻¹: after 5.9 s its swings are still
+    // e^(−0.295) = 0.74 of the first, far outside a 2 % band. Not settled, no settling time;
+    // Δ is normalised by this run.
+    let rows = fig13_measures(&["--pot", "Q15=0,0.0231", "--measure-channel", "xdd_g"]);
+    let off = &rows[0];
+    assert_eq!(cell(off, "Q15"), Some(0.0));
+    assert_eq!(cell(off, "steady"), None);
+    assert_eq!(cell(off, "overshoot"), None);
+    assert_eq!(cell(off, "settling_time_s"), None);
+    assert_eq!(cell(off, "normalised_damping_time"), Some(1.0));
+    let on = &rows[1];
+    let delta = cell(on, "normalised_damping_time").unwrap();
+    let ratio = cell(on, "half_time_s").unwrap() / cell(off, "half_time_s").unwrap();
+    assert!((delta - ratio).abs() < 1e-12);
 }

@@ -1,24 +1,39 @@
 //! Transient measures of a recorded response: peak, overshoot (thesis eq. 42), time to damp
 //! to one-half amplitude (eq. 41's t̄), and 2 % settling time.
+//!
+//! A measure of a recorded trace can only say what the trace shows. The response's steady
+//! level is its final value, and only once the trace has shown that it stays there: the run
+//! has *settled* when the whole last quarter of the measured interval lies within the 2 % band
+//! about the final value. A run that ends still moving (a slow creep, a ringing that has not
+//! died down) is reported as not settled rather than with a guess.
 
 use serde::Serialize;
+
+/// The band a settled response stays in: this fraction of its largest deviation.
+pub const BAND: f64 = 0.02;
+
+/// The part of the measured interval, at its end, that must lie within the band.
+pub const TAIL: f64 = 0.25;
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Measures {
     /// Largest |x| after the start, and when.
     pub peak: f64,
     pub peak_time: f64,
-    /// The level the response settles to (the mid-point of its last swing, or its last value).
-    pub steady: f64,
+    /// The level the response settled to (its final value); `None` when it has not settled.
+    pub steady: Option<f64>,
     /// (peak − |reference|) / |reference|, with the steady level as reference unless given
-    /// (eq. 42 uses the input's magnitude). `None` when the reference is zero.
+    /// (eq. 42 uses the input's magnitude). `None` when the reference is zero (or within the
+    /// band of zero), or when no reference is given and the run has not settled.
     pub overshoot: Option<f64>,
     /// Time from the first peak until the oscillation about the steady level has halved.
     pub half_time: Option<f64>,
     /// Whether `half_time` comes from the decay rate fitted to the swings (the run ended
     /// before the amplitude halved).
     pub half_extrapolated: bool,
-    /// Time from the start after which |x − steady| stays within 2 % of the peak deviation.
+    /// Time from the start after which |x − level| stays within 2 % of the peak deviation,
+    /// the level being the given reference or else the steady level; `None` when it never
+    /// does (or, with no reference, when the run has not settled).
     pub settling_time: Option<f64>,
 }
 
@@ -60,15 +75,24 @@ pub fn measure(t: &[f64], x: &[f64], start: f64, reference: Option<f64>) -> Opti
         .filter(|(_, v)| v.is_finite())
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
     let peak_time = t[peak_i];
-    // A given reference (the input's level) is where the response must settle; otherwise
-    // the response's own swings say where it centres.
-    let steady = match reference {
-        Some(r) => r,
-        None => steady_level(&extrema(t, x)).unwrap_or(*x.last()?),
+    let last = *x.last()?;
+    // Settled: the last quarter of the interval within the band about the final value.
+    let tail_from = t[t.len() - 1] - TAIL * (t[t.len() - 1] - t[0]);
+    let settled = entered_band(t, x, last).is_some_and(|i| t[i] <= tail_from);
+    let steady = settled.then_some(last);
+    // Where the swings centre: the given reference, the steady level, or — for a run that
+    // has not settled — Aitken's Δ² through the last swings (exact for one decaying mode),
+    // which serves only the half-amplitude time and is never reported as a level.
+    let centre = reference
+        .or(steady)
+        .or_else(|| steady_level(&extrema(t, x)))
+        .unwrap_or(last);
+    let overshoot = match reference {
+        Some(r) => relative(peak, r.abs(), 0.0),
+        // A level within the band of zero is no base for a relative overshoot.
+        None => steady.and_then(|l| relative(peak, l.abs(), BAND * max_dev(x, l))),
     };
-    let reference = steady.abs();
-    let overshoot = (reference > 1e-9 * peak.max(1e-300)).then(|| (peak - reference) / reference);
-    let d: Vec<f64> = x.iter().map(|v| v - steady).collect();
+    let d: Vec<f64> = x.iter().map(|v| v - centre).collect();
     let peak_dev = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let swings: Vec<(f64, f64)> = extrema(t, &d)
         .into_iter()
@@ -76,11 +100,9 @@ pub fn measure(t: &[f64], x: &[f64], start: f64, reference: Option<f64>) -> Opti
         .filter(|&(_, v)| v > 1e-6 * peak_dev)
         .collect();
     let (half_time, half_extrapolated) = half_amplitude(&swings, t, &d);
-    let band = 0.02 * peak_dev;
-    let settling_time = match d.iter().rposition(|v| v.abs() > band) {
-        None => Some(0.0),
-        Some(i) if i + 1 < t.len() => Some(t[i + 1] - start),
-        Some(_) => None,
+    let settling_time = match reference.or(steady) {
+        Some(level) => entered_band(t, x, level).map(|i| t[i] - start),
+        None => None,
     };
     Some(Measures {
         peak,
@@ -91,6 +113,27 @@ pub fn measure(t: &[f64], x: &[f64], start: f64, reference: Option<f64>) -> Opti
         half_extrapolated,
         settling_time,
     })
+}
+
+/// Largest |x − level|.
+fn max_dev(x: &[f64], level: f64) -> f64 {
+    x.iter().fold(0.0f64, |m, v| m.max((v - level).abs()))
+}
+
+/// (peak − base)/base, unless the base is not above `floor` (or negligible against the peak).
+fn relative(peak: f64, base: f64, floor: f64) -> Option<f64> {
+    (base > floor && base > 1e-9 * peak.max(1e-300)).then(|| (peak - base) / base)
+}
+
+/// The first sample from which |x − level| stays within the band (2 % of the largest
+/// deviation from `level`); `None` when the last sample is outside it.
+fn entered_band(t: &[f64], x: &[f64], level: f64) -> Option<usize> {
+    let band = BAND * max_dev(x, level);
+    match x.iter().rposition(|v| (v - level).abs() > band) {
+        None => Some(0),
+        Some(i) if i + 1 < t.len() => Some(i + 1),
+        Some(_) => None,
+    }
 }
 
 /// The level a decaying oscillation centres on, from its last three extrema: for swings

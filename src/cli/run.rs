@@ -403,8 +403,9 @@ fn report_measures(
                 .collect(),
         );
     }
-    // Eq. 41 normalises by the control-off run: the setting 0 if swept, else the first.
-    let base = values.iter().position(|v| *v == Some(0.0)).unwrap_or(0);
+    // Eq. 41 normalises by the control-off run, the setting 0 of the swept pot: without it
+    // there is nothing to compare with.
+    let base = values.iter().position(|v| *v == Some(0.0));
     let fmt =
         |v: Option<f64>, p: usize| v.map_or("—".to_string(), |x| format!("{x:.prec$}", prec = p));
     println!("transient measures from t = {} s:", csv::format_time(start));
@@ -414,7 +415,7 @@ fn report_measures(
     );
     let mut rows = Vec::new();
     for (ch, ms) in channels.iter().zip(&table) {
-        let t0 = ms[base].and_then(|m| m.half_time);
+        let t0 = base.and_then(|b| ms[b]).and_then(|m| m.half_time);
         for (v, m) in values.iter().zip(ms) {
             let Some(m) = m else { continue };
             let delta = match (m.half_time, t0) {
@@ -426,11 +427,11 @@ fn report_measures(
                 other => fmt(other, 4),
             };
             println!(
-                "  {:<12}{:>9}{:>12.5}{:>12.5}{:>11}{:>13}{:>9}{:>12}",
+                "  {:<12}{:>9}{:>12.5}{:>12}{:>11}{:>13}{:>9}{:>12}",
                 ch,
                 v.map_or("—".into(), |v| format!("{v:.4}")),
                 m.peak,
-                m.steady,
+                m.steady.map_or("not settled".into(), |l| format!("{l:.5}")),
                 fmt(m.overshoot, 4),
                 half,
                 fmt(delta, 3),
@@ -438,6 +439,11 @@ fn report_measures(
             );
             rows.push((ch.to_string(), *v, *m, delta));
         }
+    }
+    if rows.iter().any(|r| r.2.steady.is_none()) {
+        println!(
+            "  not settled: the last quarter of the run is not within 2 % of the final value (run longer)"
+        );
     }
     if rows.iter().any(|r| r.2.half_extrapolated) {
         println!("  * extrapolated from the decay rate of the swings: the run ended before the amplitude halved");

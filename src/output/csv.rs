@@ -200,7 +200,7 @@ pub fn write_measures(
                 ch.clone(),
                 opt(*v),
                 m.peak.to_string(),
-                m.steady.to_string(),
+                opt(m.steady),
                 opt(m.overshoot),
                 opt(m.half_time),
                 m.half_extrapolated.to_string(),
