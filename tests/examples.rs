@@ -1,6 +1,7 @@
 //! The example library (`patches/examples/`) against answers computed another way: closed
 //! forms (the sine–cosine generator, the pendulum's elliptic-integral period, the bouncing
-//! ball's apexes and impact times), published constants (the van der Pol limit cycle) and an
+//! balls' apexes and impact times, the spring floor's and the ideal instantaneous bounce's),
+//! published constants (the van der Pol limit cycle) and an
 //! independent RK4 integration of the physical equations written here (van der Pol, Lorenz).
 //!
 //! Run with `cargo test --test examples -- --nocapture` to see the measured errors.
@@ -270,6 +271,55 @@ fn bouncing_ball_apexes_fall_by_e_squared_and_impacts_come_on_time() {
     assert!((e - 0.8).abs() < 1e-5, "e = {e}");
     let ratio = flights[1].1 / flights[0].1;
     assert!((ratio - 0.64).abs() < 1e-4, "apex ratio {ratio}");
+}
+
+#[test]
+fn ideal_bouncing_ball_reverses_at_the_impact_instant() {
+    let tr = trace(
+        "bouncing_ball_ideal",
+        &text("bouncing_ball_ideal.patch"),
+        None,
+    );
+    let (t, h, v) = (&tr.time, column(&tr, "height_m"), column(&tr, "v_mps"));
+    // Closed form of an ideal ball: impact k + 1 at t_k + 2eᵏv₁/g, apex k at t_k + eᵏv₁/g,
+    // e²ᵏ m high.
+    let (g, e) = (9.81_f64, 0.8_f64);
+    let v1 = (2.0 * g).sqrt();
+    let mut impacts = vec![(2.0 / g).sqrt()];
+    let mut apexes = Vec::new();
+    for k in 1..=8 {
+        let (tk, vk) = (impacts[k - 1], e.powi(k as i32) * v1);
+        apexes.push((tk + vk / g, vk * vk / (2.0 * g)));
+        impacts.push(tk + 2.0 * vk / g);
+    }
+    // Every apex of the 3.4 s run: the flights are parabolas, so the refined maxima are exact.
+    let flights = maxima(t, h);
+    assert_eq!(flights.len(), 8, "apexes {flights:?}");
+    for (k, (&(tw, hw), &(tg, hg))) in apexes.iter().zip(&flights).enumerate() {
+        println!(
+            "bounce {}: apex {hg:.9} m at {tg:.7} s, closed form {hw:.9} m at {tw:.7} s",
+            k + 1
+        );
+        assert!((hg - hw).abs() < 1e-8, "apex {}: {hg} vs {hw}", k + 1);
+        assert!((tg - tw).abs() < 1e-8, "apex {} time: {tg} vs {tw}", k + 1);
+    }
+    // Impacts, from the two samples around each velocity reversal: before it v = v_a − g(t − t_a)
+    // reaches v⁻ at the impact τ, after it v = −e·v⁻ − g(t − τ); two samples fix τ.
+    let located: Vec<f64> = (1..v.len())
+        .filter(|&i| v[i - 1] < 0.0 && v[i] > 0.0)
+        .map(|i| (v[i] + e * v[i - 1] + e * g * t[i - 1] + g * t[i]) / (g * (1.0 + e)))
+        .collect();
+    assert_eq!(located.len(), 8, "impacts {located:?}");
+    for (k, (&got, &want)) in located.iter().zip(&impacts).enumerate() {
+        println!("impact {}: {got:.9} s, closed form {want:.9} s", k + 1);
+        assert!(
+            (got - want).abs() < 1e-8,
+            "impact {}: {got} vs {want}",
+            k + 1
+        );
+    }
+    // The ball never sinks into the floor by more than the sampling shows of a rising ball.
+    assert!(h.iter().all(|&x| x > -1e-9), "below the floor");
 }
 
 #[test]

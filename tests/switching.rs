@@ -242,3 +242,67 @@ fn bouncing_ball_follows_free_fall_and_the_spring_in_turn() {
         close(at(&r, "y", t), y(t), 1e-6);
     }
 }
+
+/// The memory pair as an accumulator: A02 tracks −(ramp + A01) while C01 is high, its memory
+/// A01 tracks −A02 while C02 is high, and C02 reads the exact negative of C01's input (the
+/// sine through the inverter A07), so one of the two always holds.
+const MEMORY_PAIR: &str =
+    "run time=2.2 interval=0.001\nsine S01 amplitude=50 freq=1\nramp R01 slope=10\n\
+    inverter A07 <- S01\ncomparator C01 <- S01\ncomparator C02 <- A07\n\
+    trackhold A02 control=C01 <- R01, A01\ntrackhold A01 control=C02 <- A02\n\
+    record a02 <- A02\nrecord a01 <- A01\n";
+
+#[test]
+fn a_memory_pair_of_track_holds_is_no_algebraic_loop() {
+    // C01 high on (0, 0.5), (1, 1.5), (2, 2.5): A02 = −(10·t + A01), A01 holding what it
+    // tracked before (0, then 5, then 20); in between A02 holds and A01 = −A02.
+    let r = common::simulate(MEMORY_PAIR);
+    close(at(&r, "a02", 0.25), -2.5, 1e-9);
+    close(at(&r, "a02", 0.75), -5.0, 1e-9);
+    close(at(&r, "a01", 0.75), 5.0, 1e-9);
+    close(at(&r, "a02", 1.25), -17.5, 1e-9);
+    close(at(&r, "a01", 1.25), 5.0, 1e-9);
+    close(at(&r, "a02", 1.75), -20.0, 1e-9);
+    close(at(&r, "a01", 1.75), 20.0, 1e-9);
+    close(at(&r, "a02", 2.1), -41.0, 1e-9);
+    // Through the binary: compiles, runs, exit 0.
+    let dir = tempfile::tempdir().unwrap();
+    let p = common::write(dir.path(), "pair.patch", MEMORY_PAIR);
+    let out = common::analog(&["run", p.to_str().unwrap(), "-q"]);
+    assert_eq!(common::code(&out), 0, "{}", common::stderr(&out));
+}
+
+#[test]
+fn track_holds_that_can_track_together_are_an_algebraic_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    // The same comparator (both track at once), and a second comparator driven by the first
+    // one's output (switched one instant later: both high for an evaluation): refused, with
+    // the cycle; a loop through a multiplier stays a nonlinear loop.
+    let same = MEMORY_PAIR.replace("trackhold A01 control=C02", "trackhold A01 control=C01");
+    let cascade = MEMORY_PAIR.replace(
+        "comparator C02 <- A07",
+        "inverter A08 <- C01\ncomparator C02 <- A08",
+    );
+    for (name, text) in [("same", &same), ("cascade", &cascade)] {
+        let p = common::write(dir.path(), &format!("{name}.patch"), text);
+        let out = common::analog(&["run", p.to_str().unwrap()]);
+        let err = common::stderr(&out);
+        assert_eq!(common::code(&out), 2, "{name}: {err}");
+        assert!(
+            err.contains("algebraic loop through track/holds or switches that can pass their inputs at the same time"),
+            "{name}: {err}"
+        );
+        assert!(err.contains("A02") && err.contains("A01"), "{name}: {err}");
+        assert!(err.contains("never high together"), "{name}: {err}");
+    }
+    let mul = "integrator A09 ic=10 <- A09\nmultiplier M01 <- A09, A02\n\
+               trackhold A02 control=C01 <- M01\ncomparator C01 <- A09\nrecord x <- A02\n";
+    let p = common::write(dir.path(), "mul.patch", mul);
+    let out = common::analog(&["check", p.to_str().unwrap()]);
+    let err = common::stderr(&out) + &common::stdout(&out);
+    assert_eq!(common::code(&out), 2, "{err}");
+    assert!(
+        err.contains("algebraic loop through a nonlinear element"),
+        "{err}"
+    );
+}

@@ -1,13 +1,13 @@
 //! Ordered equations → [`Program`].
 
 use super::graph::Graph;
-use super::lower::{lower, slot_of, Lowered};
-use super::order::{cycle, order, Block};
+use super::lower::{lower, slot_of, Equation, Lowered};
+use super::order::{cycle, order, switched, Block, NotSwitched};
 use super::{describe_path, Compiled, LoopInfo, PotInfo, MAX_LOOP_EQUATIONS};
 use crate::diagnostic::Diagnostic;
 use crate::elements::Kind;
 use crate::ir::{Def, Term};
-use crate::program::{LoopBlock, Op, Program, NO_PARAM};
+use crate::program::{LoopBlock, Op, Piece, Program, NO_PARAM};
 use std::collections::HashSet;
 
 #[derive(Default)]
@@ -29,6 +29,64 @@ impl Terms {
     }
 }
 
+/// The op of one equation (its terms and piecewise function appended to the program's).
+fn single_op(eq: &Equation, terms: &mut Terms, pieces: &mut Vec<Piece>) -> Op {
+    let out = eq.out;
+    match &eq.def {
+        Def::Linear(t) => {
+            let (start, end) = terms.push(t);
+            Op::Linear { out, start, end }
+        }
+        Def::Const(value) => Op::Const { out, value: *value },
+        Def::Sine {
+            amplitude,
+            omega,
+            phase,
+        } => Op::Sine {
+            out,
+            amplitude: *amplitude,
+            omega: *omega,
+            phase: *phase,
+        },
+        Def::Step { time, level } => Op::Step {
+            out,
+            time: *time,
+            level: *level,
+        },
+        Def::Ramp { time, slope } => Op::Ramp {
+            out,
+            time: *time,
+            slope: *slope,
+        },
+        Def::Noise {
+            amplitude,
+            rate,
+            seed,
+        } => Op::Noise {
+            out,
+            amplitude: *amplitude,
+            rate: *rate,
+            seed: *seed,
+        },
+        Def::Func { f, x, y } => Op::Func {
+            out,
+            f: *f,
+            x: *x,
+            y: *y,
+        },
+        Def::Piece { f, x, y, mode } => Op::Piece {
+            out,
+            piece: {
+                pieces.push(*f);
+                (pieces.len() - 1) as u32
+            },
+            x: *x,
+            y: *y,
+            mode: *mode,
+        },
+    }
+}
+
 pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, Vec<Diagnostic>> {
     let lowered = lower(&graph);
     let blocks = order(&lowered.equations, lowered.n_states, lowered.n_slots);
@@ -46,60 +104,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
         match block {
             Block::Single(i) => {
                 let eq = &lowered.equations[*i];
-                let out = eq.out;
-                let op = match &eq.def {
-                    Def::Linear(t) => {
-                        let (start, end) = terms.push(t);
-                        Op::Linear { out, start, end }
-                    }
-                    Def::Const(value) => Op::Const { out, value: *value },
-                    Def::Sine {
-                        amplitude,
-                        omega,
-                        phase,
-                    } => Op::Sine {
-                        out,
-                        amplitude: *amplitude,
-                        omega: *omega,
-                        phase: *phase,
-                    },
-                    Def::Step { time, level } => Op::Step {
-                        out,
-                        time: *time,
-                        level: *level,
-                    },
-                    Def::Ramp { time, slope } => Op::Ramp {
-                        out,
-                        time: *time,
-                        slope: *slope,
-                    },
-                    Def::Noise {
-                        amplitude,
-                        rate,
-                        seed,
-                    } => Op::Noise {
-                        out,
-                        amplitude: *amplitude,
-                        rate: *rate,
-                        seed: *seed,
-                    },
-                    Def::Func { f, x, y } => Op::Func {
-                        out,
-                        f: *f,
-                        x: *x,
-                        y: *y,
-                    },
-                    Def::Piece { f, x, y, mode } => Op::Piece {
-                        out,
-                        piece: {
-                            pieces.push(*f);
-                            (pieces.len() - 1) as u32
-                        },
-                        x: *x,
-                        y: *y,
-                        mode: *mode,
-                    },
-                };
+                let op = single_op(eq, &mut terms, &mut pieces);
                 if let (
                     Some(owner),
                     Def::Sine { .. } | Def::Step { .. } | Def::Ramp { .. } | Def::Noise { .. },
@@ -124,8 +129,32 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                     .any(|&m| !matches!(lowered.equations[m].def, Def::Linear(_)));
                 if nonlinear {
                     let first = lowered.equations[members[0]].owner.unwrap_or(0);
-                    diagnostics.push(
-                        Diagnostic::error(
+                    let error = match switched(&lowered.equations, members, lowered.n_states) {
+                        // Held or open somewhere in every mode: swept in a fixed order.
+                        Ok(sw) => {
+                            for _ in 0..sw.passes {
+                                for &m in &sw.order {
+                                    ops.push(single_op(
+                                        &lowered.equations[m],
+                                        &mut terms,
+                                        &mut pieces,
+                                    ));
+                                }
+                            }
+                            continue;
+                        }
+                        Err(NotSwitched::Transparent) => Diagnostic::error(
+                            "algebraic-loop",
+                            graph.spans[first],
+                            format!(
+                                "algebraic loop through track/holds or switches that can pass their inputs at the same time: {}",
+                                describe_path(&path)
+                            ),
+                        )
+                        .with_hint(
+                            "a memory pair needs comparators that are never high together: give the second the exact negative of the first one's input (`comparator C02 <- A09` with `inverter A09 <- X` when `comparator C01 <- X`)",
+                        ),
+                        Err(NotSwitched::Nonlinear) => Diagnostic::error(
                             "algebraic-loop",
                             graph.spans[first],
                             format!(
@@ -134,7 +163,8 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                             ),
                         )
                         .with_hint("put an integrator in the loop, or break it"),
-                    );
+                    };
+                    diagnostics.push(error);
                     continue;
                 }
                 let outs: Vec<u32> = members.iter().map(|&m| lowered.equations[m].out).collect();

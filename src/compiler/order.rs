@@ -138,3 +138,202 @@ pub fn cycle(equations: &[Equation], scc: &[usize], n_states: usize) -> Vec<usiz
     }
     vec![scc[start], scc[start]]
 }
+
+/// How a loop through track/holds and switches is evaluated: its members in an order that
+/// is right whenever every track/hold holds and every switch is open, swept `passes` times
+/// (each sweep fixes the signals one transparent element further along).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Switched {
+    pub order: Vec<usize>,
+    pub passes: usize,
+}
+
+/// Why a loop is not one of those.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NotSwitched {
+    /// A member is neither linear nor a track/hold or switch.
+    Nonlinear,
+    /// Some combination of the comparators' modes makes the loop transparent all round.
+    Transparent,
+}
+
+/// Comparators driving the loop's elements beyond which every combination is not tried.
+const MAX_CONTROLS: usize = 12;
+
+/// A track/hold passes its input only while its comparator is high, a switch its first input
+/// while high and its second while low. A loop through such elements is no algebraic loop
+/// unless the comparators can put it in a transparent state all round: comparators whose
+/// inputs are exact negatives of each other (same terms, opposite signs, through inverters
+/// too, same hysteresis) are never high together — the memory pair of two track/holds.
+/// Every combination of the distinct comparators' modes is tried.
+pub fn switched(
+    equations: &[Equation],
+    members: &[usize],
+    n_states: usize,
+) -> Result<Switched, NotSwitched> {
+    use crate::ir::Def;
+    use crate::program::Piece;
+    let member: HashMap<Slot, usize> = members
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| (equations[i].out, k))
+        .collect();
+    let by_out: HashMap<Slot, usize> = equations
+        .iter()
+        .enumerate()
+        .map(|(i, e)| (e.out, i))
+        .collect();
+    // A comparator input as a signed sum of the signals behind unit-gain inverters.
+    let form = |x: Slot| -> Option<Vec<(Slot, u64, Option<u32>)>> {
+        let Def::Linear(terms) = &equations[*by_out.get(&x)?].def else {
+            return None;
+        };
+        let mut out = Vec::new();
+        for t in terms {
+            let (mut slot, mut coef) = (t.slot, t.coef);
+            for _ in 0..64 {
+                let inner = by_out.get(&slot).map(|&i| &equations[i].def);
+                match (t.param, inner) {
+                    (None, Some(Def::Linear(u)))
+                        if u.len() == 1 && u[0].param.is_none() && u[0].coef.abs() == 1.0 =>
+                    {
+                        coef *= u[0].coef;
+                        slot = u[0].slot;
+                    }
+                    _ => break,
+                }
+            }
+            out.push((slot, coef.to_bits(), t.param));
+        }
+        Some(out)
+    };
+    let negated = |f: &[(Slot, u64, Option<u32>)]| -> Vec<(Slot, u64, Option<u32>)> {
+        f.iter()
+            .map(|&(s, c, p)| (s, (-f64::from_bits(c)).to_bits(), p))
+            .collect()
+    };
+    // Each distinct comparator (up to negation) is a variable; a mode slot is a literal.
+    let mut vars: Vec<(Vec<(Slot, u64, Option<u32>)>, u64)> = Vec::new();
+    let mut literal = |mode: Slot| -> Option<(usize, bool)> {
+        let (x, h) = equations.iter().find_map(|e| match e.def {
+            Def::Piece {
+                f: Piece::Comparator { hysteresis, .. },
+                x,
+                mode: m,
+                ..
+            } if m == mode => Some((x, hysteresis.to_bits())),
+            _ => None,
+        })?;
+        let f = form(x)?;
+        if let Some(v) = vars.iter().position(|(g, gh)| *g == f && *gh == h) {
+            return Some((v, true));
+        }
+        let neg = negated(&f);
+        if let Some(v) = vars.iter().position(|(g, gh)| *g == neg && *gh == h) {
+            return Some((v, false));
+        }
+        vars.push((f, h));
+        Some((vars.len() - 1, true))
+    };
+    // Edges writer → reader inside the loop, each with the literal that makes it pass (or
+    // none: always). An uncertain control (a comparator not found) is a fresh variable.
+    let mut edges: Vec<(usize, usize, Option<(usize, bool)>)> = Vec::new();
+    let mut fresh = 0usize;
+    for (k, &i) in members.iter().enumerate() {
+        let inside = |s: Slot| {
+            (s as usize >= n_states)
+                .then(|| member.get(&s).copied())
+                .flatten()
+        };
+        match &equations[i].def {
+            Def::Linear(terms) => {
+                for t in terms {
+                    if let Some(w) = inside(t.slot) {
+                        edges.push((w, k, None));
+                    }
+                }
+            }
+            Def::Piece {
+                f: f @ (Piece::TrackHold | Piece::Switch),
+                x,
+                y,
+                mode,
+            } => {
+                let lit = literal(*mode).unwrap_or_else(|| {
+                    fresh += 1;
+                    (usize::MAX - fresh, true)
+                });
+                if let Some(w) = inside(*x) {
+                    edges.push((w, k, Some(lit)));
+                }
+                if *f == Piece::Switch {
+                    if let Some(w) = (*y != crate::ir::NO_SLOT).then(|| inside(*y)).flatten() {
+                        edges.push((w, k, Some((lit.0, !lit.1))));
+                    }
+                }
+            }
+            _ => return Err(NotSwitched::Nonlinear),
+        }
+    }
+    // Variables in use, numbered densely.
+    let mut used: Vec<usize> = edges.iter().filter_map(|e| e.2.map(|l| l.0)).collect();
+    used.sort_unstable();
+    used.dedup();
+    if used.len() > MAX_CONTROLS {
+        return Err(NotSwitched::Transparent);
+    }
+    let n = members.len();
+    // Kahn's order of the edges that pass under `on`; `None` if they hold a cycle.
+    let topo = |on: &dyn Fn(&Option<(usize, bool)>) -> bool| -> Option<Vec<usize>> {
+        let mut indeg = vec![0usize; n];
+        let mut out: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for (w, r, l) in &edges {
+            if on(l) {
+                indeg[*r] += 1;
+                out[*w].push(*r);
+            }
+        }
+        let mut ready: VecDeque<usize> = (0..n).filter(|&k| indeg[k] == 0).collect();
+        let mut order = Vec::with_capacity(n);
+        while let Some(v) = ready.pop_front() {
+            order.push(v);
+            for &r in &out[v] {
+                indeg[r] -= 1;
+                if indeg[r] == 0 {
+                    ready.push_back(r);
+                }
+            }
+        }
+        (order.len() == n).then_some(order)
+    };
+    let order = topo(&|l| l.is_none()).ok_or(NotSwitched::Transparent)?;
+    let mut rank = vec![0; n];
+    for (p, &k) in order.iter().enumerate() {
+        rank[k] = p;
+    }
+    let mut passes = 1;
+    for bits in 0u32..(1 << used.len()) {
+        let value = |v: usize| {
+            used.iter()
+                .position(|&u| u == v)
+                .is_some_and(|j| bits >> j & 1 == 1)
+        };
+        let on = |l: &Option<(usize, bool)>| l.is_none_or(|(v, pol)| value(v) == pol);
+        let active = topo(&on).ok_or(NotSwitched::Transparent)?;
+        // Longest chain of edges running against the sweep order: one more sweep each.
+        let mut back = vec![0usize; n];
+        for &v in &active {
+            for (w, r, l) in &edges {
+                if *w == v && on(l) {
+                    let step = usize::from(rank[*w] > rank[*r]);
+                    back[*r] = back[*r].max(back[v] + step);
+                }
+            }
+        }
+        passes = passes.max(1 + back.into_iter().max().unwrap_or(0));
+    }
+    Ok(Switched {
+        order: order.into_iter().map(|k| members[k]).collect(),
+        passes,
+    })
+}

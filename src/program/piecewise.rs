@@ -345,17 +345,21 @@ impl Program {
             .collect()
     }
 
-    /// The track/holds: (input slot, held slot, comparator mode slot).
+    /// The track/holds: (input slot, held slot, comparator mode slot), each once (a loop
+    /// swept several times holds its track/holds' ops once per sweep).
     pub fn track_holds(&self) -> Vec<(u32, u32, u32)> {
-        self.ops
-            .iter()
-            .filter_map(|op| match *op {
-                Op::Piece {
-                    piece, x, y, mode, ..
-                } if self.pieces[piece as usize] == Piece::TrackHold => Some((x, y, mode)),
-                _ => None,
-            })
-            .collect()
+        let mut out: Vec<(u32, u32, u32)> = Vec::new();
+        for op in &self.ops {
+            if let Op::Piece {
+                piece, x, y, mode, ..
+            } = *op
+            {
+                if self.pieces[piece as usize] == Piece::TrackHold && out.iter().all(|h| h.1 != y) {
+                    out.push((x, y, mode));
+                }
+            }
+        }
+        out
     }
 
     /// This program with every monitored amplifier saturating at ±`level` like a real one
@@ -380,28 +384,33 @@ impl Program {
                 }
                 continue;
             }
+            // Every op that writes the amplifier: a loop swept several times writes it once
+            // per sweep, and each sweep must see the clipped value.
+            let at: Vec<usize> = (0..p.ops.len())
+                .filter(|&i| p.writes(&p.ops[i], m))
+                .collect();
+            if at.is_empty() {
+                continue;
+            }
             let raw = p.n_slots as u32;
             p.n_slots += 1;
-            let Some(at) = p.ops.iter().position(|op| p.writes(op, m)) else {
-                p.n_slots -= 1;
-                continue;
-            };
-            p.redirect(at, m, raw);
             let mode = p.new_discrete();
             p.pieces.push(Piece::Limit {
                 lo: -level,
                 hi: level,
             });
-            p.ops.insert(
-                at + 1,
-                Op::Piece {
+            let piece = (p.pieces.len() - 1) as u32;
+            for &i in at.iter().rev() {
+                p.redirect(i, m, raw);
+                let limit = Op::Piece {
                     out: m,
-                    piece: (p.pieces.len() - 1) as u32,
+                    piece,
                     x: raw,
                     y: NO_SLOT,
                     mode,
-                },
-            );
+                };
+                p.ops.insert(i + 1, limit);
+            }
         }
         p.kernel = None;
         p
