@@ -298,8 +298,8 @@ fn track_holds_that_can_track_together_are_an_algebraic_loop() {
     let mul = "integrator A09 ic=10 <- A09\nmultiplier M01 <- A09, A02\n\
                trackhold A02 control=C01 <- M01\ncomparator C01 <- A09\nrecord x <- A02\n";
     let p = common::write(dir.path(), "mul.patch", mul);
-    let out = common::analog(&["check", p.to_str().unwrap()]);
-    let err = common::stderr(&out) + &common::stdout(&out);
+    let out = common::analog(&["run", p.to_str().unwrap()]);
+    let err = common::stderr(&out);
     assert_eq!(common::code(&out), 2, "{err}");
     assert!(
         err.contains("algebraic loop through a nonlinear element"),
