@@ -300,8 +300,8 @@ fn ideal_bouncing_ball_reverses_at_the_impact_instant() {
             "bounce {}: apex {hg:.9} m at {tg:.7} s, closed form {hw:.9} m at {tw:.7} s",
             k + 1
         );
-        assert!((hg - hw).abs() < 1e-8, "apex {}: {hg} vs {hw}", k + 1);
-        assert!((tg - tw).abs() < 1e-8, "apex {} time: {tg} vs {tw}", k + 1);
+        assert!((hg - hw).abs() < 1e-10, "apex {}: {hg} vs {hw}", k + 1);
+        assert!((tg - tw).abs() < 1e-10, "apex {} time: {tg} vs {tw}", k + 1);
     }
     // Impacts, from the two samples around each velocity reversal: before it v = v_a − g(t − t_a)
     // reaches v⁻ at the impact τ, after it v = −e·v⁻ − g(t − τ); two samples fix τ.
@@ -313,7 +313,7 @@ fn ideal_bouncing_ball_reverses_at_the_impact_instant() {
     for (k, (&got, &want)) in located.iter().zip(&impacts).enumerate() {
         println!("impact {}: {got:.9} s, closed form {want:.9} s", k + 1);
         assert!(
-            (got - want).abs() < 1e-8,
+            (got - want).abs() < 1e-10,
             "impact {}: {got} vs {want}",
             k + 1
         );

@@ -160,6 +160,15 @@ pub enum NotSwitched {
 /// Comparators driving the loop's elements beyond which every combination is not tried.
 const MAX_CONTROLS: usize = 12;
 
+/// A comparator's input as (signal, coefficient bits, pot parameter) terms.
+type Form = Vec<(Slot, u64, Option<u32>)>;
+
+/// A comparator variable and whether the element passes while it is high (`true`) or low.
+type Literal = (usize, bool);
+
+/// Writer → reader inside the loop, and the literal under which it passes (`None`: always).
+type Edge = (usize, usize, Option<Literal>);
+
 /// A track/hold passes its input only while its comparator is high, a switch its first input
 /// while high and its second while low. A loop through such elements is no algebraic loop
 /// unless the comparators can put it in a transparent state all round: comparators whose
@@ -184,7 +193,7 @@ pub fn switched(
         .map(|(i, e)| (e.out, i))
         .collect();
     // A comparator input as a signed sum of the signals behind unit-gain inverters.
-    let form = |x: Slot| -> Option<Vec<(Slot, u64, Option<u32>)>> {
+    let form = |x: Slot| -> Option<Form> {
         let Def::Linear(terms) = &equations[*by_out.get(&x)?].def else {
             return None;
         };
@@ -207,14 +216,14 @@ pub fn switched(
         }
         Some(out)
     };
-    let negated = |f: &[(Slot, u64, Option<u32>)]| -> Vec<(Slot, u64, Option<u32>)> {
+    let negated = |f: &[(Slot, u64, Option<u32>)]| -> Form {
         f.iter()
             .map(|&(s, c, p)| (s, (-f64::from_bits(c)).to_bits(), p))
             .collect()
     };
     // Each distinct comparator (up to negation) is a variable; a mode slot is a literal.
-    let mut vars: Vec<(Vec<(Slot, u64, Option<u32>)>, u64)> = Vec::new();
-    let mut literal = |mode: Slot| -> Option<(usize, bool)> {
+    let mut vars: Vec<(Form, u64)> = Vec::new();
+    let mut literal = |mode: Slot| -> Option<Literal> {
         let (x, h) = equations.iter().find_map(|e| match e.def {
             Def::Piece {
                 f: Piece::Comparator { hysteresis, .. },
@@ -237,7 +246,7 @@ pub fn switched(
     };
     // Edges writer → reader inside the loop, each with the literal that makes it pass (or
     // none: always). An uncertain control (a comparator not found) is a fresh variable.
-    let mut edges: Vec<(usize, usize, Option<(usize, bool)>)> = Vec::new();
+    let mut edges: Vec<Edge> = Vec::new();
     let mut fresh = 0usize;
     for (k, &i) in members.iter().enumerate() {
         let inside = |s: Slot| {
@@ -284,7 +293,7 @@ pub fn switched(
     }
     let n = members.len();
     // Kahn's order of the edges that pass under `on`; `None` if they hold a cycle.
-    let topo = |on: &dyn Fn(&Option<(usize, bool)>) -> bool| -> Option<Vec<usize>> {
+    let topo = |on: &dyn Fn(&Option<Literal>) -> bool| -> Option<Vec<usize>> {
         let mut indeg = vec![0usize; n];
         let mut out: Vec<Vec<usize>> = vec![Vec::new(); n];
         for (w, r, l) in &edges {
@@ -318,7 +327,7 @@ pub fn switched(
                 .position(|&u| u == v)
                 .is_some_and(|j| bits >> j & 1 == 1)
         };
-        let on = |l: &Option<(usize, bool)>| l.is_none_or(|(v, pol)| value(v) == pol);
+        let on = |l: &Option<Literal>| l.is_none_or(|(v, pol)| value(v) == pol);
         let active = topo(&on).ok_or(NotSwitched::Transparent)?;
         // Longest chain of edges running against the sweep order: one more sweep each.
         let mut back = vec![0usize; n];
