@@ -1,12 +1,13 @@
 //! One run of a compiled patch with the user's settings: validate the timing, set the pots,
-//! run into a trace. Shared by every command that runs a patch.
+//! run into a trace ([`run`]) or stream the rows into any [`Record`] ([`record`]). Shared by
+//! every command that runs a patch.
 
 use crate::compiler::Compiled;
 use crate::diagnostic::Diagnostic;
 use crate::error::Error;
 use crate::modes::{self, Schedule, Timing};
 use crate::solver::{self, Discard, Method, Outcome, Overload, RunConfig, RunReport, Sink, State};
-use crate::trace::{ChannelMeta, Trace};
+use crate::trace::{ChannelMeta, Record, Tally, Trace};
 
 /// What the user asked for; `None` keeps the patch's own `run` settings.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -25,13 +26,16 @@ pub struct Settings {
     pub overload: Option<Overload>,
 }
 
-/// The finished run.
+/// The finished run; `trace` is what it was recorded into: a whole [`Trace`] from [`run`],
+/// nothing (`()`) from [`record`], whose caller keeps its own recorder.
 #[derive(Clone, Debug)]
-pub struct Run {
+pub struct Run<T = Trace> {
     /// `config.time` is the whole run in machine seconds.
     pub config: RunConfig,
     pub overload: Overload,
-    pub trace: Trace,
+    pub trace: T,
+    /// Per-channel min/max/final and the last row, kept as the rows arrived.
+    pub tally: Tally,
     pub report: RunReport,
     /// Pot settings in effect, in patch order.
     pub pots: Vec<(String, f64)>,
@@ -40,7 +44,7 @@ pub struct Run {
     pub timescale: f64,
 }
 
-impl Run {
+impl<T> Run<T> {
     /// Problem seconds computed: the OP time times the time scale.
     pub fn problem_time(&self) -> f64 {
         let op = match &self.schedule {
@@ -56,8 +60,8 @@ impl Run {
             // Stopped: the whole repetitions before the last, and the last one's OP so far.
             Some(Schedule::RepOp {
                 op, count: None, ..
-            }) => match self.trace.rep.last() {
-                Some(&r) => (r - 1) as f64 * op + self.trace.time.last().copied().unwrap_or(0.0),
+            }) => match self.tally.last_rep {
+                Some(r) => (r - 1) as f64 * op + self.tally.last_time.unwrap_or(0.0),
                 None => 0.0,
             },
         };
@@ -187,6 +191,12 @@ fn timescale(compiled: &Compiled, s: &Settings) -> Result<f64, Error> {
 
 /// Sets the pots, prepares the program and runs it through its modes into a trace.
 pub fn run(compiled: &mut Compiled, s: &Settings) -> Result<Run, Error> {
+    bounded(compiled, s)?;
+    run_live(compiled, s, &mut Discard)
+}
+
+/// Refuses a schedule that runs until stopped: only a real-time run can be stopped.
+pub fn bounded(compiled: &Compiled, s: &Settings) -> Result<(), Error> {
     if let Some(sch) = schedule(compiled, s).filter(|s| s.endless()) {
         return Err(Error::Input(format!(
             "the schedule ({}) runs until stopped, and only a real-time run (--realtime) can be \
@@ -194,12 +204,26 @@ pub fn run(compiled: &mut Compiled, s: &Settings) -> Result<Run, Error> {
             sch.describe()
         )));
     }
-    run_live(compiled, s, &mut Discard)
+    Ok(())
 }
 
 /// As [`run`], also streaming every recorded row to `live` at its machine time (a real-time
 /// display); `live.done()` stops the run early with the trace so far.
 pub fn run_live(compiled: &mut Compiled, s: &Settings, live: &mut impl Sink) -> Result<Run, Error> {
+    let mut trace = Trace::new(channel_meta(compiled));
+    let run = record(compiled, s, &mut trace, live)?;
+    Ok(run.with(trace))
+}
+
+/// As [`run_live`], the rows streamed into `out` as they are computed and kept nowhere else:
+/// memory stays bounded by what `out` keeps. `out.done()` (a failed output) stops the run
+/// early, like `live.done()`.
+pub fn record(
+    compiled: &mut Compiled,
+    s: &Settings,
+    out: &mut impl Record,
+    live: &mut impl Sink,
+) -> Result<Run<()>, Error> {
     let (mut config, warnings) = ready(compiled, s)?;
     let schedule = schedule(compiled, s).cloned();
     let overload = s.overload.unwrap_or(compiled.graph.run.overload);
@@ -210,16 +234,16 @@ pub fn run_live(compiled: &mut Compiled, s: &Settings, live: &mut impl Sink) -> 
         timescale: compiled.timescale(),
         overload,
     };
-    let mut trace = Trace::new(channel_meta(compiled));
+    let mut tally = Tally::default();
     let (report, reached) = modes::run(
         &compiled.program,
         &timing,
         schedule.as_ref(),
         config.time,
-        &mut trace,
+        &mut (&mut tally, &mut *out),
         live,
     );
-    if live.done() {
+    if live.done() || out.done() {
         // Stopped early: the run is as long as it went.
         config.time = reached;
     }
@@ -231,13 +255,31 @@ pub fn run_live(compiled: &mut Compiled, s: &Settings, live: &mut impl Sink) -> 
     Ok(Run {
         config,
         overload,
-        trace,
+        trace: (),
+        tally,
         report,
         pots,
         warnings,
         schedule,
         timescale: timing.timescale,
     })
+}
+
+impl Run<()> {
+    /// This run with what it was recorded into.
+    pub fn with<T>(self, trace: T) -> Run<T> {
+        Run {
+            config: self.config,
+            overload: self.overload,
+            trace,
+            tally: self.tally,
+            report: self.report,
+            pots: self.pots,
+            warnings: self.warnings,
+            schedule: self.schedule,
+            timescale: self.timescale,
+        }
+    }
 }
 
 pub fn channel_meta(compiled: &Compiled) -> Vec<ChannelMeta> {
@@ -283,7 +325,7 @@ pub fn ready(compiled: &mut Compiled, s: &Settings) -> Result<(RunConfig, Vec<St
     Ok(ready)
 }
 
-impl Run {
+impl<T> Run<T> {
     /// `HALT: A22 overloaded (+100 V) at t = 1.2345 s` when `--overload halt` stopped the run.
     pub fn halt(&self, compiled: &Compiled) -> Option<String> {
         let Outcome::Halted { monitor, t, value } = self.report.outcome else {

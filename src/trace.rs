@@ -1,4 +1,5 @@
-//! Recorded channels in memory: what CSV, plots and comparisons are made from.
+//! Recorded rows: the [`Record`] trait every run writes into as it computes, a whole [`Trace`]
+//! in memory (for library users and tests), and the small recorders the CLI streams through.
 
 use crate::modes::Mode;
 use crate::solver::Sink;
@@ -85,4 +86,187 @@ pub fn stats(column: &[f64]) -> Option<ColumnStats> {
             (lo.min(v), hi.max(v))
         });
     Some(ColumnStats { min, max, last })
+}
+
+/// What the rows of a run carry besides time and the channels; known before the first row.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Layout {
+    /// Rows carry their problem time (a time scale, or modes).
+    pub problem_time: bool,
+    /// The mode of each segment of a mode sequence (empty without one).
+    pub segment_modes: Vec<Mode>,
+    /// Rows carry their rep-op repetition.
+    pub rep: bool,
+}
+
+/// One recorded row: machine time, the bookkeeping the [`Layout`] promises, the channels.
+#[derive(Clone, Copy, Debug)]
+pub struct Row<'a> {
+    pub t: f64,
+    pub problem_time: Option<f64>,
+    /// Index into `Layout::segment_modes`.
+    pub segment: Option<u32>,
+    /// Rep-op repetition, from 1.
+    pub rep: Option<u32>,
+    pub values: &'a [f64],
+}
+
+/// Receives the rows of a run as they are computed: a [`Trace`] keeps them all; the CLI's
+/// sinks (summary, CSV, plot, `--expect`) keep only what they need, so a run's memory is
+/// bounded by what is asked, not by its length.
+pub trait Record {
+    /// Called once per run, before its first row.
+    fn begin(&mut self, _layout: &Layout) {}
+    fn row(&mut self, row: &Row);
+    /// A recorder that cannot go on (a failed output) ends the run early.
+    fn done(&self) -> bool {
+        false
+    }
+}
+
+impl<R: Record + ?Sized> Record for &mut R {
+    fn begin(&mut self, layout: &Layout) {
+        (**self).begin(layout)
+    }
+    fn row(&mut self, row: &Row) {
+        (**self).row(row)
+    }
+    fn done(&self) -> bool {
+        (**self).done()
+    }
+}
+
+impl<R: Record> Record for Option<R> {
+    fn begin(&mut self, layout: &Layout) {
+        if let Some(r) = self {
+            r.begin(layout)
+        }
+    }
+    fn row(&mut self, row: &Row) {
+        if let Some(r) = self {
+            r.row(row)
+        }
+    }
+    fn done(&self) -> bool {
+        self.as_ref().is_some_and(R::done)
+    }
+}
+
+impl<A: Record, B: Record> Record for (A, B) {
+    fn begin(&mut self, layout: &Layout) {
+        self.0.begin(layout);
+        self.1.begin(layout);
+    }
+    fn row(&mut self, row: &Row) {
+        self.0.row(row);
+        self.1.row(row);
+    }
+    fn done(&self) -> bool {
+        self.0.done() || self.1.done()
+    }
+}
+
+/// Records nothing.
+impl Record for () {
+    fn row(&mut self, _row: &Row) {}
+}
+
+impl Record for Trace {
+    fn begin(&mut self, layout: &Layout) {
+        self.segment_modes.clone_from(&layout.segment_modes);
+    }
+    fn row(&mut self, row: &Row) {
+        self.time.push(row.t);
+        for (c, &v) in self.columns.iter_mut().zip(row.values) {
+            c.push(v);
+        }
+        if let Some(p) = row.problem_time {
+            self.problem_time.push(p);
+        }
+        if let Some(s) = row.segment {
+            self.segment.push(s);
+        }
+        if let Some(r) = row.rep {
+            self.rep.push(r);
+        }
+    }
+}
+
+/// What the summary needs of a run, kept as the rows arrive: per channel min, max and final
+/// value, and the last row's time and repetition.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tally {
+    pub rows: usize,
+    stats: Vec<ColumnStats>,
+    pub last_time: Option<f64>,
+    pub last_rep: Option<u32>,
+}
+
+impl Tally {
+    /// Channel `i`'s stats; `None` before the first row (as [`stats`] of an empty column).
+    pub fn stats(&self, i: usize) -> Option<ColumnStats> {
+        self.stats.get(i).copied()
+    }
+}
+
+impl Record for Tally {
+    fn row(&mut self, row: &Row) {
+        if self.rows == 0 {
+            self.stats = row
+                .values
+                .iter()
+                .map(|_| ColumnStats {
+                    min: f64::INFINITY,
+                    max: f64::NEG_INFINITY,
+                    last: 0.0,
+                })
+                .collect();
+        }
+        self.rows += 1;
+        // `f64::min`/`max` skip NaN, as the fold of `stats` does.
+        for (s, &v) in self.stats.iter_mut().zip(row.values) {
+            s.min = s.min.min(v);
+            s.max = s.max.max(v);
+            s.last = v;
+        }
+        self.last_time = Some(row.t);
+        if row.rep.is_some() {
+            self.last_rep = row.rep;
+        }
+    }
+}
+
+/// Time and a chosen few channels in memory (what `--measure` needs), the others dropped.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Columns {
+    /// Indices of the kept channels, in the order of `columns`.
+    pub keep: Vec<usize>,
+    pub time: Vec<f64>,
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl Columns {
+    pub fn new(keep: Vec<usize>) -> Self {
+        let columns = vec![Vec::new(); keep.len()];
+        Columns {
+            keep,
+            columns,
+            time: Vec::new(),
+        }
+    }
+
+    /// The kept column of channel `i`.
+    pub fn column(&self, i: usize) -> Option<&[f64]> {
+        let k = self.keep.iter().position(|&j| j == i)?;
+        Some(&self.columns[k])
+    }
+}
+
+impl Record for Columns {
+    fn row(&mut self, row: &Row) {
+        self.time.push(row.t);
+        for (c, &i) in self.columns.iter_mut().zip(&self.keep) {
+            c.push(row.values.get(i).copied().unwrap_or(f64::NAN));
+        }
+    }
 }

@@ -4,11 +4,13 @@ use super::args::{MethodArg, RunArgs};
 use crate::analysis::measure::{measure, Measures};
 use crate::compiler::Compiled;
 use crate::error::Error;
+use crate::golden::{Comparator, Comparison};
 use crate::modes::Schedule;
 use crate::output::{chart, csv, plot, summary};
 use crate::realtime::Pacer;
 use crate::simulate::{self, Settings};
-use crate::solver::Method;
+use crate::solver::{Discard, Method};
+use crate::trace::{Columns, Record};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -188,20 +190,52 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
         Some(_) => ctrl_c(),
         None => None,
     };
+    if a.realtime.is_none() {
+        simulate::bounded(&compiled, &base)?;
+    }
+    // Every output streams: the rows go to the CSV's temporary file, the plot's buckets, the
+    // golden comparison and the measured columns as they are computed, and nowhere else.
+    let channels = simulate::channel_meta(&compiled);
+    let mut csv_out = match &a.csv {
+        Some(p) => Some(csv::Stream::create(
+            p,
+            &channels,
+            swept.as_ref().map(|s| s.0.as_str()),
+        )?),
+        None => None,
+    };
+    let mut golden = match &a.expect {
+        Some(g) => Some(Comparator::open(g, &channels, a.tol)?),
+        None => None,
+    };
+    let measured: Vec<usize> = channels
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| a.measure_channel.as_deref().is_none_or(|m| m == c.name))
+        .map(|(i, _)| i)
+        .collect();
     let values = pot_plan.values();
     let mut runs = Vec::with_capacity(values.len());
+    let mut strips = Vec::new();
+    let mut columns = Vec::new();
     for v in &values {
         let mut pots = fixed.clone();
         if let (Some((id, _)), Some(v)) = (swept, v) {
             pots.push((id.clone(), *v));
+            if let Some(c) = &mut csv_out {
+                c.setting(*v);
+            }
         }
         let settings = Settings {
             pots,
             ..base.clone()
         };
+        let mut plot_run = a.plot.is_some().then(|| plot::Strips::new(&channels));
+        let mut kept = a.measure.then(|| Columns::new(measured.clone()));
+        let mut rec = (&mut csv_out, (&mut plot_run, (&mut golden, &mut kept)));
         let run = match a.realtime {
-            None => simulate::run(&mut compiled, &settings)?,
-            Some(speed) => realtime(&mut compiled, &settings, speed, a.quiet, &stop)?,
+            None => simulate::record(&mut compiled, &settings, &mut rec, &mut Discard)?,
+            Some(speed) => realtime(&mut compiled, &settings, speed, a.quiet, &stop, &mut rec)?,
         };
         if runs.is_empty() {
             for w in &run.warnings {
@@ -215,35 +249,24 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
             print!("{}", summary::summary(&compiled, &file.name, &run));
         }
         runs.push(run);
+        strips.extend(plot_run);
+        columns.extend(kept);
     }
     let title = compiled
         .graph
         .title
         .clone()
         .unwrap_or_else(|| file.name.clone());
-    if let Some(p) = &a.csv {
-        match swept {
-            None => csv::write(p, &runs[0].trace)?,
-            Some((id, v)) => {
-                let traces: Vec<(f64, &crate::trace::Trace)> = v
-                    .iter()
-                    .copied()
-                    .zip(runs.iter().map(|r| &r.trace))
-                    .collect();
-                csv::write_long(p, id, &traces)?
-            }
-        }
+    if let Some(out) = csv_out {
+        out.commit()?;
     }
     if let Some(p) = &a.plot {
-        let overlay: Vec<plot::Run> = values
+        let overlay: Vec<(String, &plot::Strips)> = values
             .iter()
-            .zip(&runs)
-            .map(|(v, r)| plot::Run {
-                legend: pot_plan.legend(*v, ""),
-                trace: &r.trace,
-            })
+            .zip(&strips)
+            .map(|(v, s)| (pot_plan.legend(*v, ""), s))
             .collect();
-        plot::write(p, &title, &overlay)?;
+        plot::write_strips(p, &title, &overlay)?;
     }
     for r in &runs {
         if let Some(e) = r.divergence(&compiled) {
@@ -251,10 +274,10 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
         }
     }
     if a.measure {
-        report_measures(a, &compiled, swept, &values, &runs, &title)?;
+        report_measures(a, &compiled, swept, &values, &runs, &columns, &title)?;
     }
-    if let Some(g) = &a.expect {
-        return expect(g, &runs[0].trace, a.tol);
+    if let (Some(g), Some(cmp)) = (&a.expect, golden) {
+        return expect(g, cmp.finish(), a.tol);
     }
     Ok(0)
 }
@@ -279,10 +302,11 @@ fn realtime(
     speed: f64,
     quiet: bool,
     stop: &Option<Arc<AtomicBool>>,
-) -> Result<simulate::Run, Error> {
+    rec: &mut impl Record,
+) -> Result<simulate::Run<()>, Error> {
     let out = (!quiet).then(std::io::stdout);
     let mut pacer = Pacer::new(speed, &simulate::channel_meta(compiled), out, stop.clone());
-    let run = simulate::run_live(compiled, settings, &mut pacer)?;
+    let run = simulate::record(compiled, settings, rec, &mut pacer)?;
     let (pace, warnings) = pacer.finish();
     for w in warnings {
         eprintln!("warning: {w}");
@@ -373,14 +397,15 @@ fn report_measures(
     compiled: &Compiled,
     swept: &Option<(String, Vec<f64>)>,
     values: &[Option<f64>],
-    runs: &[simulate::Run],
+    runs: &[simulate::Run<()>],
+    columns: &[Columns],
     title: &str,
 ) -> Result<(), Error> {
     // The transient starts at the first source discontinuity (the input step), else at 0.
     let start = compiled.program.breakpoints.first().copied().unwrap_or(0.0);
-    let channels: Vec<&str> = compiled
-        .graph
-        .channels
+    let all = &compiled.graph.channels;
+    let index = |name: &str| all.iter().position(|c| c.name == name);
+    let channels: Vec<&str> = all
         .iter()
         .map(|c| c.name.as_str())
         .filter(|c| a.measure_channel.as_deref().is_none_or(|m| m == *c))
@@ -391,14 +416,16 @@ fn report_measures(
     for ch in &channels {
         table.push(
             runs.iter()
-                .map(|r| {
-                    let x = r.trace.column(ch).expect("channel of this patch");
+                .zip(columns)
+                .map(|(r, kept)| {
+                    let x = index(ch).and_then(|i| kept.column(i))?;
                     let reference = a
                         .reference
                         .as_deref()
-                        .and_then(|c| r.trace.column(c))
-                        .and_then(|c| c.last().copied());
-                    measure(&r.trace.time, x, start, reference)
+                        .and_then(index)
+                        .and_then(|i| r.tally.stats(i))
+                        .map(|s| s.last);
+                    measure(&kept.time, x, start, reference)
                 })
                 .collect(),
         );
@@ -462,9 +489,7 @@ fn report_measures(
     Ok(())
 }
 
-fn expect(golden: &Path, trace: &crate::trace::Trace, tol: f64) -> Result<i32, Error> {
-    let table = csv::read(golden)?;
-    let cmp = crate::golden::compare(trace, &table, tol);
+fn expect(golden: &Path, cmp: Comparison, tol: f64) -> Result<i32, Error> {
     println!(
         "comparison with {} (tolerance {} of each channel's peak):",
         golden.display(),

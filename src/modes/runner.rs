@@ -1,5 +1,6 @@
 //! Runs a schedule: OP segments through `solver::run_from`, IC and HOLD as held values on the
-//! recording grid, everything into one [`Trace`] and a live sink in machine time.
+//! recording grid, every row into one [`Record`] (a [`Trace`](crate::trace::Trace), or the
+//! CLI's streaming outputs) and a live sink in machine time.
 //!
 //! The solver's clock (`State::t`) is the OP clock in machine seconds: it is what the sources
 //! see, IC sets it to 0 and HOLD stops it. Problem time is the OP clock times the time scale.
@@ -7,7 +8,7 @@
 use super::{Mode, Schedule, Segment};
 use crate::program::Program;
 use crate::solver::{self, AmpStats, Method, Outcome, Overload, RunConfig, RunReport, Sink, State};
-use crate::trace::Trace;
+use crate::trace::{Layout, Record, Row};
 
 /// Timing of every segment: the step, the recording interval in steps, the method, and the
 /// global time scale (problem seconds per machine second of OP).
@@ -30,29 +31,34 @@ enum Kind {
 }
 
 /// Runs `program` (prepared) through `schedule` (or a single OP of `time` machine seconds)
-/// into `trace`, forwarding every recorded row to `live` at its machine time since the start
-/// of the run. `live.done()` stops the run after the current row; the trace stays whole.
+/// into `out`, forwarding every recorded row to `live` at its machine time since the start
+/// of the run. `live.done()` (or `out.done()`) stops the run after the current row; what was
+/// recorded stays whole.
 /// Returns the report and the machine time of the last row.
 pub fn run(
     program: &Program,
     timing: &Timing,
     schedule: Option<&Schedule>,
     time: f64,
-    trace: &mut Trace,
+    out: &mut impl Record,
     live: &mut impl Sink,
 ) -> (RunReport, f64) {
     let plain = [Segment {
         mode: Mode::Op,
         duration: time,
     }];
+    let mut layout = Layout::default();
     let (kind, segments): (Kind, Box<dyn Iterator<Item = Segment>>) = match schedule {
         None => (Kind::Plain, Box::new(plain.into_iter())),
         Some(s @ Schedule::Sequence(seq)) => {
-            trace.segment_modes = seq.iter().map(|s| s.mode).collect();
+            layout.segment_modes = seq.iter().map(|s| s.mode).collect();
             (Kind::Sequence, s.segments())
         }
         Some(s @ Schedule::RepOp { .. }) => (Kind::RepOp, s.segments()),
     };
+    layout.problem_time = kind != Kind::Plain || timing.timescale != 1.0;
+    layout.rep = kind == Kind::RepOp;
+    out.begin(&layout);
     let mut state = State::initial(program);
     let mut report = RunReport {
         steps: 0,
@@ -64,7 +70,7 @@ pub fn run(
     let mut reached = 0.0;
     for (j, seg) in segments.enumerate() {
         let mut rec = Recorder {
-            trace: &mut *trace,
+            rec: &mut *out,
             live: &mut *live,
             kind,
             k: timing.timescale,
@@ -104,7 +110,7 @@ pub fn run(
                 for i in 0..=n {
                     let dm = if i == n { seg.duration } else { i as f64 * iv };
                     rec.row(dm, state.t, &values);
-                    if rec.live.done() {
+                    if rec.done() {
                         break;
                     }
                 }
@@ -112,8 +118,9 @@ pub fn run(
             }
         }
         reached = rec.last;
+        let stopped = rec.done();
         machine += seg.duration;
-        if report.outcome != Outcome::Completed || live.done() {
+        if report.outcome != Outcome::Completed || stopped {
             break;
         }
     }
@@ -164,8 +171,8 @@ fn merge(total: &mut RunReport, part: RunReport, shift: f64) {
 }
 
 /// Marks the rows of one segment and forwards them to the live sink.
-struct Recorder<'a, S: Sink> {
-    trace: &'a mut Trace,
+struct Recorder<'a, R: Record, S: Sink> {
+    rec: &'a mut R,
     live: &'a mut S,
     kind: Kind,
     k: f64,
@@ -182,42 +189,33 @@ struct Recorder<'a, S: Sink> {
     last: f64,
 }
 
-impl<S: Sink> Recorder<'_, S> {
+impl<R: Record, S: Sink> Recorder<'_, R, S> {
     /// A row `dm` machine seconds into the segment, with the OP clock at `op`.
     fn row(&mut self, dm: f64, op: f64, values: &[f64]) {
         if std::mem::take(&mut self.skip) {
             return;
         }
         if self.record {
-            let tr = &mut *self.trace;
-            tr.time.push(self.trace_t0 + dm);
-            for (c, &v) in tr.columns.iter_mut().zip(values) {
-                c.push(v);
-            }
-            match self.kind {
-                Kind::Plain if self.k != 1.0 => tr.problem_time.push(self.k * op),
-                Kind::Plain => {}
-                Kind::Sequence => {
-                    tr.problem_time.push(self.k * op);
-                    tr.segment.push(self.segment);
-                }
-                Kind::RepOp => {
-                    tr.problem_time.push(self.k * op);
-                    tr.rep.push(self.rep);
-                }
-            }
+            let op_marks = self.kind != Kind::Plain || self.k != 1.0;
+            self.rec.row(&Row {
+                t: self.trace_t0 + dm,
+                problem_time: op_marks.then_some(self.k * op),
+                segment: (self.kind == Kind::Sequence).then_some(self.segment),
+                rep: (self.kind == Kind::RepOp).then_some(self.rep),
+                values,
+            });
         }
         self.last = self.m0 + dm;
         self.live.sample(self.last, values);
     }
 }
 
-impl<S: Sink> Sink for Recorder<'_, S> {
+impl<R: Record, S: Sink> Sink for Recorder<'_, R, S> {
     fn sample(&mut self, t: f64, values: &[f64]) {
         self.row(t - self.t0, t, values);
     }
 
     fn done(&self) -> bool {
-        self.live.done()
+        self.live.done() || self.rec.done()
     }
 }

@@ -9,7 +9,7 @@ use super::figure::{
     WIDTH, X_AXIS_H, Y_LABEL_W, ZERO_LINE,
 };
 use crate::error::Error;
-use crate::trace::Trace;
+use crate::trace::{ChannelMeta, Layout, Record, Row, Trace};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -26,10 +26,244 @@ pub struct Run<'a> {
 /// overlays the same channel of each run in distinct colours, with a legend. The figure is
 /// rendered in memory and written atomically: a failure never leaves a partial file.
 pub fn write(path: &Path, title: &str, runs: &[Run]) -> Result<(), Error> {
+    let strips: Vec<Strips> = runs.iter().map(|r| Strips::of(r.trace)).collect();
+    let runs: Vec<(String, &Strips)> = runs
+        .iter()
+        .zip(&strips)
+        .map(|(r, s)| (r.legend.clone(), s))
+        .collect();
+    write_strips(path, title, &runs)
+}
+
+/// As [`write`], from runs recorded as [`Strips`] (legend, strips).
+pub fn write_strips(path: &Path, title: &str, runs: &[(String, &Strips)]) -> Result<(), Error> {
     let format = Format::of(path)?;
     let figure = Figure::prepare(title, runs)
         .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
     figure::render(path, format, &figure)
+}
+
+/// Buckets per channel beyond which [`Strips`] merges neighbours: a few per pixel column of
+/// the 1000-pixel-wide figure, so the drawn envelope is that of every sample.
+const BUCKETS: usize = 4096;
+
+/// The pen lines of one run, recorded as the rows arrive in bounded memory: each channel's
+/// samples are grouped into buckets of consecutive rows, and a bucket keeps its first, lowest,
+/// highest and last sample, in order, so peaks survive. When a channel holds more than
+/// [`BUCKETS`] buckets the bucket width doubles and neighbours merge. Up to that many rows
+/// every sample is kept. A non-finite sample or a new rep-op repetition breaks the line (kept
+/// as a break unless the breaks alone would exceed the bound; then gaps narrower than a
+/// bucket are bridged).
+#[derive(Clone, Debug, Default)]
+pub struct Strips {
+    channels: Vec<ChannelMeta>,
+    lanes: Vec<Lane>,
+    /// Rows per bucket, a power of two.
+    width: u64,
+    rows: u64,
+    rep: Option<u32>,
+    /// Finite extent of the row times.
+    times: Option<(f64, f64)>,
+    layout: Layout,
+}
+
+/// A sample: row number, time, value.
+type Sample = (u64, f64, f64);
+
+#[derive(Clone, Copy, Debug)]
+struct Bucket {
+    slot: u64,
+    first: Sample,
+    lo: Sample,
+    hi: Sample,
+    last: Sample,
+}
+
+impl Bucket {
+    fn new(slot: u64, p: Sample) -> Self {
+        Bucket {
+            slot,
+            first: p,
+            lo: p,
+            hi: p,
+            last: p,
+        }
+    }
+
+    fn add(&mut self, p: Sample) {
+        // Strictly lower/higher: the first of equal extremes stays.
+        if p.2 < self.lo.2 {
+            self.lo = p;
+        }
+        if p.2 > self.hi.2 {
+            self.hi = p;
+        }
+        self.last = p;
+    }
+
+    fn merge(&mut self, b: &Bucket) {
+        if b.lo.2 < self.lo.2 {
+            self.lo = b.lo;
+        }
+        if b.hi.2 > self.hi.2 {
+            self.hi = b.hi;
+        }
+        self.last = b.last;
+    }
+
+    fn points(&self, out: &mut Vec<(f64, f64)>) {
+        let mut p = [self.first, self.lo, self.hi, self.last];
+        p.sort_by_key(|s| s.0);
+        for (i, s) in p.iter().enumerate() {
+            if i == 0 || s.0 != p[i - 1].0 {
+                out.push((s.1, s.2));
+            }
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Item {
+    Bucket(Bucket),
+    Break,
+}
+
+#[derive(Clone, Debug, Default)]
+struct Lane {
+    items: Vec<Item>,
+    /// Breaks inside a bucket are bridged (there were too many to keep).
+    bridge: bool,
+}
+
+impl Lane {
+    fn push(&mut self, slot: u64, p: Sample) {
+        let n = self.items.len();
+        match self.items.as_mut_slice() {
+            [.., Item::Bucket(b)] if b.slot == slot => b.add(p),
+            [.., Item::Bucket(b), Item::Break] if self.bridge && b.slot == slot => {
+                b.add(p);
+                self.items.truncate(n - 1);
+            }
+            _ => self.items.push(Item::Bucket(Bucket::new(slot, p))),
+        }
+    }
+
+    fn brk(&mut self) {
+        if matches!(self.items.last(), Some(Item::Bucket(_))) {
+            self.items.push(Item::Break);
+        }
+    }
+
+    /// Halves the slots (the bucket width has doubled) and merges buckets that now share
+    /// one; with `bridge`, across the breaks between them too.
+    fn compact(&mut self, bridge: bool) {
+        self.bridge |= bridge;
+        let bridge = self.bridge;
+        let mut out: Vec<Item> = Vec::with_capacity(self.items.len() / 2 + 1);
+        for item in self.items.drain(..) {
+            match item {
+                Item::Break => out.push(Item::Break),
+                Item::Bucket(mut b) => {
+                    b.slot /= 2;
+                    let n = out.len();
+                    let joined = match out.as_mut_slice() {
+                        [.., Item::Bucket(a)] if a.slot == b.slot => {
+                            a.merge(&b);
+                            true
+                        }
+                        [.., Item::Bucket(a), Item::Break] if bridge && a.slot == b.slot => {
+                            a.merge(&b);
+                            out.truncate(n - 1);
+                            true
+                        }
+                        _ => false,
+                    };
+                    if !joined {
+                        out.push(Item::Bucket(b));
+                    }
+                }
+            }
+        }
+        self.items = out;
+    }
+
+    /// The pen line's points, a break as a non-finite point.
+    fn points(&self) -> Vec<(f64, f64)> {
+        let mut out = Vec::new();
+        for item in &self.items {
+            match item {
+                Item::Bucket(b) => b.points(&mut out),
+                Item::Break => out.push((f64::NAN, f64::NAN)),
+            }
+        }
+        out
+    }
+}
+
+impl Strips {
+    pub fn new(channels: &[ChannelMeta]) -> Self {
+        Strips {
+            channels: channels.to_vec(),
+            lanes: vec![Lane::default(); channels.len()],
+            width: 1,
+            ..Strips::default()
+        }
+    }
+
+    /// A whole trace, every sample kept (as long as it fits the bound).
+    pub fn of(trace: &Trace) -> Self {
+        let mut s = Strips::new(&trace.channels);
+        crate::output::csv::replay(trace, &mut s);
+        s
+    }
+
+    fn compact(&mut self) {
+        while self.lanes.iter().any(|l| l.items.len() > BUCKETS) {
+            self.width *= 2;
+            for lane in &mut self.lanes {
+                // Few breaks: buckets between them merge until they fit. Many: bridge them.
+                let breaks = lane
+                    .items
+                    .iter()
+                    .filter(|i| matches!(i, Item::Break))
+                    .count();
+                lane.compact(breaks > BUCKETS / 4);
+            }
+        }
+    }
+}
+
+impl Record for Strips {
+    fn begin(&mut self, layout: &Layout) {
+        self.layout = layout.clone();
+    }
+
+    fn row(&mut self, row: &Row) {
+        let n = self.rows;
+        self.rows += 1;
+        if row.t.is_finite() {
+            self.times = Some(match self.times {
+                None => (row.t, row.t),
+                Some((lo, hi)) => (lo.min(row.t), hi.max(row.t)),
+            });
+        }
+        // Each repetition is a line of its own.
+        if n > 0 && row.rep != self.rep {
+            self.lanes.iter_mut().for_each(Lane::brk);
+        }
+        self.rep = row.rep;
+        let slot = n / self.width;
+        for (lane, &y) in self.lanes.iter_mut().zip(row.values) {
+            if row.t.is_finite() && y.is_finite() {
+                lane.push(slot, (n, row.t, y));
+            } else {
+                lane.brk();
+            }
+        }
+        if self.lanes.iter().any(|l| l.items.len() > BUCKETS) {
+            self.compact();
+        }
+    }
 }
 
 const PANEL_H: u32 = 220;
@@ -52,13 +286,13 @@ struct Panel {
 }
 
 impl Figure {
-    fn prepare(title: &str, runs: &[Run]) -> Result<Self, String> {
-        let first = runs.first().ok_or("nothing to plot: no runs were given")?;
-        if first.trace.channels.is_empty() {
+    fn prepare(title: &str, runs: &[(String, &Strips)]) -> Result<Self, String> {
+        let (_, first) = runs.first().ok_or("nothing to plot: no runs were given")?;
+        if first.channels.is_empty() {
             return Err("nothing to plot: the trace has no recorder channels".to_string());
         }
-        for (k, run) in runs.iter().enumerate() {
-            if run.trace.time.is_empty() {
+        for (k, (_, run)) in runs.iter().enumerate() {
+            if run.rows == 0 {
                 return Err(format!(
                     "nothing to plot: {} has no samples",
                     run_name(runs, k)
@@ -66,15 +300,14 @@ impl Figure {
             }
         }
 
-        let mut panels = Vec::with_capacity(first.trace.channels.len());
-        for (i, meta) in first.trace.channels.iter().enumerate() {
+        let mut panels = Vec::with_capacity(first.channels.len());
+        for (i, meta) in first.channels.iter().enumerate() {
             let mut series = Vec::with_capacity(runs.len());
-            for (k, run) in runs.iter().enumerate() {
+            for (k, (_, run)) in runs.iter().enumerate() {
                 let j = if k == 0 {
                     i
                 } else {
-                    run.trace
-                        .channels
+                    run.channels
                         .iter()
                         .position(|c| c.name == meta.name)
                         .ok_or_else(|| {
@@ -86,8 +319,8 @@ impl Figure {
                             )
                         })?
                 };
-                let column = run.trace.columns.get(j).map(Vec::as_slice).unwrap_or(&[]);
-                series.push(segments(&run.trace.time, column, &run.trace.rep));
+                let points = run.lanes.get(j).map(Lane::points).unwrap_or_default();
+                series.push(segments(&points));
             }
             let ys = series.iter().flatten().flatten().map(|&(_, y)| y);
             let y_range = figure::padded(ys);
@@ -105,24 +338,27 @@ impl Figure {
             });
         }
 
-        let times = runs.iter().flat_map(|r| r.trace.time.iter().copied());
+        let times = runs
+            .iter()
+            .filter_map(|(_, r)| r.times)
+            .flat_map(|(lo, hi)| [lo, hi]);
         let x_range = tight(times);
         let legend = if runs.len() > 1 {
             let entries = runs.iter().enumerate();
             Legend::new(
                 entries
-                    .map(|(k, r)| (r.legend.clone(), Swatch::Line(figure::colour(k))))
+                    .map(|(k, (legend, _))| (legend.clone(), Swatch::Line(figure::colour(k))))
                     .collect(),
             )
         } else {
             Legend::none()
         };
         // Plain runs at time scale 1 have one time; otherwise the axis is the machine's.
-        let machine = !(first.trace.problem_time.is_empty() && first.trace.segment.is_empty());
-        let x_desc = match (machine, first.trace.rep.is_empty()) {
-            (_, false) => "machine time from the start of each OP (s)",
-            (true, true) => "machine time (s)",
-            (false, true) => "time (s)",
+        let machine = first.layout.problem_time || !first.layout.segment_modes.is_empty();
+        let x_desc = match (machine, first.layout.rep) {
+            (_, true) => "machine time from the start of each OP (s)",
+            (true, false) => "machine time (s)",
+            (false, false) => "time (s)",
         };
         Ok(Figure {
             title: title.to_string(),
@@ -216,45 +452,49 @@ impl Drawing for Figure {
     }
 }
 
-fn run_name(runs: &[Run], k: usize) -> String {
-    match runs[k].legend.trim() {
+fn run_name(runs: &[(String, &Strips)], k: usize) -> String {
+    match runs[k].0.trim() {
         "" => format!("run {}", k + 1),
         l => format!("run {} ({l})", k + 1),
     }
 }
 
-/// Splits a channel into stretches of consecutive finite (t, y) samples; each rep-op
-/// repetition (`rep`, empty without rep-op) starts a stretch of its own, so the repetitions
-/// overlay like the sweeps of an oscilloscope.
-fn segments(time: &[f64], column: &[f64], rep: &[u32]) -> Vec<Vec<(f64, f64)>> {
-    let mut out = Vec::new();
-    let mut cur = Vec::new();
-    for (i, (&t, &y)) in time.iter().zip(column).enumerate() {
-        if i > 0 && rep.get(i) != rep.get(i - 1) && !cur.is_empty() {
-            out.push(std::mem::take(&mut cur));
-        }
-        if t.is_finite() && y.is_finite() {
-            cur.push((t, y));
-        } else if !cur.is_empty() {
-            out.push(std::mem::take(&mut cur));
-        }
-    }
-    if !cur.is_empty() {
-        out.push(cur);
-    }
-    out
+/// Splits a pen line into stretches of consecutive finite points (a non-finite point, a
+/// break of [`Strips`], ends one).
+fn segments(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
+    points
+        .split(|(t, y)| !(t.is_finite() && y.is_finite()))
+        .filter(|s| !s.is_empty())
+        .map(<[_]>::to_vec)
+        .collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn strips(t: &[f64], ys: &[f64], rep: &[u32]) -> Strips {
+        let mut trace = Trace::new(vec![ChannelMeta {
+            name: "y".into(),
+            unit: String::new(),
+            label: None,
+        }]);
+        trace.time = t.to_vec();
+        trace.columns = vec![ys.to_vec()];
+        trace.rep = rep.to_vec();
+        Strips::of(&trace)
+    }
+
+    fn lines(s: &Strips) -> Vec<Vec<(f64, f64)>> {
+        segments(&s.lanes[0].points())
+    }
+
     #[test]
     fn non_finite_samples_split_the_line() {
         let t = [0.0, 1.0, 2.0, 3.0, 4.0];
         let y = [1.0, f64::NAN, 2.0, 3.0, f64::INFINITY];
         assert_eq!(
-            segments(&t, &y, &[]),
+            lines(&strips(&t, &y, &[])),
             vec![vec![(0.0, 1.0)], vec![(2.0, 2.0), (3.0, 3.0)]]
         );
     }
@@ -264,8 +504,52 @@ mod tests {
         let t = [0.0, 1.0, 0.0, 1.0];
         let y = [1.0, 2.0, 3.0, 4.0];
         assert_eq!(
-            segments(&t, &y, &[1, 1, 2, 2]),
+            lines(&strips(&t, &y, &[1, 1, 2, 2])),
             vec![vec![(0.0, 1.0), (1.0, 2.0)], vec![(0.0, 3.0), (1.0, 4.0)]]
         );
+    }
+
+    #[test]
+    fn long_runs_keep_their_peaks_in_bounded_buckets() {
+        // 10^6 samples of a sine with one spike: far more than the bound.
+        let n = 1_000_000usize;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * 1e-3).collect();
+        let mut y: Vec<f64> = t.iter().map(|t| (7.0 * t).sin()).collect();
+        y[654_321] = 5.0;
+        y[123_456] = -3.0;
+        let s = strips(&t, &y, &[]);
+        let pts = s.lanes[0].points();
+        assert!(
+            s.lanes[0].items.len() <= BUCKETS,
+            "{}",
+            s.lanes[0].items.len()
+        );
+        assert!(pts.len() <= 4 * BUCKETS);
+        // Every kept point is a sample, in time order, and the extremes and ends are there.
+        assert!(pts.windows(2).all(|w| w[0].0 < w[1].0));
+        assert!(pts
+            .iter()
+            .all(|&(tp, yp)| y[(tp * 1e3).round() as usize] == yp));
+        assert!(pts.contains(&(t[654_321], 5.0)));
+        assert!(pts.contains(&(t[123_456], -3.0)));
+        assert_eq!(pts[0], (0.0, 0.0));
+        assert_eq!(*pts.last().unwrap(), (t[n - 1], y[n - 1]));
+        // Each bucket spans at most 1/2000 of the run: finer than a pixel column.
+        assert!(s.width as usize * 2000 <= n, "width {}", s.width);
+    }
+
+    #[test]
+    fn breaks_beyond_the_bound_are_bridged() {
+        // A sample every other row is NaN: 500 000 breaks.
+        let n = 1_000_000usize;
+        let t: Vec<f64> = (0..n).map(|i| i as f64).collect();
+        let y: Vec<f64> = (0..n)
+            .map(|i| if i % 2 == 1 { f64::NAN } else { i as f64 })
+            .collect();
+        let s = strips(&t, &y, &[]);
+        assert!(s.lanes[0].items.len() <= BUCKETS);
+        let l = lines(&s);
+        assert_eq!(l.first().unwrap()[0], (0.0, 0.0));
+        assert_eq!(*l.last().unwrap().last().unwrap(), (t[n - 2], y[n - 2]));
     }
 }

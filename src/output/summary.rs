@@ -3,10 +3,9 @@
 use crate::compiler::Compiled;
 use crate::simulate::Run;
 use crate::solver::Overload;
-use crate::trace::stats;
 use std::fmt::Write;
 
-pub fn summary(compiled: &Compiled, file: &str, run: &Run) -> String {
+pub fn summary<T>(compiled: &Compiled, file: &str, run: &Run<T>) -> String {
     let mut s = String::new();
     let g = &compiled.graph;
     let c = &run.config;
@@ -42,14 +41,15 @@ pub fn summary(compiled: &Compiled, file: &str, run: &Run) -> String {
             let _ = writeln!(s, "  {id:<6} {v:.4}  {label}");
         }
     }
-    if !run.trace.channels.is_empty() {
+    let channels = &compiled.graph.channels;
+    if !channels.is_empty() {
         let _ = writeln!(
             s,
             "channels:{:>14}{:>12}{:>12}{:>12}",
             "unit", "min", "max", "final"
         );
-        for (meta, col) in run.trace.channels.iter().zip(&run.trace.columns) {
-            if let Some(st) = stats(col) {
+        for (i, meta) in channels.iter().enumerate() {
+            if let Some(st) = run.tally.stats(i) {
                 let _ = writeln!(
                     s,
                     "  {:<14}{:>8}{:>12}{:>12}{:>12}",
