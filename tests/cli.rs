@@ -354,3 +354,102 @@ fn a_patch_over_the_size_cap_is_refused_before_it_is_read() {
         stderr(&o)
     );
 }
+
+/// One slow ramp (Euler is exact for it: A01 = −0.1 V/s · t) recorded on 16 channels, every
+/// step: 17 values, 136 bytes a row if a run kept its trace.
+fn wide_patch() -> String {
+    let mut p = String::from(
+        "title \"wide\"\nrun time=1 dt=1e-4 interval=1e-4 method=euler\n\
+         integrator A01 \"ramp\" <- Q01\npot Q01 \"rate\" 0.0010 <- +REF\n",
+    );
+    for i in 1..=16 {
+        p += &format!("record c{i:02} <- A01 scale=0.01 unit=V\n");
+    }
+    p
+}
+
+#[cfg(unix)]
+#[test]
+fn long_runs_stream_in_bounded_memory() {
+    const CAP: u64 = 64 << 20;
+    let dir = tempfile::tempdir().unwrap();
+    let patch = write(dir.path(), "wide.patch", &wide_patch());
+    let patch = patch.to_str().unwrap();
+    // 5·10⁶ rows: 680 MB as a trace, ten times the cap. The summary and a plot stream.
+    let png = dir.path().join("w.png");
+    let (code, rss) = peak_rss(&[
+        "run",
+        patch,
+        "--time",
+        "500",
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0);
+    assert!(rss < CAP, "peak RSS {} MB for a 5e6-row run", rss >> 20);
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+    // 10⁶ rows to a CSV (136 MB as a trace): written as computed, whole at the end.
+    let csv = dir.path().join("w.csv");
+    let (code, rss) = peak_rss(&[
+        "run",
+        patch,
+        "--time",
+        "100",
+        "--quiet",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0);
+    assert!(rss < CAP, "peak RSS {} MB for a 1e6-row CSV", rss >> 20);
+    use std::io::BufRead;
+    let file = std::io::BufReader::new(std::fs::File::open(&csv).unwrap());
+    let (mut rows, mut last) = (0usize, String::new());
+    for line in file.lines() {
+        last = line.unwrap();
+        rows += 1;
+    }
+    assert_eq!(rows, 1 + 1_000_001, "header and one row per step");
+    let cells: Vec<f64> = last.split(',').map(|c| c.parse().unwrap()).collect();
+    assert_eq!(cells.len(), 17);
+    assert_eq!(cells[0], 100.0);
+    // A01 = −0.1 V/s · 100 s, scaled by 0.01; Euler sums 10⁶ equal increments.
+    for &v in &cells[1..] {
+        assert!((v + 0.1).abs() < 1e-9, "{v}");
+    }
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert_eq!(left.len(), 4, "no temporary file is left");
+}
+
+/// The full figure of the README's performance section (about two minutes in release mode):
+/// `cargo test --release --test cli -- --ignored fig13_for_5e7_steps`.
+#[cfg(unix)]
+#[test]
+#[ignore]
+fn fig13_for_5e7_steps_stays_under_64_mb() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("fig13.csv");
+    let run = [
+        "run",
+        "patches/fig13.patch",
+        "--time",
+        "5000",
+        "--interval",
+        "1e-3",
+    ];
+    let (code, quiet) = peak_rss(&[&run[..], &["--quiet"]].concat());
+    assert_eq!(code, 0);
+    let (code, with_csv) = peak_rss(&[&run[..], &["--csv", csv.to_str().unwrap()]].concat());
+    assert_eq!(code, 0);
+    eprintln!(
+        "peak RSS: --quiet {:.1} MB, --csv {:.1} MB",
+        quiet as f64 / 1048576.0,
+        with_csv as f64 / 1048576.0
+    );
+    let rows = std::fs::read(&csv)
+        .unwrap()
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count();
+    assert_eq!(rows, 1 + 5_000_001);
+    assert!(quiet < 64 << 20 && with_csv < 64 << 20);
+}

@@ -13,6 +13,33 @@ pub fn analog(args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
+/// Runs `analog` with `args` (output discarded) and returns its exit code and its peak
+/// resident memory in bytes, from the kernel's accounting of the child (`wait4`).
+#[cfg(unix)]
+pub fn peak_rss(args: &[&str]) -> (i32, u64) {
+    use std::process::Stdio;
+    let child = Command::new(env!("CARGO_BIN_EXE_analog"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("the binary runs");
+    let mut status = 0;
+    // SAFETY: rusage is plain data; the pid is our own child, waited for once (never again
+    // through `Child`).
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as libc::pid_t, "wait4");
+    let code = if libc::WIFEXITED(status) {
+        libc::WEXITSTATUS(status)
+    } else {
+        -1
+    };
+    // Linux reports ru_maxrss in kilobytes.
+    (code, usage.ru_maxrss as u64 * 1024)
+}
+
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
