@@ -1,5 +1,6 @@
-//! Everything that leaves the program: CSV, plots, the run summary. Each writer takes a
-//! finished [`Trace`](crate::trace::Trace) and writes it whole or not at all.
+//! Everything that leaves the program: CSV, plots, the run summary. A run's trace CSV and
+//! plot are recorded as the rows arrive (`csv::Stream`, `plot::Strips`) or from a finished
+//! [`Trace`](crate::trace::Trace); every file is written whole or not at all.
 
 pub mod atomic;
 pub mod chart;
