@@ -1,5 +1,7 @@
-//! Everything that leaves the program: CSV, plots, the run summary, standard output. Each
-//! file is written whole or not at all, through [`atomic`].
+//! Everything that leaves the program: CSV, plots, the run summary, standard output. A run's
+//! trace CSV and plot are recorded as the rows arrive (`csv::Stream`, `plot::Strips`) or from
+//! a finished [`Trace`](crate::trace::Trace); every file is written whole or not at all,
+//! through [`atomic`].
 
 pub mod atomic;
 pub mod chart;
