@@ -176,6 +176,19 @@ pub struct Kernel {
     pub sources: Vec<(u32, u32)>,
     pub derivs: SparseRows,
     pub watched: SparseRows,
+    /// The same maps dense, row-major over the columns (states, sources, 1): what the solver
+    /// folds a whole step from (`solver::folded`).
+    pub dense: DenseMaps,
+}
+
+/// Row-major linear forms over `width` = states + sources + 1 columns (the last one is the
+/// constant): the derivatives, the watched amplifier outputs and the recorder probes (unscaled).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DenseMaps {
+    pub width: usize,
+    pub derivs: Vec<f64>,
+    pub watched: Vec<f64>,
+    pub probes: Vec<f64>,
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -382,6 +395,10 @@ impl Program {
             }))
             .collect();
         let mut derivs = SparseRows::default();
+        let mut dense = DenseMaps {
+            width: cols,
+            ..DenseMaps::default()
+        };
         for &(s, e) in &self.derivs {
             let mut acc = vec![0.0; cols];
             for (src, c) in terms(s, e) {
@@ -390,13 +407,16 @@ impl Program {
                 }
             }
             derivs.push(&acc, &col_slots);
+            dense.derivs.extend_from_slice(&acc);
         }
+        let row = |slot: u32| &rows[slot as usize * cols..(slot as usize + 1) * cols];
         let mut watched = SparseRows::default();
         for &m in &self.monitors {
-            watched.push(
-                &rows[m as usize * cols..(m as usize + 1) * cols],
-                &col_slots,
-            );
+            watched.push(row(m), &col_slots);
+            dense.watched.extend_from_slice(row(m));
+        }
+        for &(p, _) in &self.probes {
+            dense.probes.extend_from_slice(row(p));
         }
         let sources = sources
             .iter()
@@ -410,6 +430,7 @@ impl Program {
             sources,
             derivs,
             watched,
+            dense,
         })
     }
 

@@ -56,7 +56,14 @@ impl<'a> Grid<'a> {
     /// Whether `t` in interval `i` is an output time.
     #[inline]
     pub fn sampling(&self, i: usize, t: f64) -> bool {
-        t <= self.at(i) + self.eps && (i.is_multiple_of(self.cfg.every) || i == self.last)
+        self.sampling_with(i, t, i.is_multiple_of(self.cfg.every))
+    }
+
+    /// As `sampling`, with `multiple` = whether `i` is a multiple of the recording interval
+    /// (the caller counts down instead of dividing).
+    #[inline]
+    pub fn sampling_with(&self, i: usize, t: f64, multiple: bool) -> bool {
+        t <= self.at(i) + self.eps && (multiple || i == self.last)
     }
 
     /// The run has reached `t`: breakpoints up to it are behind.

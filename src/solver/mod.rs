@@ -2,6 +2,7 @@
 //! hashes or looks anything up inside a step.
 
 mod events;
+mod folded;
 mod grid;
 mod method;
 mod overload;
@@ -144,6 +145,9 @@ pub fn run_with(
 ) -> RunReport {
     if policy != Overload::Warn || program.is_piecewise() {
         return events::run(program, cfg, state, sink, policy);
+    }
+    if let Some(f) = folded::Folded::new(program, cfg.method, cfg.dt) {
+        return folded::run(&f, cfg, state, sink);
     }
     let n = program.n_states;
     let t0 = state.t;

@@ -1,0 +1,373 @@
+//! The folded step of a linear time-invariant program (one with a kernel): the whole RK4 (or
+//! Heun, Euler) step composed once per run into one matrix,
+//! `y(t + h) = G · [y, u(t), u(t + h/2), u(t + h)] + g`, and the watched amplifiers and probes
+//! as rows over `[y, u(t), 1]`. It is the same method, only its products are summed in another
+//! order: it agrees with the stage-by-stage step to rounding.
+
+use super::grid::Grid;
+use super::{
+    observe, step, AmpStats, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED,
+};
+use crate::program::{Kernel, Op, Program};
+
+/// Which of the monitor values come for free: a monitor whose row is ±(a state) or ±(another
+/// monitor's row) has the same |value| as that one at every point, so only the distinct rows
+/// are computed and checked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Rep {
+    State(usize),
+    Row(usize),
+}
+
+pub(super) struct Folded<'a> {
+    program: &'a Program,
+    kernel: &'a Kernel,
+    n: usize,
+    s: usize,
+    /// The step length the matrices were folded for.
+    pub h: f64,
+    /// n × (n + 3s), row-major, and the constant part.
+    step: Vec<f64>,
+    step_konst: Vec<f64>,
+    /// The distinct computed monitor rows, each over `[y, u(t), 1]` (width n + s + 1).
+    rows: Vec<f64>,
+    /// Monitor values to check, in order: the states gathered from `state_obs`, then `rows`.
+    state_obs: Vec<usize>,
+    /// Index into the observed values of each monitor.
+    obs_of: Vec<usize>,
+    /// The probes' rows, each with its scale folded in.
+    probes: Vec<f64>,
+    /// Sources whose value is a function of time alone (not of the step's start), so that
+    /// u(t + h) of one step serves as u(t) of the next.
+    smooth: Vec<bool>,
+}
+
+impl<'a> Folded<'a> {
+    /// Folds the step for `h`, or `None` when the program has no kernel.
+    pub fn new(program: &'a Program, method: Method, h: f64) -> Option<Folded<'a>> {
+        let kernel = program.kernel.as_ref()?;
+        let n = program.n_states;
+        let s = kernel.sources.len();
+        let d = &kernel.dense;
+        debug_assert_eq!(d.width, n + s + 1);
+        let w = n + 3 * s + 1;
+        // Each state as a linear form over z = [y, u(t), u(t + h/2), u(t + h), 1]: the method's
+        // own formulas, applied to forms instead of numbers.
+        let x0: Vec<f64> = (0..n * w)
+            .map(|k| if k % w == k / w { 1.0 } else { 0.0 })
+            .collect();
+        let f = |x: &[f64], stage: usize| -> Vec<f64> {
+            let mut k = vec![0.0; n * w];
+            for i in 0..n {
+                let a = &d.derivs[i * d.width..(i + 1) * d.width];
+                let out = &mut k[i * w..(i + 1) * w];
+                for (j, &aij) in a[..n].iter().enumerate() {
+                    if aij != 0.0 {
+                        for (o, xj) in out.iter_mut().zip(&x[j * w..(j + 1) * w]) {
+                            *o += aij * xj;
+                        }
+                    }
+                }
+                for (c, &b) in a[n..n + s].iter().enumerate() {
+                    out[n + stage * s + c] += b;
+                }
+                out[w - 1] += a[n + s];
+            }
+            k
+        };
+        let comb = |x: &[f64], k: &[f64], c: f64| -> Vec<f64> {
+            x.iter().zip(k).map(|(x, k)| x + c * k).collect()
+        };
+        let x1: Vec<f64> = match method {
+            Method::Euler => comb(&x0, &f(&x0, 0), h),
+            Method::Heun => {
+                let k1 = f(&x0, 0);
+                let k2 = f(&comb(&x0, &k1, h), 2);
+                let sum: Vec<f64> = k1.iter().zip(&k2).map(|(a, b)| a + b).collect();
+                comb(&x0, &sum, 0.5 * h)
+            }
+            Method::Rk4 => {
+                let k1 = f(&x0, 0);
+                let k2 = f(&comb(&x0, &k1, 0.5 * h), 1);
+                let k3 = f(&comb(&x0, &k2, 0.5 * h), 1);
+                let k4 = f(&comb(&x0, &k3, h), 2);
+                let sum: Vec<f64> = (0..n * w)
+                    .map(|i| k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+                    .collect();
+                comb(&x0, &sum, h / 6.0)
+            }
+        };
+        let mut step = Vec::with_capacity(n * (w - 1));
+        let mut step_konst = Vec::with_capacity(n);
+        for row in x1.chunks_exact(w) {
+            step.extend_from_slice(&row[..w - 1]);
+            step_konst.push(row[w - 1]);
+        }
+
+        let dw = d.width;
+        let mut rows: Vec<f64> = Vec::new();
+        let mut state_obs = Vec::new();
+        let mut obs_of = Vec::with_capacity(program.monitors.len());
+        let mut reps: Vec<Rep> = Vec::new();
+        for row in d.watched.chunks_exact(dw) {
+            let unit = (0..n).find(|&j| {
+                row[j].abs() == 1.0 && row.iter().enumerate().all(|(c, v)| c == j || *v == 0.0)
+            });
+            let rep = match unit {
+                Some(j) => Rep::State(j),
+                None => {
+                    let same = |r: &[f64]| {
+                        r.iter().zip(row).all(|(a, b)| a == b)
+                            || r.iter().zip(row).all(|(a, b)| *a == -b)
+                    };
+                    match rows.chunks_exact(dw).position(same) {
+                        Some(r) => Rep::Row(r),
+                        None => {
+                            rows.extend_from_slice(row);
+                            Rep::Row(rows.len() / dw - 1)
+                        }
+                    }
+                }
+            };
+            reps.push(rep);
+        }
+        for rep in &reps {
+            if let Rep::State(j) = *rep {
+                if !state_obs.contains(&j) {
+                    state_obs.push(j);
+                }
+            }
+        }
+        for rep in &reps {
+            obs_of.push(match *rep {
+                Rep::State(j) => state_obs.iter().position(|&x| x == j).expect("gathered"),
+                Rep::Row(r) => state_obs.len() + r,
+            });
+        }
+        let probes = d
+            .probes
+            .chunks_exact(dw)
+            .zip(&program.probes)
+            .flat_map(|(row, &(_, scale))| row.iter().map(move |v| v * scale))
+            .collect();
+        let smooth = kernel
+            .sources
+            .iter()
+            .map(|&(op, _)| matches!(program.ops[op as usize], Op::Sine { .. } | Op::Noise { .. }))
+            .collect();
+        Some(Folded {
+            program,
+            kernel,
+            n,
+            s,
+            h,
+            step,
+            step_konst,
+            rows,
+            state_obs,
+            obs_of,
+            probes,
+            smooth,
+        })
+    }
+
+    /// Number of distinct monitor values checked per point.
+    pub fn observed(&self) -> usize {
+        self.state_obs.len() + self.rows.len() / (self.n + self.s + 1)
+    }
+
+    /// Whether a step of `h` may use the folded matrices: the grid's steps differ from `dt`
+    /// only by the rounding of `t0 + i·dt`.
+    #[inline]
+    pub fn fits(&self, h: f64) -> bool {
+        (h - self.h).abs() <= 1e-9 * self.h
+    }
+
+    /// The sources at `t` in a step starting at `t_left`, into `u`; a smooth source keeps its
+    /// value when `cached` says `u` already holds this very time.
+    #[inline(always)]
+    pub fn sources(&self, t: f64, t_left: f64, cached: bool, u: &mut [f64]) {
+        for ((u, &(op, _)), &smooth) in u.iter_mut().zip(&self.kernel.sources).zip(&self.smooth) {
+            if !(cached && smooth) {
+                *u = self.program.ops[op as usize].source_value(t, t_left);
+            }
+        }
+    }
+
+    /// The distinct monitor values at `[y, u0]` into `obs` (`observed()` long).
+    #[inline(always)]
+    pub fn observe(&self, z: &[f64], obs: &mut [f64]) {
+        let (states, rows) = obs.split_at_mut(self.state_obs.len());
+        for (o, &j) in states.iter_mut().zip(&self.state_obs) {
+            *o = z[j];
+        }
+        let w = self.n + self.s;
+        for (o, row) in rows.iter_mut().zip(self.rows.chunks_exact(w + 1)) {
+            *o = dot(&row[..w], &z[..w]) + row[w];
+        }
+    }
+
+    /// The recorder's values (physical units) at `[y, u0]`.
+    #[inline]
+    pub fn probes(&self, z: &[f64], out: &mut [f64]) {
+        let w = self.n + self.s;
+        for (o, row) in out.iter_mut().zip(self.probes.chunks_exact(w + 1)) {
+            *o = dot(&row[..w], &z[..w]) + row[w];
+        }
+    }
+
+    /// One folded step: `z` = [y, u(t), u(t + h/2), u(t + h)] in, the new y out.
+    #[inline(always)]
+    pub fn step(&self, z: &[f64], y: &mut [f64]) {
+        let w = self.n + 3 * self.s;
+        for ((y, row), k) in y
+            .iter_mut()
+            .zip(self.step.chunks_exact(w))
+            .zip(&self.step_konst)
+        {
+            *y = dot(row, &z[..w]) + k;
+        }
+    }
+
+    /// Updates the per-value thresholds after the slow path changed some stats: a value needs
+    /// a look when it exceeds the smallest peak (or the overload level) among its monitors.
+    pub fn thresholds(&self, amps: &[AmpStats], limit: f64, thr: &mut [f64]) {
+        thr.fill(f64::INFINITY);
+        for (a, &o) in amps.iter().zip(&self.obs_of) {
+            thr[o] = thr[o].min(a.peak).min(limit);
+        }
+    }
+}
+
+/// The fixed-step loop of `super::run_with` on the folded step: per point, the sources once per
+/// distinct time, the distinct monitor rows, one branch-free test of every lamp; the signals at
+/// output times from the probe rows. A step of another length (a source breakpoint, the last
+/// step) takes the stage-by-stage kernel step.
+pub(super) fn run(
+    f: &Folded,
+    cfg: &RunConfig,
+    state: &mut State,
+    sink: &mut impl Sink,
+) -> RunReport {
+    let p = f.program;
+    let (n, s) = (f.n, f.s);
+    let t0 = state.t;
+    // z = [y, u(t), u(t + h/2), u(t + h)]
+    let mut z = vec![0.0; n + 3 * s];
+    z[..n].copy_from_slice(&state.y);
+    let mut y_new = vec![0.0; n];
+    let mut obs = vec![0.0; f.observed()];
+    let mut thr = vec![0.0; obs.len()];
+    let mut watched = vec![0.0; p.monitors.len()];
+    let mut amps = vec![AmpStats::default(); p.monitors.len()];
+    let mut probes = vec![0.0; p.probes.len()];
+    let limit = p.overload;
+    let blowup = DIVERGED * limit;
+    f.thresholds(&amps, limit, &mut thr);
+    // For the steps the folded matrices do not fit.
+    let mut slots = p.initial_slots();
+    let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n]);
+
+    let mut grid = Grid::new(cfg, t0, &p.breakpoints);
+    let steps_total = grid.last;
+    let mut t = t0;
+    let mut steps = 0;
+    let mut outcome = Outcome::Completed;
+    // Grid intervals until the next recorded one: a countdown, not a division per step.
+    let mut countdown = 0usize;
+    // The time u(t + h) of the last step was taken at.
+    let mut cached_t = f64::NAN;
+
+    'grid: for i in 0..=steps_total {
+        let multiple = countdown == 0;
+        // (`every` ≥ 1; a 0 would record interval 0 only, as `is_multiple_of` does.)
+        countdown = if multiple {
+            cfg.every.wrapping_sub(1)
+        } else {
+            countdown - 1
+        };
+        loop {
+            let (target, last) = grid.target(i, t);
+            let h = target - t;
+            let cached = t == cached_t;
+            if cached {
+                z.copy_within(n + 2 * s..n + 3 * s, n);
+            }
+            f.sources(t, t, cached, &mut z[n..n + s]);
+            f.observe(&z, &mut obs);
+            if grid.sampling_with(i, t, multiple) {
+                f.probes(&z, &mut probes);
+                sink.sample(t, &probes);
+                if sink.done() {
+                    break 'grid;
+                }
+            }
+            // Every lamp, without a branch per amplifier: NaN fails `<=` and is caught below.
+            let mut hit = false;
+            for (o, th) in obs.iter().zip(&thr) {
+                hit |= !(o.abs() <= *th);
+            }
+            let not_finite = z[..n].iter().fold(0.0, |a, v| a + v * 0.0) != 0.0;
+            if hit || not_finite {
+                for (w, &o) in watched.iter_mut().zip(&f.obs_of) {
+                    *w = obs[o];
+                }
+                if let Some(m) = observe(&watched, &z[..n], &mut amps, t, h.max(0.0), limit, blowup)
+                {
+                    outcome = Outcome::Diverged { monitor: m, t };
+                    break 'grid;
+                }
+                f.thresholds(&amps, limit, &mut thr);
+            }
+            if i == steps_total {
+                break 'grid;
+            }
+            if f.fits(h) {
+                let (uh, u1) = z[n + s..].split_at_mut(s);
+                f.sources(t + 0.5 * h, t, false, uh);
+                f.sources(t + h, t, false, u1);
+                f.step(&z, &mut y_new);
+                z[..n].copy_from_slice(&y_new);
+                cached_t = t + h;
+            } else {
+                slots[..n].copy_from_slice(&z[..n]);
+                let (k1, rest) = k.split_first_mut().expect("four stages");
+                p.eval_derivs(t, t, &mut slots, k1);
+                step(p, cfg.method, t, h, &mut z[..n], &mut slots, k1, rest);
+                cached_t = f64::NAN;
+            }
+            steps += 1;
+            t = target;
+            grid.reached(t);
+            if last {
+                break;
+            }
+        }
+    }
+    state.t = t;
+    state.y.copy_from_slice(&z[..n]);
+    RunReport {
+        steps,
+        amps,
+        outcome,
+        state: z[..n].to_vec(),
+    }
+}
+
+/// A dot product with four accumulators: independent chains instead of one dependent sum.
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
