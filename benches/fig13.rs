@@ -1,5 +1,10 @@
-//! fig13 for 10 s of problem time at dt = 1e-4 (100 000 RK4 steps): the emulator against a
-//! hand-written straight-line RK4 of the same physical equations (RECONSTRUCTION.md).
+//! fig13 for 10 s of problem time at dt = 1e-4 (100 000 RK4 steps, every lamp watched, the
+//! recorder every 10 steps): the emulator against a hand-written RK4 of the same physical
+//! equations (RECONSTRUCTION.md). The baseline is the folded form — every constant product
+//! folded into one coefficient before the loop, the states in locals, no divisions: what a user
+//! would hand-code to go fast. The literal form (divisions left in) is kept for comparison.
+//!
+//!     cargo bench --bench fig13 -- --warm-up-time 1 --measurement-time 3
 
 use analog::compiler::compile;
 use analog::simulate::{run_into, Settings};
@@ -44,7 +49,71 @@ fn hand_written(kc: f64, dt: f64, steps: usize) -> [f64; 5] {
     s
 }
 
+/// The folded hand-written RK4: the same ODE with its constants multiplied out once.
+fn hand_folded(kc: f64, dt: f64, steps: usize) -> [f64; 5] {
+    // ẍ = a·w + b·ẇ;  ÿ = p·(C_a ẍ − v) + q·y + r·ẏ;  v̇ = C_a ẍ − v  (τ = 1).
+    let (a, b) = (-WM2, -CM);
+    let inv = 1.0 / (TAU_A * TAU_B);
+    let p = -kc / C_F * inv;
+    let q = -inv;
+    let r = -(TAU_A + TAU_B) * inv;
+    let itau = 1.0 / TAU;
+    let (h2, h6) = (0.5 * dt, dt / 6.0);
+    let f = |w: f64, wd: f64, y: f64, yd: f64, v: f64, zdd: f64| {
+        let xdd = a * w + b * wd;
+        let e = C_A * xdd - v;
+        let ydd = p * e + q * y + r * yd;
+        (wd, xdd - zdd - ydd, yd, ydd, e * itau)
+    };
+    let (mut w, mut wd, mut y, mut yd, mut v) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for n in 0..steps {
+        let zdd = if n >= 1000 { G } else { 0.0 };
+        let k1 = f(w, wd, y, yd, v, zdd);
+        let k2 = f(
+            w + h2 * k1.0,
+            wd + h2 * k1.1,
+            y + h2 * k1.2,
+            yd + h2 * k1.3,
+            v + h2 * k1.4,
+            zdd,
+        );
+        let k3 = f(
+            w + h2 * k2.0,
+            wd + h2 * k2.1,
+            y + h2 * k2.2,
+            yd + h2 * k2.3,
+            v + h2 * k2.4,
+            zdd,
+        );
+        let k4 = f(
+            w + dt * k3.0,
+            wd + dt * k3.1,
+            y + dt * k3.2,
+            yd + dt * k3.3,
+            v + dt * k3.4,
+            zdd,
+        );
+        w += h6 * (k1.0 + 2.0 * (k2.0 + k3.0) + k4.0);
+        wd += h6 * (k1.1 + 2.0 * (k2.1 + k3.1) + k4.1);
+        y += h6 * (k1.2 + 2.0 * (k2.2 + k3.2) + k4.2);
+        yd += h6 * (k1.3 + 2.0 * (k2.3 + k3.3) + k4.3);
+        v += h6 * (k1.4 + 2.0 * (k2.4 + k3.4) + k4.4);
+    }
+    [w, wd, y, yd, v]
+}
+
 fn bench(c: &mut Criterion) {
+    // The two hand-written forms are the same RK4.
+    let (lit, fold) = (
+        hand_written(23.1, 1e-4, 20_000),
+        hand_folded(23.1, 1e-4, 20_000),
+    );
+    for (a, b) in lit.iter().zip(&fold) {
+        assert!(
+            (a - b).abs() <= 1e-9 * a.abs().max(1e-6),
+            "{lit:?} vs {fold:?}"
+        );
+    }
     let file =
         SourceFile::load(std::path::Path::new("patches/fig13.patch")).expect("patches/fig13.patch");
     let compiled = compile(&file).expect("fig13 compiles");
@@ -73,7 +142,10 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
-    g.bench_function("hand_written_rk4", |b| {
+    g.bench_function("hand_folded_rk4", |b| {
+        b.iter(|| black_box(hand_folded(black_box(23.1), black_box(1e-4), 100_000)))
+    });
+    g.bench_function("hand_literal_rk4", |b| {
         b.iter(|| black_box(hand_written(black_box(23.1), 1e-4, 100_000)))
     });
     g.finish();

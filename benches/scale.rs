@@ -91,6 +91,53 @@ fn step_time(c: &mut Criterion) {
     g.finish();
 }
 
+/// The same chain hand-written: `stages` lags x_i' = −(x_{i−1} + 0.5·x_i), fed by 0.5 × REF,
+/// RK4 over plain vectors — the baseline of the per element-step cost.
+fn hand_chain(stages: usize, reference: f64, steps: usize) -> f64 {
+    let f = |x: &[f64], d: &mut [f64]| {
+        let mut prev = 0.5 * reference;
+        for (d, &x) in d.iter_mut().zip(x) {
+            *d = -(prev + 0.5 * x);
+            prev = x;
+        }
+    };
+    let (h, h2, h6) = (DT, 0.5 * DT, DT / 6.0);
+    let mut x = vec![0.0; stages];
+    let mut tmp = vec![0.0; stages];
+    let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; stages]);
+    for _ in 0..steps {
+        f(&x, &mut k[0]);
+        for ((t, x), k) in tmp.iter_mut().zip(&x).zip(&k[0]) {
+            *t = x + h2 * k;
+        }
+        f(&tmp, &mut k[1]);
+        for ((t, x), k) in tmp.iter_mut().zip(&x).zip(&k[1]) {
+            *t = x + h2 * k;
+        }
+        f(&tmp, &mut k[2]);
+        for ((t, x), k) in tmp.iter_mut().zip(&x).zip(&k[2]) {
+            *t = x + h * k;
+        }
+        f(&tmp, &mut k[3]);
+        for (i, x) in x.iter_mut().enumerate() {
+            *x += h6 * (k[0][i] + 2.0 * (k[1][i] + k[2][i]) + k[3][i]);
+        }
+    }
+    x[0]
+}
+
+fn hand_step_time(c: &mut Criterion) {
+    let mut g = c.benchmark_group("hand_written_100_rk4_steps");
+    for n in SIZES {
+        g.sample_size(sample_size(n));
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, &n| {
+            b.iter(|| hand_chain(black_box(n / 2), 100.0, STEPS))
+        });
+    }
+    g.finish();
+}
+
 /// Peak resident memory (VmHWM) of this process, in KiB.
 fn peak_kib() -> u64 {
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
@@ -122,7 +169,7 @@ fn memory(n: usize) {
     );
 }
 
-criterion_group!(benches, compile_time, step_time);
+criterion_group!(benches, compile_time, step_time, hand_step_time);
 
 fn main() {
     if let Some(n) = std::env::var("SCALE_MEMORY")

@@ -3,7 +3,8 @@
 //!
 //! `cargo bench --bench sweep -- --sample-size 10 --warm-up-time 1`. Skipped when
 //! patches/fig12.patch does not exist; `ANALOG_SWEEP_PATCH=FILE` sweeps another patch with
-//! the same channels (zdot_in_s → xdot_in_s) and pot Q15.
+//! the same channels (zdot_in_s → xdot_in_s) and pot Q15; `ANALOG_SWEEP_Q15=0` sweeps with
+//! the control off (the longest settling: 47 M steps).
 
 use analog::analysis::sweep::{self, Plan};
 use analog::compiler::compile;
@@ -22,9 +23,11 @@ fn bench(c: &mut Criterion) {
     };
     let mut compiled =
         compile(&SourceFile::new(path.display().to_string(), text)).expect("the patch compiles");
-    compiled
-        .set_pot("Q15", 0.0231)
-        .expect("the patch has pot Q15");
+    let q15: f64 = std::env::var("ANALOG_SWEEP_Q15")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.0231);
+    compiled.set_pot("Q15", q15).expect("the patch has pot Q15");
     compiled.prepare().expect("the patch prepares");
     let plan =
         Plan::new(&compiled, "zdot_in_s", "xdot_in_s", None, None).expect("fig12's channels");
@@ -37,7 +40,7 @@ fn bench(c: &mut Criterion) {
     let problem: f64 = points.iter().map(|p| p.time).sum();
     let steps: usize = points.iter().map(|p| p.steps).sum();
     eprintln!(
-        "{}: 50 points, {problem:.0} s of problem time, {steps} steps, {} threads, one sweep {:.3} s",
+        "{} (Q15 = {q15}): 50 points, {problem:.0} s of problem time, {steps} steps, {} threads, one sweep {:.3} s",
         path.display(),
         rayon::current_num_threads(),
         start.elapsed().as_secs_f64()

@@ -177,8 +177,9 @@ pub struct Kernel {
     pub derivs: SparseRows,
     pub watched: SparseRows,
     /// The same maps dense, row-major over the columns (states, sources, 1): what the solver
-    /// folds a whole step from (`solver::folded`).
-    pub dense: DenseMaps,
+    /// folds a whole step from (`solver::folded`). `None` for a large program, whose kernel
+    /// is sparse only.
+    pub dense: Option<DenseMaps>,
 }
 
 /// Row-major linear forms over `width` = states + sources + 1 columns (the last one is the
@@ -332,7 +333,7 @@ impl Program {
         let sources: Vec<u32> = self.source_ops().into_iter().map(|i| i as u32).collect();
         let cols = n + sources.len() + 1;
         if cols > KERNEL_MAX + 1 || self.n_slots > 4096 {
-            return None;
+            return self.build_sparse_kernel(&sources);
         }
         let mut rows = vec![0.0; self.n_slots * cols];
         for j in 0..n {
@@ -430,7 +431,138 @@ impl Program {
             sources,
             derivs,
             watched,
-            dense,
+            dense: Some(dense),
+        })
+    }
+
+    /// The kernel of a large linear program: the same composition with sparse rows (columns are
+    /// slots: the states and the sources' outputs), so that a stage costs one CSR product over
+    /// the derivatives' nonzeros instead of the whole op list. `None` when composing fills the
+    /// rows in beyond a few times the program's own terms (a dense coupling).
+    fn build_sparse_kernel(&self, sources: &[u32]) -> Option<Kernel> {
+        let n = self.n_states;
+        let budget = 4 * (self.src.len() + self.n_slots);
+        let mut nnz = 0usize;
+        let mut rows: Vec<Vec<(u32, f64)>> = vec![Vec::new(); self.n_slots];
+        let mut konst = vec![0.0; self.n_slots];
+        for (j, row) in rows.iter_mut().enumerate().take(n) {
+            row.push((j as u32, 1.0));
+        }
+        // Scratch accumulator over slots, with the list of columns touched.
+        let mut acc = vec![0.0; self.n_slots];
+        let mut touched: Vec<u32> = Vec::new();
+        let mut seen = vec![false; self.n_slots];
+        let mut combine = |rows: &[Vec<(u32, f64)>],
+                           konst: &[f64],
+                           terms: &mut dyn Iterator<Item = (usize, f64)>|
+         -> (Vec<(u32, f64)>, f64) {
+            let mut k = 0.0;
+            for (src, c) in terms {
+                k += c * konst[src];
+                for &(col, v) in &rows[src] {
+                    if !seen[col as usize] {
+                        seen[col as usize] = true;
+                        touched.push(col);
+                    }
+                    acc[col as usize] += c * v;
+                }
+            }
+            touched.sort_unstable();
+            let mut row = Vec::with_capacity(touched.len());
+            for &col in &touched {
+                let v = std::mem::take(&mut acc[col as usize]);
+                seen[col as usize] = false;
+                if v != 0.0 {
+                    row.push((col, v));
+                }
+            }
+            touched.clear();
+            (row, k)
+        };
+        let terms =
+            |s: u32, e: u32| (s as usize..e as usize).map(|k| (self.src[k] as usize, self.coef[k]));
+        for (i, op) in self.ops.iter().enumerate() {
+            let (out, row, k) = match *op {
+                Op::Linear { out, start, end } => {
+                    let (row, k) = combine(&rows, &konst, &mut terms(start, end));
+                    (out, row, k)
+                }
+                Op::Const { out, value } => (out, Vec::new(), value),
+                Op::Func { .. } | Op::Piece { .. } => return None,
+                Op::Sine { out, .. }
+                | Op::Step { out, .. }
+                | Op::Ramp { out, .. }
+                | Op::Noise { out, .. } => {
+                    sources.iter().position(|&s| s as usize == i)?;
+                    (out, vec![(out, 1.0)], 0.0)
+                }
+                Op::Loop { block } => {
+                    let b = &self.loops[block as usize];
+                    let m = b.ins.len();
+                    for (r, &out) in b.outs.iter().enumerate() {
+                        let mut it = b
+                            .ins
+                            .iter()
+                            .enumerate()
+                            .map(|(j, &x)| (x as usize, b.k[r * m + j]));
+                        let (row, k) = combine(&rows, &konst, &mut it);
+                        nnz += row.len();
+                        rows[out as usize] = row;
+                        konst[out as usize] = k;
+                    }
+                    if nnz > budget {
+                        return None;
+                    }
+                    continue;
+                }
+            };
+            nnz += row.len();
+            if nnz > budget {
+                return None;
+            }
+            rows[out as usize] = row;
+            konst[out as usize] = k;
+        }
+        let push = |rows_out: &mut SparseRows, row: &[(u32, f64)], k: f64| {
+            if rows_out.start.is_empty() {
+                rows_out.start.push(0);
+            }
+            for &(c, v) in row {
+                rows_out.col.push(c);
+                rows_out.val.push(v);
+            }
+            rows_out.konst.push(k);
+            rows_out.start.push(rows_out.col.len() as u32);
+        };
+        let mut derivs = SparseRows::default();
+        for &(s, e) in &self.derivs {
+            let (row, k) = combine(&rows, &konst, &mut terms(s, e));
+            push(&mut derivs, &row, k);
+        }
+        let mut watched = SparseRows::default();
+        for &m in &self.monitors {
+            push(&mut watched, &rows[m as usize], konst[m as usize]);
+        }
+        let sources = sources
+            .iter()
+            .map(|&op| match self.ops[op as usize] {
+                Op::Sine { out, .. }
+                | Op::Step { out, .. }
+                | Op::Ramp { out, .. }
+                | Op::Noise { out, .. } => (op, out),
+                _ => unreachable!("source ops"),
+            })
+            .collect();
+        if derivs.col.len() > u32::MAX as usize / 2
+            || !(derivs.valid(self.n_slots) && watched.valid(self.n_slots))
+        {
+            return None;
+        }
+        Some(Kernel {
+            sources,
+            derivs,
+            watched,
+            dense: None,
         })
     }
 

@@ -33,3 +33,63 @@ fn halving_dt_divides_the_error_by_two_to_the_order() {
         );
     }
 }
+
+/// The folded step (a linear patch under `warn`: the whole step composed into one matrix) is the
+/// same method as the stage-by-stage step the event solver takes (`clip`, which never clips
+/// here): fig13's traces and lamps agree to rounding, for every method, across the input step.
+#[test]
+fn the_folded_step_is_the_stage_by_stage_step() {
+    let file = SourceFile::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/patches/fig13.patch"
+    )))
+    .unwrap();
+    for method in [Method::Rk4, Method::Heun, Method::Euler] {
+        let run_with = |overload| {
+            let mut c = compile(&file).unwrap();
+            let s = Settings {
+                pots: vec![("Q15".into(), 0.231)],
+                time: Some(2.0),
+                dt: Some(1e-4),
+                method: Some(method),
+                overload: Some(overload),
+                ..Default::default()
+            };
+            run(&mut c, &s).unwrap()
+        };
+        let folded = run_with(analog::solver::Overload::Warn);
+        let staged = run_with(analog::solver::Overload::Clip);
+        assert_eq!(folded.trace.len(), staged.trace.len());
+        for ch in ["xdd_g", "y_in"] {
+            let (a, b) = (
+                folded.trace.column(ch).unwrap(),
+                staged.trace.column(ch).unwrap(),
+            );
+            let peak = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(
+                peak > 0.1,
+                "{method} {ch}: the step response moved ({peak})"
+            );
+            for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                assert!(
+                    (x - y).abs() <= 1e-11 * peak,
+                    "{method} {ch} row {i}: folded {x} vs staged {y}"
+                );
+            }
+        }
+        for (m, (a, b)) in folded
+            .report
+            .amps
+            .iter()
+            .zip(&staged.report.amps)
+            .enumerate()
+        {
+            assert!(
+                (a.peak - b.peak).abs() <= 1e-11 * b.peak.max(1.0),
+                "{method} amp {m}"
+            );
+            assert_eq!(a.peak_time, b.peak_time, "{method} amp {m}");
+            assert_eq!(a.first_over, b.first_over, "{method} amp {m}");
+        }
+    }
+}

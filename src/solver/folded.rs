@@ -40,15 +40,31 @@ pub(super) struct Folded<'a> {
     /// Sources whose value is a function of time alone (not of the step's start), so that
     /// u(t + h) of one step serves as u(t) of the next.
     smooth: Vec<bool>,
+    /// Index into `sines` of each source that is a sine generator.
+    sine_of: Vec<Option<usize>>,
+    sines: Vec<Sine>,
 }
 
+/// A sine source stepped by rotation: (sin, cos) of its phase turned by ω·h/2 per half step,
+/// re-anchored on `sin_cos` every `ANCHOR` steps so that the rounding cannot build up (≲ 1e-13).
+struct Sine {
+    amplitude: f64,
+    omega: f64,
+    phase: f64,
+    /// sin and cos of ω·h/2.
+    turn: (f64, f64),
+}
+
+/// Folded steps between two exact evaluations of a rotated sine.
+pub(super) const ANCHOR: usize = 64;
+
 impl<'a> Folded<'a> {
-    /// Folds the step for `h`, or `None` when the program has no kernel.
+    /// Folds the step for `h`, or `None` when the program has no dense kernel.
     pub fn new(program: &'a Program, method: Method, h: f64) -> Option<Folded<'a>> {
         let kernel = program.kernel.as_ref()?;
         let n = program.n_states;
         let s = kernel.sources.len();
-        let d = &kernel.dense;
+        let d = kernel.dense.as_ref()?;
         debug_assert_eq!(d.width, n + s + 1);
         let w = n + 3 * s + 1;
         // Each state as a linear form over z = [y, u(t), u(t + h/2), u(t + h), 1]: the method's
@@ -155,8 +171,32 @@ impl<'a> Folded<'a> {
             .iter()
             .map(|&(op, _)| matches!(program.ops[op as usize], Op::Sine { .. } | Op::Noise { .. }))
             .collect();
+        let mut sines = Vec::new();
+        let sine_of = kernel
+            .sources
+            .iter()
+            .map(|&(op, _)| match program.ops[op as usize] {
+                Op::Sine {
+                    amplitude,
+                    omega,
+                    phase,
+                    ..
+                } => {
+                    sines.push(Sine {
+                        amplitude,
+                        omega,
+                        phase,
+                        turn: (0.5 * omega * h).sin_cos(),
+                    });
+                    Some(sines.len() - 1)
+                }
+                _ => None,
+            })
+            .collect();
         Some(Folded {
             program,
+            sine_of,
+            sines,
             kernel,
             n,
             s,
@@ -190,6 +230,48 @@ impl<'a> Folded<'a> {
         for ((u, &(op, _)), &smooth) in u.iter_mut().zip(&self.kernel.sources).zip(&self.smooth) {
             if !(cached && smooth) {
                 *u = self.program.ops[op as usize].source_value(t, t_left);
+            }
+        }
+    }
+
+    /// u(t + h/2) and u(t + h) for a folded step from `t`. With `rotate`, `phases` holds each
+    /// sine's (sin, cos) at `t` and the sines are turned on from there; otherwise every source
+    /// is evaluated and `phases` anchored at t + h.
+    #[inline(always)]
+    pub fn step_sources(
+        &self,
+        t: f64,
+        h: f64,
+        rotate: bool,
+        phases: &mut [(f64, f64)],
+        uh: &mut [f64],
+        u1: &mut [f64],
+    ) {
+        for (k, &(op, _)) in self.kernel.sources.iter().enumerate() {
+            match self.sine_of[k] {
+                Some(j) if rotate => {
+                    let sn = &self.sines[j];
+                    let (sd, cd) = sn.turn;
+                    let (s0, c0) = phases[j];
+                    let (s1, c1) = (s0 * cd + c0 * sd, c0 * cd - s0 * sd);
+                    let (s2, c2) = (s1 * cd + c1 * sd, c1 * cd - s1 * sd);
+                    uh[k] = sn.amplitude * s1;
+                    u1[k] = sn.amplitude * s2;
+                    phases[j] = (s2, c2);
+                }
+                Some(j) => {
+                    let sn = &self.sines[j];
+                    let op = &self.program.ops[op as usize];
+                    uh[k] = op.source_value(t + 0.5 * h, t);
+                    let (s1, c1) = (sn.omega * (t + h) + sn.phase).sin_cos();
+                    u1[k] = sn.amplitude * s1;
+                    phases[j] = (s1, c1);
+                }
+                None => {
+                    let op = &self.program.ops[op as usize];
+                    uh[k] = op.source_value(t + 0.5 * h, t);
+                    u1[k] = op.source_value(t + h, t);
+                }
             }
         }
     }
@@ -228,19 +310,10 @@ impl<'a> Folded<'a> {
             *y = dot(row, &z[..w]) + k;
         }
     }
-
-    /// Updates the per-value thresholds after the slow path changed some stats: a value needs
-    /// a look when it exceeds the smallest peak (or the overload level) among its monitors.
-    pub fn thresholds(&self, amps: &[AmpStats], limit: f64, thr: &mut [f64]) {
-        thr.fill(f64::INFINITY);
-        for (a, &o) in amps.iter().zip(&self.obs_of) {
-            thr[o] = thr[o].min(a.peak).min(limit);
-        }
-    }
 }
 
 /// The fixed-step loop of `super::run_with` on the folded step: per point, the sources once per
-/// distinct time, the distinct monitor rows, one branch-free test of every lamp; the signals at
+/// distinct time, the distinct monitor rows, every lamp updated branch-free; the signals at
 /// output times from the probe rows. A step of another length (a source breakpoint, the last
 /// step) takes the stage-by-stage kernel step.
 pub(super) fn run(
@@ -257,13 +330,11 @@ pub(super) fn run(
     z[..n].copy_from_slice(&state.y);
     let mut y_new = vec![0.0; n];
     let mut obs = vec![0.0; f.observed()];
-    let mut thr = vec![0.0; obs.len()];
+    let mut lamps = Lamps::new(obs.len());
     let mut watched = vec![0.0; p.monitors.len()];
-    let mut amps = vec![AmpStats::default(); p.monitors.len()];
     let mut probes = vec![0.0; p.probes.len()];
     let limit = p.overload;
     let blowup = DIVERGED * limit;
-    f.thresholds(&amps, limit, &mut thr);
     // For the steps the folded matrices do not fit.
     let mut slots = p.initial_slots();
     let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n]);
@@ -277,6 +348,9 @@ pub(super) fn run(
     let mut countdown = 0usize;
     // The time u(t + h) of the last step was taken at.
     let mut cached_t = f64::NAN;
+    // Each sine's (sin, cos) at `cached_t`, and the folded steps since they were exact.
+    let mut phases = vec![(0.0, 1.0); f.sines.len()];
+    let mut since_anchor = 0usize;
 
     'grid: for i in 0..=steps_total {
         let multiple = countdown == 0;
@@ -302,30 +376,36 @@ pub(super) fn run(
                     break 'grid;
                 }
             }
-            // Every lamp, without a branch per amplifier: NaN fails `<=` and is caught below.
-            let mut hit = false;
-            for (o, th) in obs.iter().zip(&thr) {
-                hit |= !(o.abs() <= *th);
+            // Every lamp at every point, without a branch per amplifier: each distinct value
+            // updates its peak, first time and time over by selects. A non-finite or blown-up
+            // value (NaN fails `<=`) or state takes the per-amplifier path, which names the first
+            // one in monitor order as before.
+            let mut bad = z[..n].iter().fold(0.0, |a, v| a + v * 0.0) != 0.0;
+            for o in &obs {
+                bad |= !(o.abs() <= blowup);
             }
-            let not_finite = z[..n].iter().fold(0.0, |a, v| a + v * 0.0) != 0.0;
-            if hit || not_finite {
+            if bad {
+                let mut amps = lamps.stats(&f.obs_of);
                 for (w, &o) in watched.iter_mut().zip(&f.obs_of) {
                     *w = obs[o];
                 }
-                if let Some(m) = observe(&watched, &z[..n], &mut amps, t, h.max(0.0), limit, blowup)
-                {
+                let diverged = observe(&watched, &z[..n], &mut amps, t, h.max(0.0), limit, blowup);
+                lamps = Lamps::from_stats(&amps, &f.obs_of, obs.len());
+                if let Some(m) = diverged {
                     outcome = Outcome::Diverged { monitor: m, t };
                     break 'grid;
                 }
-                f.thresholds(&amps, limit, &mut thr);
+            } else {
+                lamps.observe(&obs, t, h.max(0.0), limit);
             }
             if i == steps_total {
                 break 'grid;
             }
             if f.fits(h) {
                 let (uh, u1) = z[n + s..].split_at_mut(s);
-                f.sources(t + 0.5 * h, t, false, uh);
-                f.sources(t + h, t, false, u1);
+                let rotate = cached && since_anchor < ANCHOR;
+                since_anchor = if rotate { since_anchor + 1 } else { 0 };
+                f.step_sources(t, h, rotate, &mut phases, uh, u1);
                 f.step(&z, &mut y_new);
                 z[..n].copy_from_slice(&y_new);
                 cached_t = t + h;
@@ -348,9 +428,75 @@ pub(super) fn run(
     state.y.copy_from_slice(&z[..n]);
     RunReport {
         steps,
-        amps,
+        amps: lamps.stats(&f.obs_of),
         outcome,
         state: z[..n].to_vec(),
+    }
+}
+
+/// The lamps' statistics per distinct monitor value, as columns (what `AmpStats::observe` does
+/// to one amplifier, done to all of them by selects). Monitors sharing a value share its stats.
+struct Lamps {
+    peak: Vec<f64>,
+    peak_time: Vec<f64>,
+    /// NaN while never over.
+    first_over: Vec<f64>,
+    time_over: Vec<f64>,
+}
+
+impl Lamps {
+    fn new(len: usize) -> Lamps {
+        Lamps {
+            peak: vec![0.0; len],
+            peak_time: vec![0.0; len],
+            first_over: vec![f64::NAN; len],
+            time_over: vec![0.0; len],
+        }
+    }
+
+    /// `AmpStats::observe` for every value, branch-free.
+    #[inline(always)]
+    fn observe(&mut self, obs: &[f64], t: f64, h: f64, limit: f64) {
+        let len = obs.len();
+        let (peak, peak_time) = (&mut self.peak[..len], &mut self.peak_time[..len]);
+        let (first, over) = (&mut self.first_over[..len], &mut self.time_over[..len]);
+        for i in 0..len {
+            let a = obs[i].abs();
+            let new_peak = a > peak[i];
+            peak_time[i] = if new_peak { t } else { peak_time[i] };
+            peak[i] = if new_peak { a } else { peak[i] };
+            let lit = a > limit;
+            first[i] = if lit && first[i].is_nan() {
+                t
+            } else {
+                first[i]
+            };
+            over[i] += if lit { h } else { 0.0 };
+        }
+    }
+
+    fn stats(&self, obs_of: &[usize]) -> Vec<AmpStats> {
+        obs_of
+            .iter()
+            .map(|&o| AmpStats {
+                peak: self.peak[o],
+                peak_time: self.peak_time[o],
+                first_over: (!self.first_over[o].is_nan()).then_some(self.first_over[o]),
+                time_over: self.time_over[o],
+            })
+            .collect()
+    }
+
+    /// Back from per-monitor stats (monitors sharing a value have equal stats).
+    fn from_stats(amps: &[AmpStats], obs_of: &[usize], len: usize) -> Lamps {
+        let mut l = Lamps::new(len);
+        for (a, &o) in amps.iter().zip(obs_of) {
+            l.peak[o] = a.peak;
+            l.peak_time[o] = a.peak_time;
+            l.first_over[o] = a.first_over.unwrap_or(f64::NAN);
+            l.time_over[o] = a.time_over;
+        }
+        l
     }
 }
 
