@@ -26,17 +26,16 @@ pub(super) struct Folded<'a> {
     s: usize,
     /// The step length the matrices were folded for.
     pub h: f64,
-    /// n × (n + 3s), row-major, and the constant part.
-    step: Vec<f64>,
-    step_konst: Vec<f64>,
-    /// The distinct computed monitor rows, each over `[y, u(t), 1]` (width n + s + 1).
-    rows: Vec<f64>,
+    /// n × (n + 3s), and the constant part.
+    step: Blocks,
+    /// The distinct computed monitor rows, each over `[y, u(t), 1]`.
+    rows: Blocks,
     /// Monitor values to check, in order: the states gathered from `state_obs`, then `rows`.
     state_obs: Vec<usize>,
     /// Index into the observed values of each monitor.
     obs_of: Vec<usize>,
     /// The probes' rows, each with its scale folded in.
-    probes: Vec<f64>,
+    probes: Blocks,
     /// Sources whose value is a function of time alone (not of the step's start), so that
     /// u(t + h) of one step serves as u(t) of the next.
     smooth: Vec<bool>,
@@ -113,12 +112,7 @@ impl<'a> Folded<'a> {
                 comb(&x0, &sum, h / 6.0)
             }
         };
-        let mut step = Vec::with_capacity(n * (w - 1));
-        let mut step_konst = Vec::with_capacity(n);
-        for row in x1.chunks_exact(w) {
-            step.extend_from_slice(&row[..w - 1]);
-            step_konst.push(row[w - 1]);
-        }
+        let step = Blocks::new(&x1, w);
 
         let dw = d.width;
         let mut rows: Vec<f64> = Vec::new();
@@ -160,7 +154,7 @@ impl<'a> Folded<'a> {
                 Rep::Row(r) => state_obs.len() + r,
             });
         }
-        let probes = d
+        let probes: Vec<f64> = d
             .probes
             .chunks_exact(dw)
             .zip(&program.probes)
@@ -202,18 +196,17 @@ impl<'a> Folded<'a> {
             s,
             h,
             step,
-            step_konst,
-            rows,
+            rows: Blocks::new(&rows, dw),
             state_obs,
             obs_of,
-            probes,
+            probes: Blocks::new(&probes, dw),
             smooth,
         })
     }
 
     /// Number of distinct monitor values checked per point.
     pub fn observed(&self) -> usize {
-        self.state_obs.len() + self.rows.len() / (self.n + self.s + 1)
+        self.state_obs.len() + self.rows.padded()
     }
 
     /// Whether a step of `h` may use the folded matrices: the grid's steps differ from `dt`
@@ -283,32 +276,30 @@ impl<'a> Folded<'a> {
         for (o, &j) in states.iter_mut().zip(&self.state_obs) {
             *o = z[j];
         }
-        let w = self.n + self.s;
-        for (o, row) in rows.iter_mut().zip(self.rows.chunks_exact(w + 1)) {
-            *o = dot(&row[..w], &z[..w]) + row[w];
-        }
+        self.rows.apply(z, rows);
     }
 
-    /// The recorder's values (physical units) at `[y, u0]`.
+    /// The recorder's values (physical units) at `[y, u0]`, into `out` (`probes_len()` long;
+    /// the probes are its first entries).
     #[inline]
     pub fn probes(&self, z: &[f64], out: &mut [f64]) {
-        let w = self.n + self.s;
-        for (o, row) in out.iter_mut().zip(self.probes.chunks_exact(w + 1)) {
-            *o = dot(&row[..w], &z[..w]) + row[w];
-        }
+        self.probes.apply(z, out);
     }
 
-    /// One folded step: `z` = [y, u(t), u(t + h/2), u(t + h)] in, the new y out.
+    pub fn probes_len(&self) -> usize {
+        self.probes.padded()
+    }
+
+    /// Length of the buffer `step` writes (n, padded).
+    pub fn step_len(&self) -> usize {
+        self.step.padded()
+    }
+
+    /// One folded step: `z` = [y, u(t), u(t + h/2), u(t + h)] in, the new y out (`step_len()`
+    /// long, y first).
     #[inline(always)]
     pub fn step(&self, z: &[f64], y: &mut [f64]) {
-        let w = self.n + 3 * self.s;
-        for ((y, row), k) in y
-            .iter_mut()
-            .zip(self.step.chunks_exact(w))
-            .zip(&self.step_konst)
-        {
-            *y = dot(row, &z[..w]) + k;
-        }
+        self.step.apply(z, y);
     }
 }
 
@@ -328,11 +319,12 @@ pub(super) fn run(
     // z = [y, u(t), u(t + h/2), u(t + h)]
     let mut z = vec![0.0; n + 3 * s];
     z[..n].copy_from_slice(&state.y);
-    let mut y_new = vec![0.0; n];
+    let mut y_new = vec![0.0; f.step_len()];
     let mut obs = vec![0.0; f.observed()];
     let mut lamps = Lamps::new(obs.len());
     let mut watched = vec![0.0; p.monitors.len()];
-    let mut probes = vec![0.0; p.probes.len()];
+    let mut probes = vec![0.0; f.probes_len()];
+    let n_probes = p.probes.len();
     let limit = p.overload;
     let blowup = DIVERGED * limit;
     // For the steps the folded matrices do not fit.
@@ -371,7 +363,7 @@ pub(super) fn run(
             f.observe(&z, &mut obs);
             if grid.sampling_with(i, t, multiple) {
                 f.probes(&z, &mut probes);
-                sink.sample(t, &probes);
+                sink.sample(t, &probes[..n_probes]);
                 if sink.done() {
                     break 'grid;
                 }
@@ -407,7 +399,7 @@ pub(super) fn run(
                 since_anchor = if rotate { since_anchor + 1 } else { 0 };
                 f.step_sources(t, h, rotate, &mut phases, uh, u1);
                 f.step(&z, &mut y_new);
-                z[..n].copy_from_slice(&y_new);
+                z[..n].copy_from_slice(&y_new[..n]);
                 cached_t = t + h;
             } else {
                 slots[..n].copy_from_slice(&z[..n]);
@@ -500,20 +492,51 @@ impl Lamps {
     }
 }
 
-/// A dot product with four accumulators: independent chains instead of one dependent sum.
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
+/// A small matrix with a constant column, stored in blocks of four rows column by column:
+/// `out = M·z + k` as 4-wide columns times broadcast entries of z, a loop the compiler
+/// vectorises with no remainder (the rows are padded with zeros to a multiple of four).
+struct Blocks {
+    /// Columns of M (the constant excluded).
+    cols: usize,
+    /// Block b's column j at `b * cols + j`.
+    data: Vec<[f64; 4]>,
+    konst: Vec<[f64; 4]>,
+}
+
+impl Blocks {
+    /// From row-major rows of `width` entries, the last one the constant.
+    fn new(rows: &[f64], width: usize) -> Blocks {
+        let cols = width - 1;
+        let n = rows.len() / width;
+        let blocks = n.div_ceil(4);
+        let mut data = vec![[0.0; 4]; blocks * cols];
+        let mut konst = vec![[0.0; 4]; blocks];
+        for (i, row) in rows.chunks_exact(width).enumerate() {
+            for (j, &v) in row[..cols].iter().enumerate() {
+                data[(i / 4) * cols + j][i % 4] = v;
+            }
+            konst[i / 4][i % 4] = row[cols];
+        }
+        Blocks { cols, data, konst }
+    }
+
+    /// Rows, padded to a multiple of four.
+    fn padded(&self) -> usize {
+        4 * self.konst.len()
+    }
+
+    #[inline(always)]
+    fn apply(&self, z: &[f64], out: &mut [f64]) {
+        let z = &z[..self.cols];
+        for (b, (k, o)) in self.konst.iter().zip(out.chunks_exact_mut(4)).enumerate() {
+            let blk = &self.data[b * self.cols..(b + 1) * self.cols];
+            let mut acc = *k;
+            for (c, &x) in blk.iter().zip(z) {
+                for l in 0..4 {
+                    acc[l] += c[l] * x;
+                }
+            }
+            o.copy_from_slice(&acc);
         }
     }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        s += x * y;
-    }
-    s
 }
