@@ -1,0 +1,542 @@
+//! The folded step of a linear time-invariant program (one with a kernel): the whole RK4 (or
+//! Heun, Euler) step composed once per run into one matrix,
+//! `y(t + h) = G · [y, u(t), u(t + h/2), u(t + h)] + g`, and the watched amplifiers and probes
+//! as rows over `[y, u(t), 1]`. It is the same method, only its products are summed in another
+//! order: it agrees with the stage-by-stage step to rounding.
+
+use super::grid::Grid;
+use super::{
+    observe, step, AmpStats, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED,
+};
+use crate::program::{Kernel, Op, Program};
+
+/// Which of the monitor values come for free: a monitor whose row is ±(a state) or ±(another
+/// monitor's row) has the same |value| as that one at every point, so only the distinct rows
+/// are computed and checked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Rep {
+    State(usize),
+    Row(usize),
+}
+
+pub(super) struct Folded<'a> {
+    program: &'a Program,
+    kernel: &'a Kernel,
+    n: usize,
+    s: usize,
+    /// The step length the matrices were folded for.
+    pub h: f64,
+    /// n × (n + 3s), and the constant part.
+    step: Blocks,
+    /// The distinct computed monitor rows, each over `[y, u(t), 1]`.
+    rows: Blocks,
+    /// Monitor values to check, in order: the states gathered from `state_obs`, then `rows`.
+    state_obs: Vec<usize>,
+    /// Index into the observed values of each monitor.
+    obs_of: Vec<usize>,
+    /// The probes' rows, each with its scale folded in.
+    probes: Blocks,
+    /// Sources whose value is a function of time alone (not of the step's start), so that
+    /// u(t + h) of one step serves as u(t) of the next.
+    smooth: Vec<bool>,
+    /// Index into `sines` of each source that is a sine generator.
+    sine_of: Vec<Option<usize>>,
+    sines: Vec<Sine>,
+}
+
+/// A sine source stepped by rotation: (sin, cos) of its phase turned by ω·h/2 per half step,
+/// re-anchored on `sin_cos` every `ANCHOR` steps so that the rounding cannot build up (≲ 1e-13).
+struct Sine {
+    amplitude: f64,
+    omega: f64,
+    phase: f64,
+    /// sin and cos of ω·h/2.
+    turn: (f64, f64),
+}
+
+/// Folded steps between two exact evaluations of a rotated sine.
+pub(super) const ANCHOR: usize = 64;
+
+impl<'a> Folded<'a> {
+    /// Folds the step for `h`, or `None` when the program has no dense kernel.
+    pub fn new(program: &'a Program, method: Method, h: f64) -> Option<Folded<'a>> {
+        let kernel = program.kernel.as_ref()?;
+        let n = program.n_states;
+        let s = kernel.sources.len();
+        let d = kernel.dense.as_ref()?;
+        debug_assert_eq!(d.width, n + s + 1);
+        let w = n + 3 * s + 1;
+        // Each state as a linear form over z = [y, u(t), u(t + h/2), u(t + h), 1]: the method's
+        // own formulas, applied to forms instead of numbers.
+        let x0: Vec<f64> = (0..n * w)
+            .map(|k| if k % w == k / w { 1.0 } else { 0.0 })
+            .collect();
+        let f = |x: &[f64], stage: usize| -> Vec<f64> {
+            let mut k = vec![0.0; n * w];
+            for i in 0..n {
+                let a = &d.derivs[i * d.width..(i + 1) * d.width];
+                let out = &mut k[i * w..(i + 1) * w];
+                for (j, &aij) in a[..n].iter().enumerate() {
+                    if aij != 0.0 {
+                        for (o, xj) in out.iter_mut().zip(&x[j * w..(j + 1) * w]) {
+                            *o += aij * xj;
+                        }
+                    }
+                }
+                for (c, &b) in a[n..n + s].iter().enumerate() {
+                    out[n + stage * s + c] += b;
+                }
+                out[w - 1] += a[n + s];
+            }
+            k
+        };
+        let comb = |x: &[f64], k: &[f64], c: f64| -> Vec<f64> {
+            x.iter().zip(k).map(|(x, k)| x + c * k).collect()
+        };
+        let x1: Vec<f64> = match method {
+            Method::Euler => comb(&x0, &f(&x0, 0), h),
+            Method::Heun => {
+                let k1 = f(&x0, 0);
+                let k2 = f(&comb(&x0, &k1, h), 2);
+                let sum: Vec<f64> = k1.iter().zip(&k2).map(|(a, b)| a + b).collect();
+                comb(&x0, &sum, 0.5 * h)
+            }
+            Method::Rk4 => {
+                let k1 = f(&x0, 0);
+                let k2 = f(&comb(&x0, &k1, 0.5 * h), 1);
+                let k3 = f(&comb(&x0, &k2, 0.5 * h), 1);
+                let k4 = f(&comb(&x0, &k3, h), 2);
+                let sum: Vec<f64> = (0..n * w)
+                    .map(|i| k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+                    .collect();
+                comb(&x0, &sum, h / 6.0)
+            }
+        };
+        let step = Blocks::new(&x1, w);
+
+        let dw = d.width;
+        let mut rows: Vec<f64> = Vec::new();
+        let mut state_obs = Vec::new();
+        let mut obs_of = Vec::with_capacity(program.monitors.len());
+        let mut reps: Vec<Rep> = Vec::new();
+        for row in d.watched.chunks_exact(dw) {
+            let unit = (0..n).find(|&j| {
+                row[j].abs() == 1.0 && row.iter().enumerate().all(|(c, v)| c == j || *v == 0.0)
+            });
+            let rep = match unit {
+                Some(j) => Rep::State(j),
+                None => {
+                    let same = |r: &[f64]| {
+                        r.iter().zip(row).all(|(a, b)| a == b)
+                            || r.iter().zip(row).all(|(a, b)| *a == -b)
+                    };
+                    match rows.chunks_exact(dw).position(same) {
+                        Some(r) => Rep::Row(r),
+                        None => {
+                            rows.extend_from_slice(row);
+                            Rep::Row(rows.len() / dw - 1)
+                        }
+                    }
+                }
+            };
+            reps.push(rep);
+        }
+        for rep in &reps {
+            if let Rep::State(j) = *rep {
+                if !state_obs.contains(&j) {
+                    state_obs.push(j);
+                }
+            }
+        }
+        for rep in &reps {
+            obs_of.push(match *rep {
+                Rep::State(j) => state_obs.iter().position(|&x| x == j).expect("gathered"),
+                Rep::Row(r) => state_obs.len() + r,
+            });
+        }
+        let probes: Vec<f64> = d
+            .probes
+            .chunks_exact(dw)
+            .zip(&program.probes)
+            .flat_map(|(row, &(_, scale))| row.iter().map(move |v| v * scale))
+            .collect();
+        let smooth = kernel
+            .sources
+            .iter()
+            .map(|&(op, _)| matches!(program.ops[op as usize], Op::Sine { .. } | Op::Noise { .. }))
+            .collect();
+        let mut sines = Vec::new();
+        let sine_of = kernel
+            .sources
+            .iter()
+            .map(|&(op, _)| match program.ops[op as usize] {
+                Op::Sine {
+                    amplitude,
+                    omega,
+                    phase,
+                    ..
+                } => {
+                    sines.push(Sine {
+                        amplitude,
+                        omega,
+                        phase,
+                        turn: (0.5 * omega * h).sin_cos(),
+                    });
+                    Some(sines.len() - 1)
+                }
+                _ => None,
+            })
+            .collect();
+        Some(Folded {
+            program,
+            sine_of,
+            sines,
+            kernel,
+            n,
+            s,
+            h,
+            step,
+            rows: Blocks::new(&rows, dw),
+            state_obs,
+            obs_of,
+            probes: Blocks::new(&probes, dw),
+            smooth,
+        })
+    }
+
+    /// Number of distinct monitor values checked per point.
+    pub fn observed(&self) -> usize {
+        self.state_obs.len() + self.rows.padded()
+    }
+
+    /// Whether a step of `h` may use the folded matrices: the grid's steps differ from `dt`
+    /// only by the rounding of `t0 + i·dt`.
+    #[inline]
+    pub fn fits(&self, h: f64) -> bool {
+        (h - self.h).abs() <= 1e-9 * self.h
+    }
+
+    /// The sources at `t` in a step starting at `t_left`, into `u`; a smooth source keeps its
+    /// value when `cached` says `u` already holds this very time.
+    #[inline(always)]
+    pub fn sources(&self, t: f64, t_left: f64, cached: bool, u: &mut [f64]) {
+        for ((u, &(op, _)), &smooth) in u.iter_mut().zip(&self.kernel.sources).zip(&self.smooth) {
+            if !(cached && smooth) {
+                *u = self.program.ops[op as usize].source_value(t, t_left);
+            }
+        }
+    }
+
+    /// u(t + h/2) and u(t + h) for a folded step from `t`. With `rotate`, `phases` holds each
+    /// sine's (sin, cos) at `t` and the sines are turned on from there; otherwise every source
+    /// is evaluated and `phases` anchored at t + h.
+    #[inline(always)]
+    pub fn step_sources(
+        &self,
+        t: f64,
+        h: f64,
+        rotate: bool,
+        phases: &mut [(f64, f64)],
+        uh: &mut [f64],
+        u1: &mut [f64],
+    ) {
+        for (k, &(op, _)) in self.kernel.sources.iter().enumerate() {
+            match self.sine_of[k] {
+                Some(j) if rotate => {
+                    let sn = &self.sines[j];
+                    let (sd, cd) = sn.turn;
+                    let (s0, c0) = phases[j];
+                    let (s1, c1) = (s0 * cd + c0 * sd, c0 * cd - s0 * sd);
+                    let (s2, c2) = (s1 * cd + c1 * sd, c1 * cd - s1 * sd);
+                    uh[k] = sn.amplitude * s1;
+                    u1[k] = sn.amplitude * s2;
+                    phases[j] = (s2, c2);
+                }
+                Some(j) => {
+                    let sn = &self.sines[j];
+                    let op = &self.program.ops[op as usize];
+                    uh[k] = op.source_value(t + 0.5 * h, t);
+                    let (s1, c1) = (sn.omega * (t + h) + sn.phase).sin_cos();
+                    u1[k] = sn.amplitude * s1;
+                    phases[j] = (s1, c1);
+                }
+                None => {
+                    let op = &self.program.ops[op as usize];
+                    uh[k] = op.source_value(t + 0.5 * h, t);
+                    u1[k] = op.source_value(t + h, t);
+                }
+            }
+        }
+    }
+
+    /// The distinct monitor values at `[y, u0]` into `obs` (`observed()` long).
+    #[inline(always)]
+    pub fn observe(&self, z: &[f64], obs: &mut [f64]) {
+        let (states, rows) = obs.split_at_mut(self.state_obs.len());
+        for (o, &j) in states.iter_mut().zip(&self.state_obs) {
+            *o = z[j];
+        }
+        self.rows.apply(z, rows);
+    }
+
+    /// The recorder's values (physical units) at `[y, u0]`, into `out` (`probes_len()` long;
+    /// the probes are its first entries).
+    #[inline]
+    pub fn probes(&self, z: &[f64], out: &mut [f64]) {
+        self.probes.apply(z, out);
+    }
+
+    pub fn probes_len(&self) -> usize {
+        self.probes.padded()
+    }
+
+    /// Length of the buffer `step` writes (n, padded).
+    pub fn step_len(&self) -> usize {
+        self.step.padded()
+    }
+
+    /// One folded step: `z` = [y, u(t), u(t + h/2), u(t + h)] in, the new y out (`step_len()`
+    /// long, y first).
+    #[inline(always)]
+    pub fn step(&self, z: &[f64], y: &mut [f64]) {
+        self.step.apply(z, y);
+    }
+}
+
+/// The fixed-step loop of `super::run_with` on the folded step: per point, the sources once per
+/// distinct time, the distinct monitor rows, every lamp updated branch-free; the signals at
+/// output times from the probe rows. A step of another length (a source breakpoint, the last
+/// step) takes the stage-by-stage kernel step.
+pub(super) fn run(
+    f: &Folded,
+    cfg: &RunConfig,
+    state: &mut State,
+    sink: &mut impl Sink,
+) -> RunReport {
+    let p = f.program;
+    let (n, s) = (f.n, f.s);
+    let t0 = state.t;
+    // z = [y, u(t), u(t + h/2), u(t + h)]
+    let mut z = vec![0.0; n + 3 * s];
+    z[..n].copy_from_slice(&state.y);
+    let mut y_new = vec![0.0; f.step_len()];
+    let mut obs = vec![0.0; f.observed()];
+    let mut lamps = Lamps::new(obs.len());
+    let mut watched = vec![0.0; p.monitors.len()];
+    let mut probes = vec![0.0; f.probes_len()];
+    let n_probes = p.probes.len();
+    let limit = p.overload;
+    let blowup = DIVERGED * limit;
+    // For the steps the folded matrices do not fit.
+    let mut slots = p.initial_slots();
+    let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n]);
+
+    let mut grid = Grid::new(cfg, t0, &p.breakpoints);
+    let steps_total = grid.last;
+    let mut t = t0;
+    let mut steps = 0;
+    let mut outcome = Outcome::Completed;
+    // Grid intervals until the next recorded one: a countdown, not a division per step.
+    let mut countdown = 0usize;
+    // The time u(t + h) of the last step was taken at.
+    let mut cached_t = f64::NAN;
+    // Each sine's (sin, cos) at `cached_t`, and the folded steps since they were exact.
+    let mut phases = vec![(0.0, 1.0); f.sines.len()];
+    let mut since_anchor = 0usize;
+
+    'grid: for i in 0..=steps_total {
+        let multiple = countdown == 0;
+        // (`every` ≥ 1; a 0 would record interval 0 only, as `is_multiple_of` does.)
+        countdown = if multiple {
+            cfg.every.wrapping_sub(1)
+        } else {
+            countdown - 1
+        };
+        loop {
+            let (target, last) = grid.target(i, t);
+            let h = target - t;
+            let cached = t == cached_t;
+            if cached {
+                z.copy_within(n + 2 * s..n + 3 * s, n);
+            }
+            f.sources(t, t, cached, &mut z[n..n + s]);
+            f.observe(&z, &mut obs);
+            if grid.sampling_with(i, t, multiple) {
+                f.probes(&z, &mut probes);
+                sink.sample(t, &probes[..n_probes]);
+                if sink.done() {
+                    break 'grid;
+                }
+            }
+            // Every lamp at every point, without a branch per amplifier: each distinct value
+            // updates its peak, first time and time over by selects. A non-finite or blown-up
+            // value (NaN fails `<=`) or state takes the per-amplifier path, which names the first
+            // one in monitor order as before.
+            let mut bad = z[..n].iter().fold(0.0, |a, v| a + v * 0.0) != 0.0;
+            for o in &obs {
+                bad |= !(o.abs() <= blowup);
+            }
+            if bad {
+                let mut amps = lamps.stats(&f.obs_of);
+                for (w, &o) in watched.iter_mut().zip(&f.obs_of) {
+                    *w = obs[o];
+                }
+                let diverged = observe(&watched, &z[..n], &mut amps, t, h.max(0.0), limit, blowup);
+                lamps = Lamps::from_stats(&amps, &f.obs_of, obs.len());
+                if let Some(m) = diverged {
+                    outcome = Outcome::Diverged { monitor: m, t };
+                    break 'grid;
+                }
+            } else {
+                lamps.observe(&obs, t, h.max(0.0), limit);
+            }
+            if i == steps_total {
+                break 'grid;
+            }
+            if f.fits(h) {
+                let (uh, u1) = z[n + s..].split_at_mut(s);
+                let rotate = cached && since_anchor < ANCHOR;
+                since_anchor = if rotate { since_anchor + 1 } else { 0 };
+                f.step_sources(t, h, rotate, &mut phases, uh, u1);
+                f.step(&z, &mut y_new);
+                z[..n].copy_from_slice(&y_new[..n]);
+                cached_t = t + h;
+            } else {
+                slots[..n].copy_from_slice(&z[..n]);
+                let (k1, rest) = k.split_first_mut().expect("four stages");
+                p.eval_derivs(t, t, &mut slots, k1);
+                step(p, cfg.method, t, h, &mut z[..n], &mut slots, k1, rest);
+                cached_t = f64::NAN;
+            }
+            steps += 1;
+            t = target;
+            grid.reached(t);
+            if last {
+                break;
+            }
+        }
+    }
+    state.t = t;
+    state.y.copy_from_slice(&z[..n]);
+    RunReport {
+        steps,
+        amps: lamps.stats(&f.obs_of),
+        outcome,
+        state: z[..n].to_vec(),
+    }
+}
+
+/// The lamps' statistics per distinct monitor value, as columns (what `AmpStats::observe` does
+/// to one amplifier, done to all of them by selects). Monitors sharing a value share its stats.
+struct Lamps {
+    peak: Vec<f64>,
+    peak_time: Vec<f64>,
+    /// NaN while never over.
+    first_over: Vec<f64>,
+    time_over: Vec<f64>,
+}
+
+impl Lamps {
+    fn new(len: usize) -> Lamps {
+        Lamps {
+            peak: vec![0.0; len],
+            peak_time: vec![0.0; len],
+            first_over: vec![f64::NAN; len],
+            time_over: vec![0.0; len],
+        }
+    }
+
+    /// `AmpStats::observe` for every value, branch-free.
+    #[inline(always)]
+    fn observe(&mut self, obs: &[f64], t: f64, h: f64, limit: f64) {
+        let len = obs.len();
+        let (peak, peak_time) = (&mut self.peak[..len], &mut self.peak_time[..len]);
+        let (first, over) = (&mut self.first_over[..len], &mut self.time_over[..len]);
+        for i in 0..len {
+            let a = obs[i].abs();
+            let new_peak = a > peak[i];
+            peak_time[i] = if new_peak { t } else { peak_time[i] };
+            peak[i] = if new_peak { a } else { peak[i] };
+            let lit = a > limit;
+            first[i] = if lit && first[i].is_nan() {
+                t
+            } else {
+                first[i]
+            };
+            over[i] += if lit { h } else { 0.0 };
+        }
+    }
+
+    fn stats(&self, obs_of: &[usize]) -> Vec<AmpStats> {
+        obs_of
+            .iter()
+            .map(|&o| AmpStats {
+                peak: self.peak[o],
+                peak_time: self.peak_time[o],
+                first_over: (!self.first_over[o].is_nan()).then_some(self.first_over[o]),
+                time_over: self.time_over[o],
+            })
+            .collect()
+    }
+
+    /// Back from per-monitor stats (monitors sharing a value have equal stats).
+    fn from_stats(amps: &[AmpStats], obs_of: &[usize], len: usize) -> Lamps {
+        let mut l = Lamps::new(len);
+        for (a, &o) in amps.iter().zip(obs_of) {
+            l.peak[o] = a.peak;
+            l.peak_time[o] = a.peak_time;
+            l.first_over[o] = a.first_over.unwrap_or(f64::NAN);
+            l.time_over[o] = a.time_over;
+        }
+        l
+    }
+}
+
+/// A small matrix with a constant column, stored in blocks of four rows column by column:
+/// `out = M·z + k` as 4-wide columns times broadcast entries of z, a loop the compiler
+/// vectorises with no remainder (the rows are padded with zeros to a multiple of four).
+struct Blocks {
+    /// Columns of M (the constant excluded).
+    cols: usize,
+    /// Block b's column j at `b * cols + j`.
+    data: Vec<[f64; 4]>,
+    konst: Vec<[f64; 4]>,
+}
+
+impl Blocks {
+    /// From row-major rows of `width` entries, the last one the constant.
+    fn new(rows: &[f64], width: usize) -> Blocks {
+        let cols = width - 1;
+        let n = rows.len() / width;
+        let blocks = n.div_ceil(4);
+        let mut data = vec![[0.0; 4]; blocks * cols];
+        let mut konst = vec![[0.0; 4]; blocks];
+        for (i, row) in rows.chunks_exact(width).enumerate() {
+            for (j, &v) in row[..cols].iter().enumerate() {
+                data[(i / 4) * cols + j][i % 4] = v;
+            }
+            konst[i / 4][i % 4] = row[cols];
+        }
+        Blocks { cols, data, konst }
+    }
+
+    /// Rows, padded to a multiple of four.
+    fn padded(&self) -> usize {
+        4 * self.konst.len()
+    }
+
+    #[inline(always)]
+    fn apply(&self, z: &[f64], out: &mut [f64]) {
+        let z = &z[..self.cols];
+        for (b, (k, o)) in self.konst.iter().zip(out.chunks_exact_mut(4)).enumerate() {
+            let blk = &self.data[b * self.cols..(b + 1) * self.cols];
+            let mut acc = *k;
+            for (c, &x) in blk.iter().zip(z) {
+                for l in 0..4 {
+                    acc[l] += c[l] * x;
+                }
+            }
+            o.copy_from_slice(&acc);
+        }
+    }
+}
