@@ -139,7 +139,11 @@ fn exercise(text: &str) -> Result<Reached, TestCaseError> {
             // A file that fails on most lines is summed up: `not-a-patch` and the first few
             // of the parser's errors, unchanged.
             if diagnostics[0].code == "not-a-patch" {
-                prop_assert!(parse_diags.len() >= 10, "not-a-patch for {} errors", parse_diags.len());
+                prop_assert!(
+                    parse_diags.len() >= 10,
+                    "not-a-patch for {} errors",
+                    parse_diags.len()
+                );
                 prop_assert_eq!(&diagnostics[1..4], &parse_diags[..3]);
             } else {
                 prop_assert_eq!(

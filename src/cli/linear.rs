@@ -161,7 +161,10 @@ fn print_model(compiled: &Compiled, file: &str, model: &LinearModel, ev: &[Eigen
     );
     outln!(
         "eigenvalues (1/s):\n  {:>14}{:>16}{:>12}{:>12}",
-        "re", "im", "freq_hz", "damping"
+        "re",
+        "im",
+        "freq_hz",
+        "damping"
     );
     for e in ev {
         outln!(

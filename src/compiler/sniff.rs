@@ -35,7 +35,12 @@ pub fn sniff(name: &str, text: &str, errors: &mut Vec<Diagnostic>) {
         .collect();
     // Lines that start like patch lines make a patch with errors, every one of them worth
     // reporting (a render shows the first few and counts the rest).
-    if 2 * content.iter().filter(|&&i| patch_like(text, &starts, i)).count() >= content.len() {
+    if 2 * content
+        .iter()
+        .filter(|&&i| patch_like(text, &starts, i))
+        .count()
+        >= content.len()
+    {
         return;
     }
     let first_all_bad = content.len() >= WINDOW
@@ -77,7 +82,16 @@ pub fn sniff(name: &str, text: &str, errors: &mut Vec<Diagnostic>) {
 /// Words a patch line starts with, beyond the element kinds and the subcircuits the file
 /// defines.
 const STATEMENTS: &[&str] = &[
-    "record", "title", "machine", "run", "include", "check", "modes", "repop", "subcircuit", "end",
+    "record",
+    "title",
+    "machine",
+    "run",
+    "include",
+    "check",
+    "modes",
+    "repop",
+    "subcircuit",
+    "end",
 ];
 
 /// Whether line `i` starts with a word a patch line starts with.
