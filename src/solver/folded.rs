@@ -374,7 +374,10 @@ pub(super) fn run(
             // one in monitor order as before.
             let mut bad = z[..n].iter().fold(0.0, |a, v| a + v * 0.0) != 0.0;
             for o in &obs {
-                bad |= !(o.abs() <= blowup);
+                // Negated on purpose: NaN must count as bad, and `>` would let it pass.
+                #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                let out = !(o.abs() <= blowup);
+                bad |= out;
             }
             if bad {
                 let mut amps = lamps.stats(&f.obs_of);

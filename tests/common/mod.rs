@@ -16,6 +16,7 @@ pub fn analog(args: &[&str]) -> Output {
 /// Runs `analog` with `args` (output discarded) and returns its exit code and its peak
 /// resident memory in bytes, from the kernel's accounting of the child (`wait4`).
 #[cfg(unix)]
+#[allow(clippy::zombie_processes)] // waited for by `wait4`, which `Child` does not see
 pub fn peak_rss(args: &[&str]) -> (i32, u64) {
     use std::process::Stdio;
     let child = Command::new(env!("CARGO_BIN_EXE_analog"))
