@@ -418,10 +418,21 @@ fn a_plain_run_is_unchanged() {
         csv.to_str().unwrap(),
     ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
-    assert_eq!(
-        std::fs::read(&csv).unwrap(),
-        std::fs::read("tests/golden/oscillator.csv").unwrap()
-    );
+    // The same header, times and rows; the values to the last bits of RK4 (the folded step
+    // composes the stages into one matrix, which rounds differently: 1e-15 relative).
+    let got = std::fs::read_to_string(&csv).unwrap();
+    let want = std::fs::read_to_string("tests/golden/oscillator.csv").unwrap();
+    assert_eq!(got.lines().count(), want.lines().count());
+    for (g, w) in got.lines().zip(want.lines()) {
+        let (g, w): (Vec<&str>, Vec<&str>) = (g.split(',').collect(), w.split(',').collect());
+        assert_eq!((g[0], g.len()), (w[0], w.len()), "times and columns");
+        for (a, b) in g.iter().zip(&w).skip(1) {
+            match (a.parse::<f64>(), b.parse::<f64>()) {
+                (Ok(a), Ok(b)) => assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{a} vs {b}"),
+                _ => assert_eq!(a, b),
+            }
+        }
+    }
     assert!(stdout(&o).contains("· 10 s · 10000 steps"));
     assert!(!stdout(&o).contains("machine time"));
 }

@@ -440,7 +440,8 @@ fn twenty_thousand_unknown_names_are_all_reported() {
     let n = 20_000;
     let mut s = String::new();
     for i in 0..n {
-        writeln!(s, "inverter A{i} <- B{i}").unwrap();
+        // Unknown amplifiers, so the hints (of the same kind) have names to offer.
+        writeln!(s, "inverter A{i} <- A{}", n + i).unwrap();
     }
     let d = errors(&s);
     assert_eq!(d.len(), n);
@@ -460,7 +461,9 @@ fn twenty_thousand_unknown_names_are_all_reported() {
         &d[..1000],
         false,
     );
-    assert_eq!(text.matches("error[unknown-name]").count(), 1000);
+    // Rendering shows the first 50 and counts the rest.
+    assert_eq!(text.matches("error[unknown-name]").count(), 50);
+    assert!(text.contains("950 more"), "{}", &text[text.len() - 200..]);
 }
 
 #[test]
