@@ -1,5 +1,5 @@
 //! Compile time and per-step run time against patch size: lag chains of 100 to 100 000
-//! elements (tests/scale.rs checks their results). The growth should be linear: see the
+//! elements (tests/it/scale.rs checks their results). The growth should be linear: see the
 //! table and the log-log slope in docs/robustness.md.
 //!
 //!     cargo bench --bench scale -- --warm-up-time 1 --measurement-time 3
@@ -21,7 +21,7 @@ const STEPS: usize = 100;
 const DT: f64 = 1e-3;
 
 /// A chain of first-order lags of `elements` + 1 elements (an integrator and a pot per stage,
-/// and the pot that feeds stage 1): the same patch as tests/scale.rs.
+/// and the pot that feeds stage 1): the same patch as tests/it/scale.rs.
 fn lag_chain(elements: usize) -> String {
     let stages = elements / 2;
     let mut s = String::with_capacity(stages * 48 + 64);

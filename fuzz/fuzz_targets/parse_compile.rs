@@ -1,5 +1,5 @@
 //! Arbitrary bytes → if UTF-8: parse, compile, render the diagnostics, and run a patch that
-//! compiles for ten steps. The same invariants as tests/fuzz.rs: nothing panics, every span
+//! compiles for ten steps. The same invariants as tests/it/fuzz.rs: nothing panics, every span
 //! lies inside the text on character boundaries.
 
 #![no_main]

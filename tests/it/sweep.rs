@@ -357,7 +357,7 @@ fn fig12_matches_the_linear_model_and_the_reconstruction() {
 
 // ── the binary ──
 
-mod common;
+use crate::common;
 use common::*;
 
 #[test]

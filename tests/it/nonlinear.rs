@@ -1,6 +1,6 @@
 //! The nonlinear elements against their closed forms, and their located errors.
 
-mod common;
+use crate::common;
 
 use analog::compiler::compile;
 use analog::error::Error;

@@ -1,7 +1,6 @@
 //! The analyses on the thesis patches against the closed forms of RECONSTRUCTION.md.
 
-#[path = "reference/mod.rs"]
-mod reference;
+use crate::reference;
 
 use analog::analysis::linear::linearise;
 use analog::analysis::sweep::{self, Plan};

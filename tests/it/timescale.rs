@@ -1,7 +1,7 @@
 //! Time scaling: an integrator's k0 and the global time scale, against closed forms.
 #![allow(clippy::needless_range_loop)] // rows are indexed across several columns
 
-mod common;
+use crate::common;
 use analog::compiler::{compile, Compiled};
 use analog::error::Error;
 use analog::modes::Schedule;

@@ -1,6 +1,6 @@
 //! Each computing element against its closed form, through the compiler and the solver.
 
-mod common;
+use crate::common;
 
 use analog::compiler::compile;
 use analog::simulate::{run, Settings};

@@ -20,7 +20,7 @@
 //! * [`tone`]: complex amplitude of one frequency in a sampled signal (Hann-weighted single-bin
 //!   DFT over whole periods), to measure steady-state sine responses.
 //!
-//! Used by `tests/thesis.rs`; benchmarks may include it with `#[path = "../tests/reference/mod.rs"]`.
+//! Used by `tests/it/thesis.rs`; benchmarks may include it with `#[path = "../tests/it/reference/mod.rs"]`.
 
 #![allow(dead_code)]
 

@@ -7,7 +7,7 @@
 //! errors come first among the compiler's; a patch that compiles runs for ten steps.
 //!
 //! The crashes these found are kept as named regression tests at the end of the file.
-//! `PROPTEST_CASES=10000 cargo test --release --test fuzz` runs a longer campaign.
+//! `PROPTEST_CASES=10000 cargo test --release --test it fuzz::` runs a longer campaign.
 
 use analog::compiler::compile;
 use analog::diagnostic::{render, Diagnostic};

@@ -2,7 +2,7 @@
 //! inventory against hand counts, every lint on a small broken patch (its code and line) and
 //! its absence on the thesis patches, and the exit codes through the real binary.
 
-mod common;
+use crate::common;
 use analog::check::{check, Report};
 use analog::compiler::Options;
 use analog::error::Error;

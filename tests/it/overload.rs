@@ -142,7 +142,7 @@ fn unknown_policy_in_the_run_line_is_located() {
     }
 }
 
-mod common;
+use crate::common;
 
 #[test]
 fn cli_halt_exits_3_with_the_trace_up_to_the_halt() {

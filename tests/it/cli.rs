@@ -1,6 +1,6 @@
 //! The real binary: every documented error gives its message and exit code.
 
-mod common;
+use crate::common;
 use common::*;
 
 const OSC: &str = "patches/examples/oscillator.patch";
@@ -1242,7 +1242,7 @@ fn long_runs_stream_in_bounded_memory() {
 }
 
 /// The full figure of the README's performance section (about two minutes in release mode):
-/// `cargo test --release --test cli -- --ignored fig13_for_5e7_steps`.
+/// `cargo test --release --test it -- --ignored cli::fig13_for_5e7_steps`.
 #[cfg(unix)]
 #[test]
 #[ignore]

@@ -4,7 +4,7 @@
 //! published constants (the van der Pol limit cycle) and an
 //! independent RK4 integration of the physical equations written here (van der Pol, Lorenz).
 //!
-//! Run with `cargo test --test examples -- --nocapture` to see the measured errors.
+//! Run with `cargo test --test it examples:: -- --nocapture` to see the measured errors.
 
 use analog::compiler::{compile, Compiled};
 use analog::simulate::{run, Settings};

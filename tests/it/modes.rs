@@ -1,7 +1,7 @@
 //! Mode control: IC, OP and HOLD sequences and rep-op, against closed forms.
 #![allow(clippy::needless_range_loop)] // rows are indexed across several columns
 
-mod common;
+use crate::common;
 use analog::compiler::{compile, Compiled};
 use analog::error::Error;
 use analog::modes::{Mode, Schedule};

@@ -2,7 +2,7 @@
 //! example, every invalid field with its line and column), the `machine "file"` line and the
 //! `--machine` override, and gain 4 accepted only on a machine that offers it.
 
-mod common;
+use crate::common;
 use analog::check::check;
 use analog::compiler::{compile, compile_with, Options};
 use analog::elements::Unit;

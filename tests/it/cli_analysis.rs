@@ -1,6 +1,6 @@
 //! `analog linear`, `analog roots` and the run-time warnings through the real binary.
 
-mod common;
+use crate::common;
 use common::*;
 
 /// Three inverting lags in a ring with gain 10·Q01: (s + 1)³ + 10·Q01 = 0, unstable past Q01 = 0.8.

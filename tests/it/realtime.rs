@@ -1,6 +1,6 @@
 //! `analog run --realtime`: paced to the wall clock, streamed, outputs still written whole.
 
-mod common;
+use crate::common;
 use common::*;
 use std::time::Instant;
 

@@ -1,5 +1,5 @@
 //! The thesis patches (`patches/fig12.patch`, `fig13`, `fig17`, `mode1`) against independent
-//! physics (`tests/reference`): every expected number comes from the physical equations of
+//! physics (`tests/it/reference`): every expected number comes from the physical equations of
 //! `shared/thesis/RECONSTRUCTION.md`, never from analog's own output.
 //!
 //! * fig12 and mode1: steady-state sine response (ẋ/ż, ẍ/ż, y/ż) against the closed-form
@@ -11,10 +11,10 @@
 //! * `analog run fig13.patch --measure`: the overshoot and steady level of ẍ against the
 //!   reference integration's peak and the model's DC gain (final value theorem).
 //!
-//! Run with `cargo test --test thesis -- --nocapture` to see the measured errors.
+//! Run with `cargo test --test it thesis:: -- --nocapture` to see the measured errors.
 
-mod common;
-mod reference;
+use crate::common;
+use crate::reference;
 
 use analog::compiler::{compile, Compiled};
 use analog::simulate::{run, Run, Settings};

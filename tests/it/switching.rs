@@ -1,7 +1,7 @@
 //! Switching instants located within a step: comparators, switches, limited integrators and
 //! track/holds against closed forms, and the error's order as dt halves.
 
-mod common;
+use crate::common;
 
 use analog::compiler::compile;
 use analog::simulate::{run, Run, Settings};

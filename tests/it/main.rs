@@ -1,0 +1,33 @@
+//! The integration tests, as one crate: one link of the library instead of one per file
+//! (the build of the tests was most of CI's time on two cores). Each module is the file of
+//! the same name; `cargo test --test it cli::` runs one of them.
+
+mod common;
+mod reference;
+
+mod analysis;
+mod chart;
+mod check;
+mod cli;
+mod cli_analysis;
+mod compiler;
+mod convergence;
+mod elements;
+mod examples;
+mod fuzz;
+mod golden;
+mod machine;
+mod modes;
+mod nonlinear;
+mod overload;
+mod parser;
+mod plot;
+mod realtime;
+mod scale;
+mod subcircuit;
+mod sweep;
+mod switching;
+mod thesis;
+mod thesis_analysis;
+mod timescale;
+mod validation;
