@@ -23,4 +23,5 @@ pub mod simulate;
 pub mod solver;
 pub mod source;
 pub mod span;
+pub mod suggest;
 pub mod trace;

@@ -1,5 +1,5 @@
-//! Numbers in messages: `g`, %g-style, so that `--time 1e300` is not echoed as 301 digits
-//! and 0.009000000000000001 reads 0.009.
+//! Numbers as text: `g`, %g-style, so that `--time 1e300` is not echoed as 301 digits
+//! and 0.009000000000000001 reads 0.009; `format_time` for times on the output grid.
 
 /// Significant digits a message shows: enough for any setting a user types, few enough to
 /// hide binary rounding (0.1 + 0.2 → 0.3).
@@ -29,6 +29,13 @@ pub fn g(v: f64) -> String {
     }
 }
 
+/// Time printed on the output grid (CSV rows, messages), free of binary noise (0.1 not
+/// 0.10000000000000002): rounded to the nanosecond, then Rust's shortest form.
+pub fn format_time(t: f64) -> String {
+    let rounded = (t * 1e9).round() / 1e9;
+    format!("{rounded}")
+}
+
 /// Drops trailing zeros of a decimal fraction, and the point if nothing follows it.
 fn trim(s: &str) -> &str {
     if s.contains('.') {
@@ -40,7 +47,23 @@ fn trim(s: &str) -> &str {
 
 #[cfg(test)]
 mod tests {
-    use super::g;
+    use super::{format_time, g};
+
+    #[test]
+    fn times_are_rounded_to_the_nanosecond() {
+        for (t, want) in [
+            (0.1 + 0.2, "0.3"),
+            (3.0 * 0.1, "0.3"),
+            (1.0000000004, "1"),
+            (1.0000000006, "1.000000001"),
+            (2.5, "2.5"),
+            (0.0, "0"),
+            (-0.25, "-0.25"),
+            (1e9, "1000000000"),
+        ] {
+            assert_eq!(format_time(t), want, "{t:e}");
+        }
+    }
 
     #[test]
     fn numbers_read_like_printf_g() {

@@ -100,7 +100,7 @@ pub fn config(compiled: &Compiled, s: &Settings) -> Result<(RunConfig, Vec<Strin
                  leave out --time or make them agree",
                 g(t),
                 sch.describe(),
-                crate::output::csv::format_time(sch.total())
+                crate::number::format_time(sch.total())
             )))
         }
         (Some(sch), _) => sch.total(),
@@ -349,7 +349,7 @@ impl<T> Run<T> {
             "HALT: {} overloaded ({:+} V) at t = {} s",
             compiled.amplifiers.get(monitor).map_or("?", String::as_str),
             value.signum() * compiled.program.overload,
-            crate::output::csv::format_time(t)
+            crate::number::format_time(t)
         ))
     }
 
@@ -363,7 +363,7 @@ impl<T> Run<T> {
                  or try a smaller --dt",
                 compiled.amplifiers.get(monitor).map_or("?", String::as_str),
                 1e6 * compiled.program.overload,
-                crate::output::csv::format_time(t)
+                crate::number::format_time(t)
             ))),
             Outcome::Halted { .. } => Some(Error::Diverged(format!(
                 "{} (--overload halt); the trace up to that time is kept",

@@ -426,7 +426,7 @@ impl Plan {
                  try a smaller --dt",
                 self.amplifiers.get(monitor).map_or("?", String::as_str),
                 1e6 * program.overload,
-                crate::output::csv::format_time(t)
+                crate::number::format_time(t)
             )));
         }
         let Some(ratio) = meter.last else {

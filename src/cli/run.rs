@@ -291,7 +291,7 @@ fn realtime(
     if pace.stopped {
         errln!(
             "stopped at {} s of machine time by a signal (Ctrl-C, SIGTERM); the outputs hold the run so far",
-            csv::format_time(pace.machine)
+            crate::number::format_time(pace.machine)
         );
     }
     Ok(run)
@@ -364,7 +364,7 @@ fn warn_unstable_step(compiled: &mut Compiled, settings: &Settings) -> Result<()
             config.method,
             mode.re,
             mode.im,
-            crate::output::csv::format_time(largest)
+            crate::number::format_time(largest)
         ),
         step::Verdict::Unchecked { bound, reason } => errln!(
             "warning: dt = {} s may be unstable for this patch with {}: {reason}; every mode has \
@@ -419,7 +419,10 @@ fn report_measures(
     let base = values.iter().position(|v| *v == Some(0.0));
     let fmt =
         |v: Option<f64>, p: usize| v.map_or("—".to_string(), |x| format!("{x:.prec$}", prec = p));
-    outln!("transient measures from t = {} s:", csv::format_time(start));
+    outln!(
+        "transient measures from t = {} s:",
+        crate::number::format_time(start)
+    );
     outln!(
         "  {:<12}{:>9}{:>12}{:>12}{:>11}{:>13}{:>9}{:>12}",
         "channel",
@@ -501,7 +504,7 @@ fn expect(golden: &Path, cmp: Comparison, tol: f64) -> Result<i32, Error> {
             if d.passed { "ok  " } else { "FAIL" },
             d.channel,
             d.worst,
-            csv::format_time(d.at),
+            crate::number::format_time(d.at),
             if d.peak > 0.0 {
                 d.worst / d.peak
             } else {

@@ -1,9 +1,10 @@
 //! Ordered equations → [`Program`].
 
+use super::compiled::{describe_path, Compiled, LoopInfo, PotInfo};
 use super::graph::Graph;
 use super::lower::{lower, slot_of, Equation, Lowered};
 use super::order::{cycle, order, switched, Block, NotSwitched};
-use super::{describe_path, Compiled, LoopInfo, PotInfo, MAX_LOOP_EQUATIONS};
+use super::MAX_LOOP_EQUATIONS;
 use crate::diagnostic::Diagnostic;
 use crate::elements::Kind;
 use crate::ir::{Def, Term};

@@ -102,7 +102,7 @@ impl Loader<'_> {
         let (found, tried) = find(home, &path);
         let Some(found) = found else {
             let names: Vec<&str> = LIBRARY.iter().map(|(n, _)| *n).collect();
-            let hint = crate::compiler::did_you_mean(&path, names.iter().copied())
+            let hint = crate::suggest::did_you_mean(&path, names.iter().copied())
                 .unwrap_or_else(|| format!("the standard library has: {}", names.join(", ")));
             self.errors.push(
                 Diagnostic::error(

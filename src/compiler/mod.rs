@@ -1,6 +1,7 @@
 //! Resolved graph → flat program: resolve names, check the machine, lower elements to
 //! equations, order them, solve linear algebraic loops, emit ops over numbered slots.
 
+mod compiled;
 mod emit;
 pub mod expand;
 pub mod graph;
@@ -9,74 +10,21 @@ mod lower;
 mod order;
 mod resolve;
 mod sniff;
-mod suggest;
 
+pub(crate) use compiled::describe_path;
+pub use compiled::{Compiled, LoopInfo, PotInfo};
 pub use graph::{Channel, Expect, Graph, RunDefaults, Target};
 pub use resolve::CHECK_TOL;
-pub use suggest::did_you_mean;
 
 use crate::diagnostic::Diagnostic;
 use crate::error::Error;
 use crate::machine::Machine;
-use crate::program::Program;
 use crate::source::{SourceFile, SourceMap};
-use crate::span::Span;
 
 /// The largest algebraic loop (strongly connected set of equations with no integrator in it)
 /// the compiler solves exactly. Solving needs a dense n×n matrix, n² memory and n³ time, so a
 /// larger loop is an `algebraic-loop` error rather than gigabytes and minutes.
 pub const MAX_LOOP_EQUATIONS: usize = 1000;
-
-/// A loop's cycle for a message: all of it, or for a long one its start, its end and a count.
-pub(crate) fn describe_path(path: &[String]) -> String {
-    const SHOWN: usize = 6;
-    if path.len() <= 2 * SHOWN {
-        return path.join(" -> ");
-    }
-    format!(
-        "{} -> ... -> {} ({} elements)",
-        path[..SHOWN].join(" -> "),
-        path[path.len() - 1],
-        path.len() - 1
-    )
-}
-
-/// A pot of the patch: its ID, parameter slot and default setting.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PotInfo {
-    pub id: String,
-    pub label: Option<String>,
-    pub param: usize,
-    pub setting: f64,
-    pub span: Span,
-}
-
-/// An algebraic loop the compiler solves exactly; `path` is the cycle in signal order.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LoopInfo {
-    pub path: Vec<String>,
-}
-
-/// Everything the later stages need: the program to run and the names to report it with.
-#[derive(Clone, Debug)]
-pub struct Compiled {
-    pub graph: Graph,
-    pub program: Program,
-    pub pots: Vec<PotInfo>,
-    /// Amplifier ID of each overload monitor (parallel to `program.monitors`).
-    pub amplifiers: Vec<String>,
-    pub loops: Vec<LoopInfo>,
-    /// Each source element (sine, step, ramp) and the index of its op in `program.ops`.
-    pub sources: Vec<(String, usize)>,
-    /// The output slot of each element (parallel to `graph.elements`); an element whose output
-    /// is a state has its derivative at the same index of the derivative vector.
-    pub outputs: Vec<u32>,
-    pub warnings: Vec<Diagnostic>,
-    /// The global time scale folded into the program's derivatives (see `set_timescale`).
-    timescale: f64,
-    /// Every file the patch read and every subcircuit instance, by the file ids of the spans.
-    pub files: SourceMap,
-}
 
 /// How a patch is compiled.
 #[derive(Clone, Debug, Default)]
@@ -173,71 +121,5 @@ fn fail(file: &SourceFile, files: SourceMap, mut diagnostics: Vec<Diagnostic>) -
         file: file.name.clone(),
         diagnostics,
         files: Box::new(files),
-    }
-}
-
-impl Compiled {
-    pub fn pot(&self, id: &str) -> Option<&PotInfo> {
-        self.pots.iter().find(|p| p.id == id)
-    }
-
-    /// Sets a pot for the next run (the program must be prepared again).
-    pub fn set_pot(&mut self, id: &str, value: f64) -> Result<(), Error> {
-        let Some(p) = self.pots.iter().position(|p| p.id == id) else {
-            let names: Vec<&str> = self.pots.iter().map(|p| p.id.as_str()).collect();
-            let hint = did_you_mean(id, names.iter().copied())
-                .map(|h| format!(" ({h})"))
-                .unwrap_or_default();
-            return Err(Error::Input(format!(
-                "--pot: this patch has no pot `{id}`{hint}; its pots are: {}",
-                if names.is_empty() {
-                    "(none)".to_string()
-                } else {
-                    names.join(", ")
-                }
-            )));
-        };
-        if !(0.0..=1.0).contains(&value) {
-            return Err(Error::Input(format!(
-                "--pot {id}={}: a pot setting must be between 0.0000 and 1.0000",
-                crate::number::g(value)
-            )));
-        }
-        let param = self.pots[p].param;
-        self.program.params[param] = value;
-        Ok(())
-    }
-
-    /// The global time scale in effect: every integrator runs `k` times faster.
-    pub fn timescale(&self) -> f64 {
-        self.timescale
-    }
-
-    /// Sets the global time scale for the next run (the program must be prepared again): every
-    /// state derivative — each integrator, with its own `k0`, and the integrator inside each
-    /// lead network — is multiplied by `k`, so the problem runs `k` times faster in machine
-    /// time while the sources, which are external equipment, keep machine time.
-    pub fn set_timescale(&mut self, k: f64) {
-        if k == self.timescale {
-            return;
-        }
-        let factor = k / self.timescale;
-        let p = &mut self.program;
-        for &(s, e) in &p.derivs {
-            for b in &mut p.base[s as usize..e as usize] {
-                *b *= factor;
-            }
-        }
-        self.timescale = k;
-    }
-
-    /// Folds the pot settings into the program; a loop with no unique solution is an error.
-    pub fn prepare(&mut self) -> Result<(), Error> {
-        self.program.prepare().map_err(|e| {
-            Error::Input(format!(
-                "the algebraic loop {} has no unique solution at these pot settings (its loop gain is 1)",
-                describe_path(&self.loops[e.block].path)
-            ))
-        })
     }
 }

@@ -127,7 +127,7 @@ pub fn select(value: &str) -> Result<Machine, String> {
         Some(m) => Ok(m.clone()),
         None => {
             let names: Vec<&str> = MACHINES.iter().map(|m| m.name.as_ref()).collect();
-            let hint = crate::compiler::did_you_mean(value, names.iter().copied())
+            let hint = crate::suggest::did_you_mean(value, names.iter().copied())
                 .map(|h| format!(" ({h})"))
                 .unwrap_or_default();
             Err(format!(

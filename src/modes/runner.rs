@@ -23,7 +23,7 @@ pub struct Timing {
 
 /// How rows are marked in the trace.
 #[derive(Clone, Copy, PartialEq)]
-enum Kind {
+enum Marking {
     /// One OP for the run's time: today's trace, plus `t_problem` at a time scale ≠ 1.
     Plain,
     Sequence,
@@ -48,16 +48,16 @@ pub fn run(
         duration: time,
     }];
     let mut layout = Layout::default();
-    let (kind, segments): (Kind, Box<dyn Iterator<Item = Segment>>) = match schedule {
-        None => (Kind::Plain, Box::new(plain.into_iter())),
+    let (kind, segments): (Marking, Box<dyn Iterator<Item = Segment>>) = match schedule {
+        None => (Marking::Plain, Box::new(plain.into_iter())),
         Some(s @ Schedule::Sequence(seq)) => {
             layout.segment_modes = seq.iter().map(|s| s.mode).collect();
-            (Kind::Sequence, s.segments())
+            (Marking::Sequence, s.segments())
         }
-        Some(s @ Schedule::RepOp { .. }) => (Kind::RepOp, s.segments()),
+        Some(s @ Schedule::RepOp { .. }) => (Marking::RepOp, s.segments()),
     };
-    layout.problem_time = kind != Kind::Plain || timing.timescale != 1.0;
-    layout.rep = kind == Kind::RepOp;
+    layout.problem_time = kind != Marking::Plain || timing.timescale != 1.0;
+    layout.rep = kind == Marking::RepOp;
     out.begin(&layout);
     let mut state = State::initial(program);
     let mut report = RunReport {
@@ -76,13 +76,13 @@ pub fn run(
             k: timing.timescale,
             // A segment that continues from the state the previous one ended in would repeat
             // the row that ended it; a reset to IC is a new row at the same instant.
-            skip: j > 0 && seg.mode != Mode::Ic && kind == Kind::Sequence,
+            skip: j > 0 && seg.mode != Mode::Ic && kind == Marking::Sequence,
             segment: j as u32,
             rep: (j / 2 + 1) as u32,
-            record: !(kind == Kind::RepOp && seg.mode == Mode::Ic),
+            record: !(kind == Marking::RepOp && seg.mode == Mode::Ic),
             m0: machine,
             t0: 0.0,
-            trace_t0: if kind == Kind::RepOp { 0.0 } else { machine },
+            trace_t0: if kind == Marking::RepOp { 0.0 } else { machine },
             last: reached,
         };
         match seg.mode {
@@ -174,7 +174,7 @@ fn merge(total: &mut RunReport, part: RunReport, shift: f64) {
 struct Recorder<'a, R: Record, S: Sink> {
     rec: &'a mut R,
     live: &'a mut S,
-    kind: Kind,
+    kind: Marking,
     k: f64,
     skip: bool,
     segment: u32,
@@ -196,12 +196,12 @@ impl<R: Record, S: Sink> Recorder<'_, R, S> {
             return;
         }
         if self.record {
-            let op_marks = self.kind != Kind::Plain || self.k != 1.0;
+            let op_marks = self.kind != Marking::Plain || self.k != 1.0;
             self.rec.row(&Row {
                 t: self.trace_t0 + dm,
                 problem_time: op_marks.then_some(self.k * op),
-                segment: (self.kind == Kind::Sequence).then_some(self.segment),
-                rep: (self.kind == Kind::RepOp).then_some(self.rep),
+                segment: (self.kind == Marking::Sequence).then_some(self.segment),
+                rep: (self.kind == Marking::RepOp).then_some(self.rep),
                 values,
             });
         }

@@ -4,15 +4,10 @@
 use super::atomic::{write_atomically, Output};
 use crate::analysis::FreqPoint;
 use crate::error::Error;
+use crate::number::format_time;
 use crate::trace::{ChannelMeta, Layout, Record, Row, Trace};
 use std::io::Write;
 use std::path::Path;
-
-/// Time printed on the output grid, free of binary noise (0.1 not 0.10000000000000002).
-pub fn format_time(t: f64) -> String {
-    let rounded = (t * 1e9).round() / 1e9;
-    format!("{rounded}")
-}
 
 /// A trace CSV written row by row as a run computes it, into the temporary file of its
 /// target (renamed over it by [`Stream::commit`]: whole or not at all). With a pot (`long`)

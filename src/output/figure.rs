@@ -768,11 +768,11 @@ pub(super) fn decimate(points: &[(f64, f64)], pixels: usize) -> Vec<(f64, f64)> 
 pub(super) struct Scale {
     lo: f64,
     hi: f64,
-    kind: Kind,
+    kind: ScaleKind,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Kind {
+enum ScaleKind {
     Linear,
     Log,
     Degrees,
@@ -785,7 +785,7 @@ impl Scale {
         Scale {
             lo,
             hi,
-            kind: Kind::Linear,
+            kind: ScaleKind::Linear,
         }
     }
 
@@ -794,7 +794,7 @@ impl Scale {
         Scale {
             lo,
             hi,
-            kind: Kind::Linear,
+            kind: ScaleKind::Linear,
         }
     }
 
@@ -816,25 +816,25 @@ impl Scale {
         (hi > lo).then_some(Scale {
             lo,
             hi,
-            kind: Kind::Log,
+            kind: ScaleKind::Log,
         })
     }
 
     /// An angle in degrees over the finite values, padded by 5%.
     pub(super) fn degrees(values: impl Iterator<Item = f64>) -> Self {
         Scale {
-            kind: Kind::Degrees,
+            kind: ScaleKind::Degrees,
             ..Scale::linear(values)
         }
     }
 
     pub(super) fn is_log(&self) -> bool {
-        self.kind == Kind::Log
+        self.kind == ScaleKind::Log
     }
 
     /// Whether `v` can be placed on this axis (finite, and positive on a log axis).
     pub(super) fn admits(&self, v: f64) -> bool {
-        v.is_finite() && (self.kind != Kind::Log || v > 0.0)
+        v.is_finite() && (self.kind != ScaleKind::Log || v > 0.0)
     }
 
     pub(super) fn lo(&self) -> f64 {
@@ -857,7 +857,7 @@ impl Scale {
                 let (a, b) = (w[1] - w[0], w[2] - w[1]);
                 (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
             });
-        if self.kind == Kind::Log && !(even && ticks.len() >= 3) {
+        if self.kind == ScaleKind::Log && !(even && ticks.len() >= 3) {
             log_tick_labels(ticks)
         } else {
             tick_labels(ticks)
@@ -943,7 +943,7 @@ impl Ranged for Scale {
 
     fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
         match self.kind {
-            Kind::Log => {
+            ScaleKind::Log => {
                 let (a, b) = (self.lo.log10(), self.hi.log10());
                 // Nothing at or below zero is drawn; map it well below the axis regardless.
                 let l = if *v > 0.0 { v.log10() } else { a - (b - a) };
@@ -956,9 +956,11 @@ impl Ranged for Scale {
     fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
         let light = hint.weight().allow_light_points();
         let picked = match self.kind {
-            Kind::Linear => None,
-            Kind::Log => self.log_points(hint.bold_points(), light.then(|| hint.max_num_points())),
-            Kind::Degrees => self.degree_points(hint.bold_points(), light),
+            ScaleKind::Linear => None,
+            ScaleKind::Log => {
+                self.log_points(hint.bold_points(), light.then(|| hint.max_num_points()))
+            }
+            ScaleKind::Degrees => self.degree_points(hint.bold_points(), light),
         };
         picked.unwrap_or_else(|| self.linear_coord().key_points(hint))
     }

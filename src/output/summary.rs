@@ -16,8 +16,8 @@ pub fn summary<T>(compiled: &Compiled, file: &str, run: &Run<T>) -> String {
     } else {
         format!(
             "{} s machine time, {} s problem time (time scale {})",
-            crate::output::csv::format_time(c.time),
-            crate::output::csv::format_time(run.problem_time()),
+            crate::number::format_time(c.time),
+            crate::number::format_time(run.problem_time()),
             run.timescale
         )
     };

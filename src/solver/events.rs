@@ -21,7 +21,9 @@ const LOCATE_TOL: f64 = 1e-12;
 /// Switching rounds at one instant (a switch that flips a comparator downstream, ...).
 const MAX_CASCADE: usize = 8;
 
-struct Machine<'a> {
+/// The event solver's working state over one program: guards, holds, delay histories and the
+/// stage buffers of a step.
+struct EventState<'a> {
     p: &'a Program,
     guards: Vec<Guarded>,
     holds: Vec<(u32, u32, u32)>,
@@ -35,7 +37,7 @@ struct Machine<'a> {
     scratch: Vec<f64>,
 }
 
-impl Machine<'_> {
+impl EventState<'_> {
     /// All signals and the derivatives at `t` (in a step starting at `t_left`) from the states
     /// in `slots`; delay outputs come from the history.
     fn eval(&mut self, t: f64, t_left: f64, stage: usize) {
@@ -204,7 +206,7 @@ pub fn run(
                 .map(|&slot| Guarded::Watch { slot, level: limit }),
         );
     }
-    let mut m = Machine {
+    let mut m = EventState {
         p,
         guards,
         holds: p.track_holds(),
@@ -250,7 +252,7 @@ pub fn run(
     let mut t = t0;
     let mut steps = 0;
     let mut outcome = Outcome::Completed;
-    let sample = |m: &Machine, probes: &mut [f64], sink: &mut dyn FnMut(f64, &[f64]), t: f64| {
+    let sample = |m: &EventState, probes: &mut [f64], sink: &mut dyn FnMut(f64, &[f64]), t: f64| {
         for (v, &(slot, scale)) in probes.iter_mut().zip(&p.probes) {
             *v = m.slots[slot as usize] * scale;
         }
@@ -359,7 +361,7 @@ pub fn run(
 /// The step length in `(0, rem]` at which the smallest guard first goes negative, to `tol`:
 /// Illinois (a secant that halves the stale end's weight), with a bisection every third try
 /// so the bracket always shrinks. Leaves the slots at the returned length's end point.
-fn locate(m: &mut Machine, method: Method, t: f64, rem: f64, g0: f64, g1: f64, tol: f64) -> f64 {
+fn locate(m: &mut EventState, method: Method, t: f64, rem: f64, g0: f64, g1: f64, tol: f64) -> f64 {
     let (mut a, mut fa, mut b, mut fb) = (0.0, g0, rem, g1);
     let mut side = 0;
     for iter in 0..200 {
