@@ -1,5 +1,6 @@
 //! Diagnostics as data: the core returns them, only the edge renders them.
 
+use crate::code::Code;
 use crate::source::SourceMap;
 use crate::span::Span;
 use codespan_reporting::diagnostic::{Diagnostic as CsDiagnostic, Label};
@@ -11,11 +12,11 @@ pub enum Severity {
     Warning,
 }
 
-/// One located message. `code` names the error class (stable, used by tests and the docs).
+/// One located message. `code` names the error class (its text is stable: tests, docs, `--json`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Diagnostic {
     pub severity: Severity,
-    pub code: &'static str,
+    pub code: Code,
     pub message: String,
     pub span: Span,
     /// Secondary locations, e.g. the earlier declaration of a duplicate.
@@ -24,7 +25,7 @@ pub struct Diagnostic {
 }
 
 impl Diagnostic {
-    pub fn error(code: &'static str, span: Span, message: impl Into<String>) -> Self {
+    pub fn error(code: Code, span: Span, message: impl Into<String>) -> Self {
         Diagnostic {
             severity: Severity::Error,
             code,
@@ -35,7 +36,7 @@ impl Diagnostic {
         }
     }
 
-    pub fn warning(code: &'static str, span: Span, message: impl Into<String>) -> Self {
+    pub fn warning(code: Code, span: Span, message: impl Into<String>) -> Self {
         Diagnostic {
             severity: Severity::Warning,
             ..Diagnostic::error(code, span, message)
@@ -91,7 +92,7 @@ pub fn render(files: &SourceMap, diagnostics: &[Diagnostic], color: bool) -> Str
         };
         let notes = d.hint.iter().map(|h| format!("hint: {h}")).collect();
         let cs = base
-            .with_code(d.code)
+            .with_code(d.code.as_str())
             .with_message(d.message.clone())
             .with_labels(labels)
             .with_notes(notes);

@@ -6,6 +6,7 @@
 pub mod analysis;
 pub mod check;
 pub mod cli;
+pub mod code;
 pub mod compiler;
 pub mod diagnostic;
 pub mod elements;

@@ -2,6 +2,7 @@
 //! run into a trace ([`run`]) or stream the rows into any [`Record`] ([`record`]). Shared by
 //! every command that runs a patch.
 
+use crate::code::Code;
 use crate::compiler::Compiled;
 use crate::diagnostic::Diagnostic;
 use crate::error::Error;
@@ -120,7 +121,7 @@ pub fn config(compiled: &Compiled, s: &Settings) -> Result<(RunConfig, Vec<Strin
         let span = compiled.graph.timing_span.unwrap_or_default();
         Error::Patch {
             file: compiled.files.name(span.file).to_string(),
-            diagnostics: vec![Diagnostic::error("bad-timing", span, message)
+            diagnostics: vec![Diagnostic::error(Code::BadTiming, span, message)
                 .with_hint("give a smaller `dt=` on the `run` line, or --dt")],
             files: Box::new(compiled.files.clone()),
         }

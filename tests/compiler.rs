@@ -1,5 +1,6 @@
 //! The compiler, one case per error kind: input → error kind and the text under its span.
 
+use analog::code::Code;
 use analog::compiler::compile;
 use analog::error::Error;
 use analog::source::SourceFile;
@@ -135,7 +136,7 @@ fn a_channel_named_like_a_csv_column_is_refused_where_it_is_named() {
         };
         assert_eq!(diagnostics.len(), 1, "{name}: {diagnostics:?}");
         let d = &diagnostics[0];
-        assert_eq!(d.code, "bad-id");
+        assert_eq!(d.code, Code::BadId);
         assert_eq!(&src[d.span.range()], name);
         assert!(d.message.contains("column"), "{}", d.message);
     }

@@ -9,6 +9,7 @@
 //! The crashes these found are kept as named regression tests at the end of the file.
 //! `PROPTEST_CASES=10000 cargo test --release --test fuzz` runs a longer campaign.
 
+use analog::code::Code;
 use analog::compiler::compile;
 use analog::diagnostic::{render, Diagnostic};
 use analog::error::Error;
@@ -99,7 +100,7 @@ fn check_diagnostics(files: &SourceMap, diags: &[Diagnostic]) -> Result<(), Test
     // Past the cap the rest are only counted.
     for d in diags.iter().take(analog::diagnostic::MAX_SHOWN) {
         prop_assert!(
-            plain.contains(d.code),
+            plain.contains(d.code.as_str()),
             "rendering lost [{}]:\n{plain}",
             d.code
         );
@@ -138,7 +139,7 @@ fn exercise(text: &str) -> Result<Reached, TestCaseError> {
             );
             // A file that fails on most lines is summed up: `not-a-patch` and the first few
             // of the parser's errors, unchanged.
-            if diagnostics[0].code == "not-a-patch" {
+            if diagnostics[0].code == Code::NotAPatch {
                 prop_assert!(
                     parse_diags.len() >= 10,
                     "not-a-patch for {} errors",
@@ -153,7 +154,7 @@ fn exercise(text: &str) -> Result<Reached, TestCaseError> {
                 );
             }
             Ok(if parse_diags.is_empty() {
-                Reached::CompileErrors(diagnostics.iter().map(|d| d.code).collect())
+                Reached::CompileErrors(diagnostics.iter().map(|d| d.code.as_str()).collect())
             } else {
                 Reached::ParseErrors
             })

@@ -4,6 +4,7 @@
 
 mod common;
 use analog::check::check;
+use analog::code::Code;
 use analog::compiler::{compile, compile_with, Options};
 use analog::elements::Unit;
 use analog::error::Error;
@@ -136,7 +137,7 @@ fn gain_4_only_on_the_gain4_profile() {
     assert_eq!(r.errors, 0);
     // The built-in 231R has no gain 4.
     match compile(&SourceFile::new("patches/g.patch", GAIN4_PATCH)) {
-        Err(Error::Patch { diagnostics, .. }) => assert_eq!(diagnostics[0].code, "bad-gain"),
+        Err(Error::Patch { diagnostics, .. }) => assert_eq!(diagnostics[0].code, Code::BadGain),
         _ => panic!("gain 4 accepted on the 231R"),
     }
     // An override replaces the patch's line: the 231R again refuses gain 4 …
@@ -258,5 +259,5 @@ fn the_machine_line_takes_a_name_or_a_quoted_file() {
         )
     );
     let (_, diags) = parse("machine 231");
-    assert_eq!(diags[0].code, "syntax");
+    assert_eq!(diags[0].code, Code::Syntax);
 }

@@ -392,7 +392,7 @@ fn a_bad_schedule_in_the_patch_is_located() {
             panic!("{head} compiled");
         };
         let d = &diagnostics[0];
-        assert_eq!(d.code, code, "{head}");
+        assert_eq!(d.code.as_str(), code, "{head}");
         assert!(d.message.contains(message), "{head}: {}", d.message);
         let before = &text[..d.span.start];
         let at_line = before.matches('\n').count() + 1;

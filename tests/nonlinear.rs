@@ -2,6 +2,7 @@
 
 mod common;
 
+use analog::code::Code;
 use analog::compiler::compile;
 use analog::error::Error;
 use analog::simulate::{run, Run, Settings};
@@ -121,7 +122,7 @@ fn delay_shorter_than_two_steps_is_a_run_error() {
     let Error::Patch { diagnostics, .. } = &e else {
         panic!("{e}")
     };
-    assert_eq!(diagnostics[0].code, "bad-timing");
+    assert_eq!(diagnostics[0].code, Code::BadTiming);
     assert!(diagnostics[0].message.contains("delay of 0.015 s"), "{e}");
     assert_eq!(diagnostics[0].span.start, 0);
     // Asked for on the command line, it is the flag's error.
@@ -201,7 +202,7 @@ fn error(src: &str) -> (&'static str, String) {
     match compile(&SourceFile::new("t.patch", src)) {
         Err(Error::Patch { diagnostics, .. }) => {
             let d = diagnostics.iter().find(|d| d.is_error()).expect("an error");
-            (d.code, src[d.span.start..d.span.end].to_string())
+            (d.code.as_str(), src[d.span.start..d.span.end].to_string())
         }
         Ok(_) => panic!("compiled"),
         Err(e) => panic!("{e}"),

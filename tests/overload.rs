@@ -1,6 +1,7 @@
 //! Overload policies: warn (lamps only), clip (saturate like a real amplifier), halt (stop at
 //! the located first overload).
 
+use analog::code::Code;
 use analog::compiler::compile;
 use analog::simulate::{run, Run, Settings};
 use analog::solver::{Outcome, Overload};
@@ -135,7 +136,7 @@ fn unknown_policy_in_the_run_line_is_located() {
     match compile(&SourceFile::new("t.patch", src)) {
         Err(analog::error::Error::Patch { diagnostics, .. }) => {
             let d = &diagnostics[0];
-            assert_eq!(d.code, "bad-value");
+            assert_eq!(d.code, Code::BadValue);
             assert_eq!(&src[d.span.start..d.span.end], "stop");
         }
         _ => panic!("compiled"),

@@ -4,6 +4,7 @@
 //! several of them took minutes, or would have needed 80 GB, before the compiler's lookups
 //! were made O(1) and algebraic loops were capped.
 
+use analog::code::Code;
 use analog::compiler::{compile, Compiled, MAX_LOOP_EQUATIONS};
 use analog::diagnostic::{render, Diagnostic};
 use analog::error::Error;
@@ -314,7 +315,7 @@ fn a_loop_over_the_limit_is_an_error_at_its_first_element() {
     let src = summer_ring(n, 0.5, 1);
     let d = errors(&src);
     assert_eq!(d.len(), 1, "{d:?}");
-    assert_eq!(d[0].code, "algebraic-loop");
+    assert_eq!(d[0].code, Code::AlgebraicLoop);
     assert_eq!(&src[d[0].span.range()], "summer A1 <- Q501, +REF");
     let m = &d[0].message;
     assert!(
@@ -335,7 +336,7 @@ fn a_ring_of_100_000_summers_and_pots_is_refused_without_building_its_matrix() {
     let src = summer_ring(50_000, 0.5, 1);
     let d = errors(&src);
     assert_eq!(d.len(), 1);
-    assert_eq!(d[0].code, "algebraic-loop");
+    assert_eq!(d[0].code, Code::AlgebraicLoop);
     assert_eq!(d[0].span.start, 0);
     assert!(
         d[0].message.contains("100000 elements (100000 equations)"),
@@ -405,7 +406,7 @@ fn a_singular_large_loop_is_named_briefly() {
     }
     let d = errors(&s);
     assert_eq!(d.len(), 1);
-    assert_eq!(d[0].code, "algebraic-loop");
+    assert_eq!(d[0].code, Code::AlgebraicLoop);
     assert!(
         d[0].message
             .ends_with(&format!("-> ... -> A1 ({n} elements)")),
@@ -429,7 +430,7 @@ fn a_hundred_thousand_recorder_channels() {
     writeln!(s, "record r5 <- A1").unwrap();
     let d = errors(&s);
     assert_eq!(d.len(), 1);
-    assert_eq!((d[0].code, d[0].labels.len()), ("duplicate", 1));
+    assert_eq!((d[0].code, d[0].labels.len()), (Code::Duplicate, 1));
     assert_eq!(&s[d[0].labels[0].0.range()], "record r5 <- A1");
 }
 
@@ -444,7 +445,7 @@ fn twenty_thousand_unknown_names_are_all_reported() {
     }
     let d = errors(&s);
     assert_eq!(d.len(), n);
-    assert!(d.iter().all(|d| d.code == "unknown-name"));
+    assert!(d.iter().all(|d| d.code == Code::UnknownName));
     assert!(
         d[0].hint.as_deref().unwrap().starts_with("did you mean"),
         "{:?}",
@@ -473,7 +474,7 @@ fn a_hundred_thousand_bad_lines_are_each_reported_once() {
     assert!(d[..n]
         .iter()
         .enumerate()
-        .all(|(i, d)| d.code == "unexpected-char" && d.span.start == 18 * i + 16));
+        .all(|(i, d)| d.code == Code::UnexpectedChar && d.span.start == 18 * i + 16));
 }
 
 #[test]
@@ -484,5 +485,5 @@ fn one_line_of_a_million_inputs() {
     s.push_str(&"A2, ".repeat(n));
     let d = errors(&s);
     assert_eq!(d.len(), 1);
-    assert_eq!(d[0].code, "too-many-inputs");
+    assert_eq!(d[0].code, Code::TooManyInputs);
 }

@@ -68,7 +68,7 @@ fn seen(files: &SourceMap, d: &Diagnostic) -> Seen {
     let at = |s: analog::span::Span| (files.name(s.file).to_string(), files.line_col(s).0);
     let (file, line) = at(d.span);
     Seen {
-        code: d.code,
+        code: d.code.as_str(),
         under: files.text(d.span.file)[d.span.range()].to_string(),
         file,
         line,
@@ -93,7 +93,7 @@ fn errors_of(file: &SourceFile) -> Vec<Seen> {
             // Every diagnostic renders, naming its code.
             let text = render(&files, &diagnostics, false);
             for d in &diagnostics {
-                assert!(text.contains(d.code), "{text}");
+                assert!(text.contains(d.code.as_str()), "{text}");
             }
             diagnostics
                 .iter()

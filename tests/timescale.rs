@@ -2,6 +2,7 @@
 #![allow(clippy::needless_range_loop)] // rows are indexed across several columns
 
 mod common;
+use analog::code::Code;
 use analog::compiler::{compile, Compiled};
 use analog::error::Error;
 use analog::modes::Schedule;
@@ -185,7 +186,7 @@ fn a_k0_the_machine_lacks_is_a_located_error() {
         panic!("compiled");
     };
     let d = &diagnostics[0];
-    assert_eq!(d.code, "bad-value");
+    assert_eq!(d.code, Code::BadValue);
     assert_eq!(d.message, "pace231r has no time scale `k0` = 5");
     assert_eq!(&text[d.span.start..d.span.end], "5");
     assert_eq!(
@@ -201,7 +202,7 @@ fn a_k0_the_machine_lacks_is_a_located_error() {
     )) else {
         panic!("compiled");
     };
-    assert_eq!(diagnostics[0].code, "bad-value");
+    assert_eq!(diagnostics[0].code, Code::BadValue);
     assert!(diagnostics[0]
         .message
         .contains("`timescale` must be a positive number"));

@@ -11,7 +11,7 @@ fn errors(src: &str) -> Vec<(&'static str, String)> {
     match compile(&SourceFile::new("v.patch", src)) {
         Err(Error::Patch { diagnostics, .. }) => diagnostics
             .iter()
-            .map(|d| (d.code, src[d.span.range()].to_string()))
+            .map(|d| (d.code.as_str(), src[d.span.range()].to_string()))
             .collect(),
         Err(e) => panic!("{e}"),
         Ok(_) => panic!("{src:?} compiled"),

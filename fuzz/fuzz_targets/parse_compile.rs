@@ -30,7 +30,7 @@ fn check(files: &SourceMap, diags: &[Diagnostic]) {
         let _ = files.line_col(d.span);
     }
     let rendered = render(files, diags, false);
-    assert!(diags.iter().all(|d| rendered.contains(d.code)));
+    assert!(diags.iter().all(|d| rendered.contains(d.code.as_str())));
 }
 
 fuzz_target!(|data: &[u8]| {

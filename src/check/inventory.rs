@@ -2,6 +2,7 @@
 //! `lead` is a summer and an integrator) against the machine's capacity and amplifier pool,
 //! and the panel numbers in use.
 
+use crate::code::Code;
 use crate::compiler::Compiled;
 use crate::diagnostic::Diagnostic;
 use crate::elements::{IdForm, Unit};
@@ -134,7 +135,7 @@ pub fn over_capacity(c: &Compiled, inv: &Inventory) -> Vec<Diagnostic> {
         };
         out.push(
             Diagnostic::error(
-                "over-capacity",
+                Code::OverCapacity,
                 nth(cap + 1, &|x| x == u.kind),
                 format!(
                     "this patch needs {}; {} has {has}",
@@ -151,7 +152,7 @@ pub fn over_capacity(c: &Compiled, inv: &Inventory) -> Vec<Diagnostic> {
     if let Some(p) = inv.pool.as_ref().filter(|p| p.over) {
         out.push(
             Diagnostic::error(
-                "over-capacity",
+                Code::OverCapacity,
                 nth(p.capacity + 1, &is_amplifier_unit),
                 format!(
                     "this patch needs {} amplifiers (integrators, summers and inverters); {} has {}",

@@ -2,6 +2,7 @@
 //! their author meant. Each has a stable code; docs/check.md defines each one precisely.
 
 use super::statics::Statics;
+use crate::code::Code;
 use crate::compiler::{describe_path, Compiled, Target};
 use crate::diagnostic::Diagnostic;
 use crate::elements::{Kind, Signal};
@@ -78,7 +79,7 @@ fn unused(c: &Compiled, used: &Used, out: &mut Vec<Diagnostic>) {
         if !used.is_used(i) {
             out.push(
                 Diagnostic::warning(
-                    "unused",
+                    Code::Unused,
                     c.graph.spans[i],
                     format!(
                         "{} {} is unused: its output goes into no input and no recorder channel",
@@ -156,7 +157,7 @@ fn dead(c: &Compiled, setting: &HashMap<usize, f64>, used: &Used, out: &mut Vec<
         pots.dedup();
         let names: Vec<&str> = pots.iter().map(|&p| g.elements[p].id.as_str()).collect();
         let mut d = Diagnostic::warning(
-            "dead-input",
+            Code::DeadInput,
             g.spans[i],
             format!(
                 "every input of {} {} is always 0 V: {} set to 0.0000",
@@ -181,7 +182,7 @@ fn dead(c: &Compiled, setting: &HashMap<usize, f64>, used: &Used, out: &mut Vec<
         if el.kind == Kind::Pot && setting.get(&i) == Some(&0.0) && !blamed[i] && used.is_used(i) {
             out.push(
                 Diagnostic::warning(
-                    "pot-zero",
+                    Code::PotZero,
                     g.spans[i],
                     format!(
                         "pot {} is set to 0.0000: the path from {} through it is dead",
@@ -208,7 +209,7 @@ fn pot_one(c: &Compiled, setting: &HashMap<usize, f64>, used: &Used, out: &mut V
                 .map_or("its input".to_string(), |w| g.signal_name(w.from));
             out.push(
                 Diagnostic::warning(
-                    "pot-one",
+                    Code::PotOne,
                     g.spans[i],
                     format!("pot {} is set to 1.0000: it passes {from} unchanged", el.id),
                 )
@@ -232,7 +233,7 @@ fn loops(c: &Compiled, out: &mut Vec<Diagnostic>) {
             .unwrap_or(0);
         out.push(
             Diagnostic::warning(
-                "algebraic-loop",
+                Code::AlgebraicLoop,
                 g.spans[first],
                 format!("algebraic loop with no integrator in it: {}", describe_path(&l.path)),
             )
@@ -254,7 +255,7 @@ fn ranges(c: &Compiled, s: &Statics, out: &mut Vec<Diagnostic>) {
         if volts > m.reference {
             out.push(
                 Diagnostic::error(
-                    "scale-range",
+                    Code::ScaleRange,
                     e.span,
                     format!(
                         "channel {}: a peak of {} {} is {:.4} V at scale {} {}/V, beyond the ±{} V reference",
@@ -285,7 +286,7 @@ fn ranges(c: &Compiled, s: &Statics, out: &mut Vec<Diagnostic>) {
             let span = owner.map_or_else(Default::default, |i| g.spans[i]);
             out.push(
                 Diagnostic::error(
-                    "static-overload",
+                    Code::StaticOverload,
                     span,
                     format!(
                         "amplifier {} is at {} V at the static check, beyond the ±{} V overload level",
@@ -304,7 +305,7 @@ fn ranges(c: &Compiled, s: &Statics, out: &mut Vec<Diagnostic>) {
         if ic.abs() >= m.reference {
             out.push(
                 Diagnostic::warning(
-                    "ic-at-reference",
+                    Code::IcAtReference,
                     g.spans[i],
                     format!(
                         "{} {} starts at {} V, the edge of its range: any motion outward overloads it",

@@ -10,6 +10,7 @@ mod statics;
 pub use inventory::{Inventory, PoolUse, UnitUse};
 pub use statics::{AmplifierValue, ChannelValue, ExpectResult, PotValue, Statics};
 
+use crate::code::Code;
 use crate::compiler::{self, Compiled, Options};
 use crate::diagnostic::{Diagnostic, Severity};
 use crate::error::Error;
@@ -54,7 +55,7 @@ pub struct Finding {
     pub severity: &'static str,
     /// The file the finding lies in: the patch, or a file it includes.
     pub file: String,
-    pub code: &'static str,
+    pub code: Code,
     pub message: String,
     pub line: usize,
     pub column: usize,
@@ -84,7 +85,7 @@ pub fn timing_errors(compiled: &Compiled) -> Vec<Diagnostic> {
         Err(e) => {
             let at = compiled.graph.timing_span.unwrap_or_default();
             vec![
-                Diagnostic::error("bad-timing", at, e.to_string()).with_hint(
+                Diagnostic::error(Code::BadTiming, at, e.to_string()).with_hint(
                     "`analog run` refuses this timing; change the `run` line (or the schedule)",
                 ),
             ]

@@ -3,6 +3,7 @@
 //! input (its derivative, V/s), each recorder channel in its unit — and the `check` lines'
 //! expected values compared with it.
 
+use crate::code::Code;
 use crate::compiler::{Compiled, Target};
 use crate::diagnostic::Diagnostic;
 use crate::elements::Signal;
@@ -209,7 +210,7 @@ pub fn mismatches(s: &Statics) -> Vec<Diagnostic> {
         .filter(|e| !e.ok)
         .map(|e| {
             Diagnostic::error(
-                "check-mismatch",
+                Code::CheckMismatch,
                 e.span,
                 format!(
                     "static check: {} is {} {}, the check line expects {} {} (tolerance {})",

@@ -5,6 +5,7 @@ use super::graph::Graph;
 use super::lower::{lower, slot_of, Equation, Lowered};
 use super::order::{cycle, order, switched, Block, NotSwitched};
 use super::MAX_LOOP_EQUATIONS;
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::elements::Kind;
 use crate::ir::{Def, Term};
@@ -145,7 +146,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                             continue;
                         }
                         Err(NotSwitched::Transparent) => Diagnostic::error(
-                            "algebraic-loop",
+                            Code::AlgebraicLoop,
                             graph.spans[first],
                             format!(
                                 "algebraic loop through track/holds or switches that can pass their inputs at the same time: {}",
@@ -156,7 +157,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                             "a memory pair needs comparators that are never high together: give the second the exact negative of the first one's input (`comparator C02 <- A09` with `inverter A09 <- X` when `comparator C01 <- X`)",
                         ),
                         Err(NotSwitched::Nonlinear) => Diagnostic::error(
-                            "algebraic-loop",
+                            Code::AlgebraicLoop,
                             graph.spans[first],
                             format!(
                                 "algebraic loop through a nonlinear element: {}",
@@ -283,7 +284,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
             .position(|el| el.id == path[0])
             .unwrap_or(0);
         return Err(vec![Diagnostic::error(
-            "algebraic-loop",
+            Code::AlgebraicLoop,
             compiled.graph.spans[first],
             format!("algebraic loop with no unique solution: {}", describe_path(path)),
         )
@@ -332,7 +333,7 @@ fn too_large(
     }
     let owner = lowered.equations[rotated[0]].owner.unwrap_or(0);
     Diagnostic::error(
-        "algebraic-loop",
+        Code::AlgebraicLoop,
         graph.spans[owner],
         format!(
             "algebraic loop of {} elements ({} equations) is too large to solve exactly \

@@ -8,6 +8,7 @@
 //! `include-cycle` error, and a chain deeper than [`MAX_INCLUDE_DEPTH`] an `include-depth`
 //! error (the walk recurses once per level, so the cap also bounds the stack).
 
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::parser::{self, Directive, Patch, Refile, Statement, Value};
 use crate::source::{SourceFile, SourceMap};
@@ -106,7 +107,7 @@ impl Loader<'_> {
                 .unwrap_or_else(|| format!("the standard library has: {}", names.join(", ")));
             self.errors.push(
                 Diagnostic::error(
-                    "missing-file",
+                    Code::MissingFile,
                     at,
                     format!("cannot find the included file `{path}`"),
                 )
@@ -130,7 +131,7 @@ impl Loader<'_> {
                     }
                     Err(e) => {
                         self.errors.push(Diagnostic::error(
-                            "missing-file",
+                            Code::MissingFile,
                             at,
                             format!("cannot read the included file: {e}"),
                         ));
@@ -180,7 +181,7 @@ impl Loader<'_> {
         chain.push(&self.stack[from].1);
         self.errors.push(
             Diagnostic::error(
-                "include-cycle",
+                Code::IncludeCycle,
                 at,
                 format!(
                     "`{}` includes itself: {}",
@@ -211,7 +212,7 @@ impl Loader<'_> {
         };
         self.errors.push(
             Diagnostic::error(
-                "include-depth",
+                Code::IncludeDepth,
                 at,
                 format!("includes are nested more than {MAX_INCLUDE_DEPTH} deep: {chain}"),
             )
@@ -222,7 +223,7 @@ impl Loader<'_> {
     fn bad_args(&mut self, d: &Directive) {
         self.errors.push(
             Diagnostic::error(
-                "syntax",
+                Code::Syntax,
                 d.span,
                 "`include` takes one file name in double quotes",
             )

@@ -16,6 +16,7 @@ pub use compiled::{Compiled, LoopInfo, PotInfo};
 pub use graph::{Channel, Expect, Graph, RunDefaults, Target};
 pub use resolve::CHECK_TOL;
 
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::error::Error;
 use crate::machine::Machine;
@@ -76,7 +77,7 @@ fn build(file: &SourceFile, opts: &Options) -> Result<(Compiled, Vec<Diagnostic>
         .parent()
         .unwrap_or(std::path::Path::new(""));
     // A file that is not a patch has nothing to resolve: its lines would only add noise.
-    let not_patch = diagnostics.iter().any(|d| d.code == "not-a-patch");
+    let not_patch = diagnostics.iter().any(|d| d.code == Code::NotAPatch);
     let graph = if blocking || not_patch {
         None
     } else {
@@ -84,7 +85,7 @@ fn build(file: &SourceFile, opts: &Options) -> Result<(Compiled, Vec<Diagnostic>
         diagnostics.extend(
             resolve_diags
                 .into_iter()
-                .filter(|d| !(parse_failed && d.code == "empty-patch")),
+                .filter(|d| !(parse_failed && d.code == Code::EmptyPatch)),
         );
         graph
     };

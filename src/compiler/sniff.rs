@@ -2,6 +2,7 @@
 //! patch fails on every line; one `not-a-patch` error that says what the file looks like
 //! (and its first few errors, so no reason is lost) replaces thousands of them.
 
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 
 /// Content lines looked at: when all of them fail, or half of all lines do, and at least
@@ -75,7 +76,7 @@ pub fn sniff(name: &str, text: &str, errors: &mut Vec<Diagnostic>) {
     errors.truncate(KEPT);
     errors.insert(
         0,
-        Diagnostic::error("not-a-patch", at, message).with_hint(hint),
+        Diagnostic::error(Code::NotAPatch, at, message).with_hint(hint),
     );
 }
 

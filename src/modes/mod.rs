@@ -8,6 +8,7 @@ mod runner;
 
 pub use runner::{run, Timing};
 
+use crate::code::Code;
 use serde::Serialize;
 
 /// A mode of the machine.
@@ -69,7 +70,7 @@ pub struct ScheduleError {
     pub arg: Option<usize>,
     /// `unknown-setting` or `duplicate` (about the key), `bad-value` (about the value), or
     /// `missing-setting` (about the whole line).
-    pub code: &'static str,
+    pub code: Code,
     pub message: String,
     pub hint: Option<String>,
 }
@@ -78,7 +79,7 @@ impl ScheduleError {
     fn at(arg: usize, message: String) -> Self {
         ScheduleError {
             arg: Some(arg),
-            code: "bad-value",
+            code: Code::BadValue,
             message,
             hint: None,
         }
@@ -87,13 +88,13 @@ impl ScheduleError {
     fn line(message: &str, hint: &str) -> Self {
         ScheduleError {
             arg: None,
-            code: "missing-setting",
+            code: Code::MissingSetting,
             message: message.to_string(),
             hint: Some(hint.to_string()),
         }
     }
 
-    fn code(mut self, code: &'static str) -> Self {
+    fn code(mut self, code: Code) -> Self {
         self.code = code;
         self
     }
@@ -131,7 +132,7 @@ impl Schedule {
         for (i, &(key, v)) in args.iter().enumerate() {
             let Some(mode) = Mode::from_name(key) else {
                 return Err(ScheduleError::at(i, format!("unknown mode `{key}`"))
-                    .code("unknown-setting")
+                    .code(Code::UnknownSetting)
                     .hint("modes: ic, op, hold"));
             };
             segments.push(Segment {
@@ -160,13 +161,15 @@ impl Schedule {
                 _ => {
                     return Err(
                         ScheduleError::at(i, format!("unknown rep-op setting `{key}`"))
-                            .code("unknown-setting")
+                            .code(Code::UnknownSetting)
                             .hint("rep-op settings: op, ic, count"),
                     )
                 }
             };
             if slot.is_some() {
-                return Err(ScheduleError::at(i, format!("`{key}` is set twice")).code("duplicate"));
+                return Err(
+                    ScheduleError::at(i, format!("`{key}` is set twice")).code(Code::Duplicate)
+                );
             }
             *slot = Some((i, v));
         }

@@ -10,6 +10,7 @@ mod token;
 
 pub use ast::*;
 
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use statement::Line;
 
@@ -46,7 +47,7 @@ pub fn parse(text: &str) -> (Patch, Vec<Diagnostic>) {
             Ok(Some(Line::End(span))) => match open.take() {
                 Some(def) => patch.definitions.push(def),
                 None => errors.push(
-                    Diagnostic::error("syntax", span, "`end` without a `subcircuit` to end")
+                    Diagnostic::error(Code::Syntax, span, "`end` without a `subcircuit` to end")
                         .with_hint("`end` closes a subcircuit definition"),
                 ),
             },
@@ -57,7 +58,7 @@ pub fn parse(text: &str) -> (Patch, Vec<Diagnostic>) {
                 }
                 (Some(def), stmt) => errors.push(
                     Diagnostic::error(
-                        "syntax",
+                        Code::Syntax,
                         statement_span(&stmt),
                         format!("this line cannot be inside subcircuit `{}`", def.name.node),
                     )
@@ -87,7 +88,7 @@ pub fn parse(text: &str) -> (Patch, Vec<Diagnostic>) {
 
 fn unterminated(def: &Definition, where_: &str) -> Diagnostic {
     Diagnostic::error(
-        "syntax",
+        Code::Syntax,
         def.span,
         format!("subcircuit `{}` has no `end` {where_}", def.name.node),
     )

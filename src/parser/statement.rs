@@ -2,6 +2,7 @@
 
 use super::ast::*;
 use super::token::{Tok, Token};
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::span::{Span, Spanned};
 
@@ -10,7 +11,7 @@ const SHAPE: &str =
 
 fn unexpected(t: &Token, wanted: &str) -> Diagnostic {
     Diagnostic::error(
-        "syntax",
+        Code::Syntax,
         t.span,
         format!("expected {wanted}, found {}", t.tok.describe()),
     )
@@ -40,7 +41,7 @@ impl<'a> Cursor<'a> {
     }
     fn missing(&self, wanted: &str) -> Diagnostic {
         Diagnostic::error(
-            "syntax",
+            Code::Syntax,
             end_of(self.toks),
             format!("expected {wanted} here, at the end of the line"),
         )
@@ -299,10 +300,12 @@ fn element(c: &mut Cursor, kind: &Token, span: Span) -> Result<ElementDecl, Diag
         match &t.tok {
             Tok::Text(s) => {
                 if let Some(prev) = &decl.label {
-                    return Err(
-                        Diagnostic::error("syntax", t.span, "a second label on one line")
-                            .with_label(prev.span, "the first label"),
-                    );
+                    return Err(Diagnostic::error(
+                        Code::Syntax,
+                        t.span,
+                        "a second label on one line",
+                    )
+                    .with_label(prev.span, "the first label"));
                 }
                 decl.label = Some(Spanned::new(s.clone(), t.span));
                 c.next();

@@ -1,5 +1,6 @@
 //! The lexer: one line of patch text into tokens (nom), each with its span.
 
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::span::Span;
 use nom::branch::alt;
@@ -109,7 +110,7 @@ pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
             match rest[1..].find('"') {
                 Some(close) => (Tok::Text(rest[1..1 + close].to_string()), close + 2),
                 None => return Err(Diagnostic::error(
-                    "unterminated-string",
+                    Code::UnterminatedString,
                     Span::new(start, base + line.len()),
                     "this text has no closing quote",
                 )
@@ -121,10 +122,12 @@ pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
             let name = p.1;
             if name.starts_with(['+', '-']) {
                 let span = Span::new(start, start + 1);
-                return Err(
-                    Diagnostic::error("unexpected-char", span, "unexpected character `$`")
-                        .with_hint("a subcircuit parameter is written `$name`"),
-                );
+                return Err(Diagnostic::error(
+                    Code::UnexpectedChar,
+                    span,
+                    "unexpected character `$`",
+                )
+                .with_hint("a subcircuit parameter is written `$name`"));
             }
             (Tok::Param(name.to_string()), name.len() + 1)
         } else if let Ok((_, w)) = word(rest) {
@@ -146,7 +149,7 @@ pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
             let span = Span::new(start, start + len);
             if glued {
                 return Err(Diagnostic::error(
-                    "bad-number",
+                    Code::BadNumber,
                     span,
                     format!("`{}` is not a number", &rest[..len]),
                 )
@@ -156,7 +159,7 @@ pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
                 Ok(v) if v.is_finite() => (Tok::Number(v), n.len()),
                 _ => {
                     return Err(Diagnostic::error(
-                        "bad-number",
+                        Code::BadNumber,
                         span,
                         format!("`{n}` is too large to represent"),
                     ))
@@ -176,7 +179,7 @@ pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
         } else {
             let span = Span::new(start, start + c.len_utf8());
             return Err(Diagnostic::error(
-                "unexpected-char",
+                Code::UnexpectedChar,
                 span,
                 format!("unexpected character `{}`", c.escape_default()),
             )

@@ -2,6 +2,7 @@
 
 use super::Expander;
 use super::{aux_args, is_reference, Info, RECORD};
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::elements::{IdForm, Kind};
 use crate::parser::{Definition, Value};
@@ -17,7 +18,7 @@ impl Expander<'_> {
             if Kind::from_keyword(&name.node).is_some() || name.node == RECORD {
                 self.error(
                     Diagnostic::error(
-                        "duplicate",
+                        Code::Duplicate,
                         name.span,
                         format!("`{}` is a built-in element kind", name.node),
                     )
@@ -27,7 +28,7 @@ impl Expander<'_> {
             }
             if let Some(&prev) = self.by_name.get(&name.node) {
                 let d = Diagnostic::error(
-                    "duplicate",
+                    Code::Duplicate,
                     name.span,
                     format!("subcircuit `{}` is defined twice", name.node),
                 )
@@ -59,7 +60,7 @@ impl Expander<'_> {
             if let Some(prev) = declared.get(&name.node) {
                 x.error(
                     Diagnostic::error(
-                        "duplicate",
+                        Code::Duplicate,
                         name.span,
                         format!(
                             "`{}` is declared twice in subcircuit `{}`",
@@ -82,7 +83,7 @@ impl Expander<'_> {
             ) = &p.default
             {
                 self.error(Diagnostic::error(
-                    "bad-value",
+                    Code::BadValue,
                     v.span,
                     "a parameter's default is a value, not another parameter",
                 ));
@@ -178,7 +179,7 @@ impl Expander<'_> {
             };
             self.error(
                 Diagnostic::error(
-                    "unknown-name",
+                    Code::UnknownName,
                     name.span,
                     format!(
                         "unknown name `{}` in subcircuit `{}`",
@@ -197,7 +198,7 @@ impl Expander<'_> {
             });
             self.error(
                 Diagnostic::error(
-                    "unknown-name",
+                    Code::UnknownName,
                     p.span,
                     format!(
                         "subcircuit `{}` has no parameter `{}`",
@@ -211,7 +212,7 @@ impl Expander<'_> {
             if let Some(prev) = def.outputs[..k].iter().find(|p| p.node == o.node) {
                 self.error(
                     Diagnostic::error(
-                        "duplicate",
+                        Code::Duplicate,
                         o.span,
                         format!(
                             "output `{}` of subcircuit `{}` is listed twice",
@@ -229,7 +230,7 @@ impl Expander<'_> {
                 .unwrap_or_else(|| "an output is the ID of an element of the body".into());
             self.error(
                 Diagnostic::error(
-                    "unknown-name",
+                    Code::UnknownName,
                     o.span,
                     format!(
                         "output `{}` is not an element of subcircuit `{}`",

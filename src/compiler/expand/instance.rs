@@ -2,6 +2,7 @@
 
 use super::Expander;
 use super::{aux_args, is_reference, Prepared, Scope, MAX_DEPTH, MAX_EXPANDED};
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::parser::{ElementDecl, Refile, Statement, Value};
 use crate::source::Origin;
@@ -20,7 +21,7 @@ impl Expander<'_> {
                 Some(v) => a.value.node = v.node.clone(),
                 None => {
                     let d = Diagnostic::error(
-                        "unknown-name",
+                        Code::UnknownName,
                         a.value.span,
                         format!("`${p}` has no value here"),
                     )
@@ -94,7 +95,7 @@ impl Expander<'_> {
             let Some(key) = &a.key else {
                 errors.push(
                     Diagnostic::error(
-                        "syntax",
+                        Code::Syntax,
                         a.value.span,
                         format!("an instance of `{}` takes no bare value", def.name.node),
                     )
@@ -105,7 +106,7 @@ impl Expander<'_> {
             if let Some(prev) = seen.insert(key.node.as_str(), key.span) {
                 errors.push(
                     Diagnostic::error(
-                        "duplicate",
+                        Code::Duplicate,
                         key.span,
                         format!("`{}` is set twice", key.node),
                     )
@@ -121,7 +122,7 @@ impl Expander<'_> {
                         names.insert(key.node.clone(), Spanned::new(w.clone(), a.value.span));
                     }
                     other => errors.push(Diagnostic::error(
-                        "bad-value",
+                        Code::BadValue,
                         a.value.span,
                         format!(
                             "`{}` must be mapped to a panel name such as `A30` or `Q30`, not {}",
@@ -145,7 +146,7 @@ impl Expander<'_> {
                     });
                 errors.push(
                     Diagnostic::error(
-                        "unknown-setting",
+                        Code::UnknownSetting,
                         key.span,
                         format!(
                             "subcircuit `{}` has no parameter or element `{}`",
@@ -172,7 +173,7 @@ impl Expander<'_> {
                 .collect();
             errors.push(
                 Diagnostic::error(
-                    "missing-setting",
+                    Code::MissingSetting,
                     line.id.span,
                     format!(
                         "instance `{}` of `{}` needs a panel number for {}",
@@ -197,7 +198,7 @@ impl Expander<'_> {
                 }
                 None => errors.push(
                     Diagnostic::error(
-                        "missing-setting",
+                        Code::MissingSetting,
                         line.id.span,
                         format!(
                             "instance `{}` of `{}` needs parameter `{}`",
@@ -245,7 +246,7 @@ impl Expander<'_> {
             let missing: Vec<&str> = def.ports[got..].iter().map(|p| p.node.as_str()).collect();
             self.error(
                 Diagnostic::error(
-                    "missing-input",
+                    Code::MissingInput,
                     line.id.span,
                     format!(
                         "instance `{}` of `{}` has {got} input(s) but `{}` has {want} port(s): {} left open",
@@ -264,7 +265,7 @@ impl Expander<'_> {
         if got > want {
             self.error(
                 Diagnostic::error(
-                    "too-many-inputs",
+                    Code::TooManyInputs,
                     line.inputs[want].span().to(line.inputs[got - 1].span()),
                     format!("`{}` has {want} port(s)", def.name.node),
                 )
@@ -276,7 +277,7 @@ impl Expander<'_> {
         for (port, input) in def.ports.iter().zip(&line.inputs) {
             if let Some(g) = &input.gain {
                 self.error(
-                    Diagnostic::error("bad-gain", g.span, "an instance's input has no gain")
+                    Diagnostic::error(Code::BadGain, g.span, "an instance's input has no gain")
                         .with_hint("a port carries a signal; put gains on the amplifier inputs inside the subcircuit"),
                 );
                 self.failed = true;
@@ -320,7 +321,7 @@ impl Expander<'_> {
                     format!("subcircuits are nested more than {MAX_DEPTH} deep")
                 };
                 self.error(
-                    Diagnostic::error("subcircuit-recursion", decl.kind.span, why)
+                    Diagnostic::error(Code::SubcircuitRecursion, decl.kind.span, why)
                         .with_hint("a subcircuit may use other subcircuits, but not itself, directly or through others"),
                 );
                 self.failed = true;
@@ -388,7 +389,7 @@ impl Expander<'_> {
                 if self.produced == MAX_EXPANDED + 1 {
                     self.error(
                         Diagnostic::error(
-                            "expansion-limit",
+                            Code::ExpansionLimit,
                             line.span,
                             format!("the subcircuits expand to more than {MAX_EXPANDED} elements"),
                         )

@@ -13,6 +13,7 @@
 mod definition;
 mod instance;
 
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::elements::{Kind, ParamType, SPECS};
 use crate::parser::{Definition, ElementDecl, Patch, Statement, Value};
@@ -182,7 +183,7 @@ impl Expander<'_> {
             .unwrap_or_else(|| format!("element kinds and subcircuits: {}", kinds.join(", ")));
         self.error(
             Diagnostic::error(
-                "unknown-kind",
+                Code::UnknownKind,
                 kind.span,
                 format!("unknown element kind or subcircuit `{}`", kind.node),
             )
@@ -240,7 +241,7 @@ impl Expander<'_> {
             if let Some(&(_, first)) = clash {
                 self.error(
                     Diagnostic::error(
-                        "duplicate",
+                        Code::Duplicate,
                         decl.id.span,
                         format!("`{}` is declared twice", decl.id.node),
                     )

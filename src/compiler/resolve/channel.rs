@@ -2,6 +2,7 @@
 
 use super::Resolver;
 use super::RESERVED_COLUMNS;
+use crate::code::Code;
 use crate::compiler::graph::Channel;
 use crate::diagnostic::Diagnostic;
 use crate::parser::{ElementDecl, Value};
@@ -13,7 +14,7 @@ impl Resolver {
         if RESERVED_COLUMNS.contains(&decl.id.node.as_str()) {
             self.errors.push(
                 Diagnostic::error(
-                    "bad-id",
+                    Code::BadId,
                     decl.id.span,
                     format!(
                         "a recorder channel cannot be named `{}`: the CSV has a column of that name",
@@ -31,7 +32,7 @@ impl Resolver {
         for arg in &decl.args {
             let Some(key) = &arg.key else {
                 self.errors.push(Diagnostic::error(
-                    "syntax",
+                    Code::Syntax,
                     arg.value.span,
                     "a recorder channel takes `scale=` and `unit=`, not a bare value",
                 ));
@@ -40,7 +41,7 @@ impl Resolver {
             match (key.node.as_str(), &arg.value.node) {
                 ("scale", Value::Number(n)) if *n != 0.0 => scale = *n,
                 ("scale", v) => self.errors.push(Diagnostic::error(
-                    "bad-value",
+                    Code::BadValue,
                     arg.value.span,
                     format!(
                         "`scale` must be a non-zero number of units per volt, not {}",
@@ -49,7 +50,7 @@ impl Resolver {
                 )),
                 ("unit", Value::Word(u) | Value::Text(u)) => unit = u.clone(),
                 ("unit", v) => self.errors.push(Diagnostic::error(
-                    "bad-value",
+                    Code::BadValue,
                     arg.value.span,
                     format!(
                         "`unit` must be a unit name such as `g` or `in/s`, not {}",
@@ -58,7 +59,7 @@ impl Resolver {
                 )),
                 (k, _) => self.errors.push(
                     Diagnostic::error(
-                        "unknown-setting",
+                        Code::UnknownSetting,
                         key.span,
                         format!("a recorder channel has no setting `{k}`"),
                     )
@@ -82,7 +83,7 @@ impl Resolver {
             [] => {
                 self.errors.push(
                     Diagnostic::error(
-                        "missing-input",
+                        Code::MissingInput,
                         decl.id.span,
                         format!("recorder channel `{}` has no source", decl.id.node),
                     )
@@ -96,7 +97,7 @@ impl Resolver {
             [one] => {
                 self.errors.push(
                     Diagnostic::error(
-                        "bad-gain",
+                        Code::BadGain,
                         one.span(),
                         "a recorder channel has no input gain",
                     )
@@ -106,7 +107,7 @@ impl Resolver {
             }
             [_, second, ..] => {
                 self.errors.push(Diagnostic::error(
-                    "too-many-inputs",
+                    Code::TooManyInputs,
                     second
                         .span()
                         .to(decl.inputs.last().expect("non-empty").span()),

@@ -3,6 +3,7 @@
 use super::element::a;
 use super::Resolver;
 use super::CHECK_TOL;
+use crate::code::Code;
 use crate::compiler::graph::{Channel, Expect, Target};
 use crate::diagnostic::Diagnostic;
 use crate::elements::{Kind, Output};
@@ -26,7 +27,7 @@ impl Resolver {
                     match v.node {
                         Value::Number(n) if n >= 0.0 => tol = n,
                         _ => self.errors.push(Diagnostic::error(
-                            "bad-value",
+                            Code::BadValue,
                             v.span,
                             format!(
                                 "`tol` must be a tolerance of 0 volts or more, not {}",
@@ -49,7 +50,7 @@ impl Resolver {
             let Some(key) = &arg.key else {
                 problems.push(
                     Diagnostic::error(
-                        "syntax",
+                        Code::Syntax,
                         arg.value.span,
                         "a `check` line takes `ID=volts`, `ID.rate=volts/s`, `CHANNEL.peak=value` and `tol=volts`",
                     )
@@ -71,7 +72,7 @@ impl Resolver {
                         }
                         Some(i) => {
                             problems.push(Diagnostic::error(
-                                "bad-value",
+                                Code::BadValue,
                                 key.span,
                                 format!(
                                     "`{id}` is {}: `.rate` is the input of an integrator (the derivative of its output)",
@@ -92,7 +93,7 @@ impl Resolver {
             if let Some(&(None, occupied)) = self.names.get(key.node.as_str()) {
                 problems.push(
                     Diagnostic::error(
-                        "unknown-name",
+                        Code::UnknownName,
                         key.span,
                         format!("`{}` is the internal amplifier of a network: a `check` line cannot name it", key.node),
                     )
@@ -120,7 +121,7 @@ impl Resolver {
                 });
                 problems.push(
                     Diagnostic::error(
-                        "unknown-name",
+                        Code::UnknownName,
                         key.span,
                         format!("`check`: unknown name `{}`", key.node),
                     )
@@ -131,7 +132,7 @@ impl Resolver {
             if let Some(&prev) = self.check_keys.get(&key.node) {
                 problems.push(
                     Diagnostic::error(
-                        "duplicate",
+                        Code::Duplicate,
                         key.span,
                         format!("`{}` is checked twice", key.node),
                     )
@@ -144,7 +145,7 @@ impl Resolver {
             match arg.value.node {
                 Value::Number(value) if matches!(target, Target::Peak(_)) && value < 0.0 => {
                     problems.push(Diagnostic::error(
-                        "bad-value",
+                        Code::BadValue,
                         arg.value.span,
                         format!("`{}` = {value}: a peak is a magnitude, 0 or more", key.node),
                     ))
@@ -156,7 +157,7 @@ impl Resolver {
                     span,
                 }),
                 ref v => problems.push(Diagnostic::error(
-                    "bad-value",
+                    Code::BadValue,
                     arg.value.span,
                     format!("`{}` must be a number, not {}", key.node, v.describe()),
                 )),

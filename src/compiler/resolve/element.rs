@@ -1,6 +1,7 @@
 //! One element line: its ID, its settings against the spec and the machine, its inputs.
 
 use super::Resolver;
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::elements::{Data, Element, IdForm, Kind, ParamType, Range, Wire};
 use crate::parser::{ElementDecl, Value};
@@ -59,7 +60,7 @@ impl Resolver {
                             });
                         self.errors.push(
                             Diagnostic::error(
-                                "unknown-setting",
+                                Code::UnknownSetting,
                                 k.span,
                                 format!("{} has no setting `{}`", a(spec.keyword), k.node),
                             )
@@ -67,7 +68,7 @@ impl Resolver {
                         );
                     } else if seen.contains(&k.node.as_str()) {
                         self.errors.push(Diagnostic::error(
-                            "duplicate",
+                            Code::Duplicate,
                             k.span,
                             format!("`{}` is set twice", k.node),
                         ));
@@ -77,7 +78,7 @@ impl Resolver {
                 }
                 None if spec.positional.is_none() => self.errors.push(
                     Diagnostic::error(
-                        "syntax",
+                        Code::Syntax,
                         arg.value.span,
                         format!(
                             "{} takes no bare value; write it as `key=value`",
@@ -108,7 +109,7 @@ impl Resolver {
                     None => {
                         self.errors.push(
                             Diagnostic::error(
-                                "missing-setting",
+                                Code::MissingSetting,
                                 decl.id.span,
                                 format!(
                                     "{} `{}` needs `{}` ({})",
@@ -145,7 +146,7 @@ impl Resolver {
                     };
                     self.errors.push(
                         Diagnostic::error(
-                            "missing-setting",
+                            Code::MissingSetting,
                             decl.id.span,
                             format!(
                                 "{} `{}` needs `{}` ({})",
@@ -160,7 +161,7 @@ impl Resolver {
                     match &v.node {
                         Value::Word(w) if parse_id(w, IdForm::Amplifier) => aux.push(w.clone()),
                         other => self.errors.push(Diagnostic::error(
-                            "bad-value",
+                            Code::BadValue,
                             v.span,
                             format!(
                                 "`{}` must name an amplifier such as `A21`, not {}",
@@ -180,7 +181,7 @@ impl Resolver {
         let n = decl.inputs.len();
         if n < spec.min_inputs {
             let d = Diagnostic::error(
-                "missing-input",
+                Code::MissingInput,
                 decl.id.span,
                 format!(
                     "{} `{}` has {} input(s) but needs at least {}",
@@ -194,7 +195,7 @@ impl Resolver {
                 .span()
                 .to(decl.inputs[n - 1].span());
             self.errors.push(Diagnostic::error(
-                "too-many-inputs",
+                Code::TooManyInputs,
                 extra,
                 match spec.max_inputs {
                     0 => format!("{} takes no inputs", a(spec.keyword)),
@@ -210,7 +211,7 @@ impl Resolver {
                 Some(g) if !spec.input_gains => {
                     self.errors.push(
                         Diagnostic::error(
-                            "bad-gain",
+                            Code::BadGain,
                             g.span,
                             format!("{}'s input has no gain resistor", a(spec.keyword)),
                         )
@@ -227,7 +228,7 @@ impl Resolver {
                 Some(g) if !self.machine.offers_gain(g.node) => {
                     self.errors.push(
                         Diagnostic::error(
-                            "bad-gain",
+                            Code::BadGain,
                             g.span,
                             format!("{} has no input gain {}", self.machine.name, g.node),
                         )
@@ -284,7 +285,7 @@ impl Resolver {
                 };
                 self.errors.push(
                     Diagnostic::error(
-                        "bad-value",
+                        Code::BadValue,
                         v.span,
                         format!("`{name}` cannot be {}", other.describe()),
                     )
@@ -301,7 +302,7 @@ impl Resolver {
             (ParamType::Table, other) => {
                 self.errors.push(
                     Diagnostic::error(
-                        "bad-value",
+                        Code::BadValue,
                         v.span,
                         format!(
                             "`{name}` must be a list of numbers, not {}",
@@ -337,15 +338,16 @@ impl Resolver {
                         let hint = did_you_mean(w, comparators.iter().copied()).unwrap_or_else(|| {
                             "`control=` names a comparator, e.g. `comparator C01 <- A01` then `control=C01`".into()
                         });
-                        self.errors
-                            .push(Diagnostic::error("bad-control", v.span, what).with_hint(hint));
+                        self.errors.push(
+                            Diagnostic::error(Code::BadControl, v.span, what).with_hint(hint),
+                        );
                     }
                 }
                 f64::NAN
             }
             (_, other) => {
                 self.errors.push(Diagnostic::error(
-                    "bad-value",
+                    Code::BadValue,
                     v.span,
                     format!(
                         "`{name}` must name a comparator such as `C01`, not {}",
@@ -377,7 +379,7 @@ impl Resolver {
             if lo >= hi {
                 self.errors.push(
                     Diagnostic::error(
-                        "bad-limits",
+                        Code::BadLimits,
                         h.span,
                         format!("`hi` = {hi} must be above `lo` = {lo}"),
                     )
@@ -392,7 +394,7 @@ impl Resolver {
             if lo.is_some_and(|lo| ic < lo) || hi.is_some_and(|hi| ic > hi) {
                 self.errors.push(
                     Diagnostic::error(
-                        "bad-limits",
+                        Code::BadLimits,
                         v.span,
                         format!(
                             "`ic` = {ic} lies outside the limits [{}, {}]",
@@ -408,7 +410,7 @@ impl Resolver {
             if let Some((amp, Some(v))) = arg("amplitude") {
                 if amp < 0.0 {
                     self.errors.push(Diagnostic::error(
-                        "out-of-range",
+                        Code::OutOfRange,
                         v.span,
                         format!(
                             "`amplitude` = {amp} is out of range: an rms amplitude is 0 or more"
@@ -419,7 +421,7 @@ impl Resolver {
             if let Some((seed, Some(v))) = arg("seed") {
                 if seed.fract() != 0.0 || seed > 9.0e15 {
                     self.errors.push(Diagnostic::error(
-                        "bad-value",
+                        Code::BadValue,
                         v.span,
                         format!("`seed` must be a whole number, not {seed}"),
                     ));
@@ -440,7 +442,7 @@ impl Resolver {
     ) -> Option<f64> {
         let Value::Number(n) = *v else {
             self.errors.push(Diagnostic::error(
-                "bad-value",
+                Code::BadValue,
                 span,
                 format!("`{name}` must be a number, not {}", v.describe()),
             ));
@@ -454,7 +456,7 @@ impl Resolver {
             let list: Vec<String> = scales.iter().map(|k| k.to_string()).collect();
             self.errors.push(
                 Diagnostic::error(
-                    "bad-value",
+                    Code::BadValue,
                     span,
                     format!("{} has no time scale `{name}` = {n}", self.machine.name),
                 )
@@ -484,7 +486,7 @@ impl Resolver {
             return Some(n);
         }
         let mut d = Diagnostic::error(
-            "out-of-range",
+            Code::OutOfRange,
             span,
             format!("`{name}` = {n} is out of range: it must be {want}"),
         );
@@ -506,7 +508,7 @@ impl Resolver {
             IdForm::Free => "a name that does not start with + or -",
         };
         self.errors.push(Diagnostic::error(
-            "bad-id",
+            Code::BadId,
             decl.id.span,
             format!("{} needs {want}, not `{}`", a(spec.keyword), decl.id.node),
         ));

@@ -9,6 +9,7 @@ mod table;
 
 use super::graph::{Channel, Graph, RunDefaults};
 use super::Options;
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::elements::{IdForm, Kind, ParamType, Signal, SPECS};
 use crate::machine::{self, Machine};
@@ -82,7 +83,7 @@ pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Ve
             Statement::Title { text, span } => {
                 if title.is_some() {
                     r.errors.push(Diagnostic::error(
-                        "duplicate",
+                        Code::Duplicate,
                         *span,
                         "a second `title` line",
                     ));
@@ -92,7 +93,7 @@ pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Ve
             Statement::Machine { name, file, span } => {
                 if let Some(prev) = machine_seen {
                     r.errors.push(
-                        Diagnostic::error("duplicate", *span, "a second `machine` line")
+                        Diagnostic::error(Code::Duplicate, *span, "a second `machine` line")
                             .with_label(prev, "the machine is already set here"),
                     );
                 }
@@ -105,7 +106,7 @@ pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Ve
             Statement::Run { args, span } => {
                 if let Some(prev) = run_seen {
                     r.errors.push(
-                        Diagnostic::error("duplicate", *span, "a second `run` line")
+                        Diagnostic::error(Code::Duplicate, *span, "a second `run` line")
                             .with_label(prev, "run settings are already given here"),
                     );
                 }
@@ -121,7 +122,7 @@ pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Ve
                 if let Some(prev) = schedule_seen {
                     r.errors.push(
                         Diagnostic::error(
-                            "duplicate",
+                            Code::Duplicate,
                             d.span,
                             "a second mode schedule (`modes` or `repop` line)",
                         )
@@ -132,7 +133,7 @@ pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Ve
                 run.schedule = r.schedule(d);
             }
             Statement::Directive(d) => r.errors.push(Diagnostic::error(
-                "unknown-kind",
+                Code::UnknownKind,
                 d.keyword.span,
                 format!("the `{}` directive is not implemented", d.keyword.node),
             )),
@@ -152,7 +153,7 @@ pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Ve
                         let mut keywords: Vec<&str> = SPECS.iter().map(|s| s.keyword).collect();
                         keywords.push(RECORD);
                         let d = Diagnostic::error(
-                            "unknown-kind",
+                            Code::UnknownKind,
                             decl.kind.span,
                             format!("unknown element kind `{}`", decl.kind.node),
                         );
@@ -199,7 +200,7 @@ pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Ve
         if let Some(prev) = channel_names.get(&decl.id.node).map(|&i| &channels[i]) {
             r.errors.push(
                 Diagnostic::error(
-                    "duplicate",
+                    Code::Duplicate,
                     decl.id.span,
                     format!("recorder channel `{}` is declared twice", decl.id.node),
                 )
@@ -220,7 +221,7 @@ pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Ve
         if (sch.total() - run.time).abs() > 1e-9 * sch.total() {
             r.errors.push(
                 Diagnostic::error(
-                    "bad-value",
+                    Code::BadValue,
                     at,
                     format!(
                         "`time` = {} conflicts with the mode schedule, which runs {} s",
@@ -236,7 +237,7 @@ pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Ve
     if decls.is_empty() && r.errors.is_empty() {
         r.errors.push(
             Diagnostic::error(
-                "empty-patch",
+                Code::EmptyPatch,
                 Span::new(0, 0),
                 "this patch declares no computing elements",
             )
@@ -276,7 +277,7 @@ impl Resolver {
         if let Some(&(_, prev)) = self.names.get(&id.node) {
             self.errors.push(
                 Diagnostic::error(
-                    "duplicate",
+                    Code::Duplicate,
                     id.span,
                     format!("`{}` is declared twice", id.node),
                 )
@@ -299,7 +300,7 @@ impl Resolver {
             Some(&(None, span)) => {
                 self.errors.push(
                     Diagnostic::error(
-                        "unknown-name",
+                        Code::UnknownName,
                         name.span,
                         format!("`{}` is the internal amplifier of a network and has no output to patch", name.node),
                     )
@@ -311,7 +312,7 @@ impl Resolver {
                 let at = self.broken[&name.node];
                 self.errors.push(
                     Diagnostic::error(
-                        "unknown-name",
+                        Code::UnknownName,
                         name.span,
                         format!("`{}` is not declared: its line has an error", name.node),
                     )
@@ -340,7 +341,7 @@ impl Resolver {
                 });
                 self.errors.push(
                     Diagnostic::error(
-                        "unknown-name",
+                        Code::UnknownName,
                         name.span,
                         format!("unknown name `{}`", name.node),
                     )

@@ -1,6 +1,7 @@
 //! The settings lines: `machine` (a built-in or a profile file), `run` and the mode schedule (`modes`, `repop`).
 
 use super::Resolver;
+use crate::code::Code;
 use crate::compiler::graph::RunDefaults;
 use crate::diagnostic::Diagnostic;
 use crate::machine;
@@ -19,7 +20,7 @@ impl Resolver {
             match machine::load(&base.join(&name.node)) {
                 Ok(m) => self.machine = m,
                 Err(e) => self.errors.push(
-                    Diagnostic::error("bad-profile", name.span, format!("machine profile {e}"))
+                    Diagnostic::error(Code::BadProfile, name.span, format!("machine profile {e}"))
                         .with_hint("the profile file format is in docs/machines.md"),
                 ),
             }
@@ -40,7 +41,7 @@ impl Resolver {
                 };
                 self.errors.push(
                     Diagnostic::error(
-                        "unknown-machine",
+                        Code::UnknownMachine,
                         name.span,
                         format!("unknown machine `{}`", name.node),
                     )
@@ -58,7 +59,7 @@ impl Resolver {
                     Some(m) => run.method = m,
                     None => self.errors.push(
                         Diagnostic::error(
-                            "bad-value",
+                            Code::BadValue,
                             arg.value.span,
                             format!("unknown method `{w}`"),
                         )
@@ -68,7 +69,7 @@ impl Resolver {
                 ("timescale", Value::Number(n)) if *n > 0.0 => run.timescale = *n,
                 ("timescale", v) => self.errors.push(
                     Diagnostic::error(
-                        "bad-value",
+                        Code::BadValue,
                         arg.value.span,
                         format!("`timescale` must be a positive number, not {}", v.describe()),
                     )
@@ -78,7 +79,7 @@ impl Resolver {
                     Some(o) => run.overload = o,
                     None => self.errors.push(
                         Diagnostic::error(
-                            "bad-value",
+                            Code::BadValue,
                             arg.value.span,
                             format!("unknown overload policy `{w}`"),
                         )
@@ -88,7 +89,7 @@ impl Resolver {
                 (k @ ("time" | "dt" | "interval"), Value::Number(n)) => {
                     if *n <= 0.0 {
                         self.errors.push(Diagnostic::error(
-                            "bad-value",
+                            Code::BadValue,
                             arg.value.span,
                             format!("`{k}` must be a positive number of seconds, not {n}"),
                         ));
@@ -102,7 +103,7 @@ impl Resolver {
                 }
                 ("time" | "dt" | "interval" | "method" | "overload", v) => {
                     self.errors.push(Diagnostic::error(
-                        "bad-value",
+                        Code::BadValue,
                         arg.value.span,
                         format!("`{}` cannot be {}", key.node, v.describe()),
                     ))
@@ -111,7 +112,7 @@ impl Resolver {
                     let keys = ["time", "dt", "interval", "method", "timescale", "overload"];
                     self.errors.push(
                         Diagnostic::error(
-                            "unknown-setting",
+                            Code::UnknownSetting,
                             key.span,
                             format!("unknown run setting `{k}`"),
                         )
@@ -138,7 +139,7 @@ impl Resolver {
                 (Some(k), Value::Number(n)) => pairs.push((k.node.as_str(), *n)),
                 (Some(k), v) => {
                     self.errors.push(Diagnostic::error(
-                        "bad-value",
+                        Code::BadValue,
                         arg.value.span,
                         format!(
                             "`{}` must be a number of seconds, not {}",
@@ -151,7 +152,7 @@ impl Resolver {
                 (None, _) => {
                     self.errors.push(
                         Diagnostic::error(
-                            "syntax",
+                            Code::Syntax,
                             arg.value.span,
                             format!("`{}` takes `name=value` settings only", d.keyword.node),
                         )
@@ -172,7 +173,7 @@ impl Resolver {
             Ok(s) => Some(s),
             Err(e) => {
                 let span = match e.arg {
-                    Some(i) if e.code == "bad-value" => d.args[i].value.span,
+                    Some(i) if e.code == Code::BadValue => d.args[i].value.span,
                     Some(i) => d.args[i].key.as_ref().map_or(d.span, |k| k.span),
                     None => d.span,
                 };

@@ -1,6 +1,7 @@
 //! The breakpoint table of a `dfg` (diode function generator): `x=[...]`, `y=[...]`.
 
 use super::Resolver;
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::parser::Value;
 use crate::span::Spanned;
@@ -19,7 +20,7 @@ impl Resolver {
         if xs.len() < 2 {
             self.errors.push(
                 Diagnostic::error(
-                    "bad-table",
+                    Code::BadTable,
                     xv.span,
                     format!("a dfg needs at least 2 breakpoints, not {}", xs.len()),
                 )
@@ -31,7 +32,7 @@ impl Resolver {
             let at = ys.get(xs.len()).map_or(yv.span, |s| s.span);
             self.errors.push(
                 Diagnostic::error(
-                    "bad-table",
+                    Code::BadTable,
                     at,
                     format!("`y` has {} values but `x` has {}", ys.len(), xs.len()),
                 )
@@ -45,13 +46,13 @@ impl Resolver {
             let at = xs[(self.machine.dfg_segments + 1).min(xs.len() - 1)].span;
             let d = if self.machine.dfg_segments == 0 {
                 Diagnostic::error(
-                    "bad-table",
+                    Code::BadTable,
                     at,
                     format!("{} has no diode function generators", self.machine.name),
                 )
             } else {
                 Diagnostic::error(
-                    "bad-table",
+                    Code::BadTable,
                     at,
                     format!(
                         "{} segments: the {} dfg has at most {}",
@@ -69,7 +70,7 @@ impl Resolver {
             if w[1].node <= w[0].node {
                 self.errors.push(
                     Diagnostic::error(
-                        "bad-table",
+                        Code::BadTable,
                         w[1].span,
                         format!(
                             "x must increase strictly: {} follows {}",
@@ -83,7 +84,7 @@ impl Resolver {
         for item in xs.iter().chain(ys) {
             if item.node.abs() > reference {
                 self.errors.push(Diagnostic::error(
-                    "bad-table",
+                    Code::BadTable,
                     item.span,
                     format!(
                         "breakpoint {} is beyond ±{reference} V (the machine reference)",
