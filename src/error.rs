@@ -2,6 +2,7 @@
 
 use crate::diagnostic::Diagnostic;
 use crate::source::SourceMap;
+use std::io;
 use thiserror::Error;
 
 #[derive(Debug, Error)]
@@ -14,28 +15,163 @@ pub enum Error {
         /// The files and subcircuit instances the diagnostics' spans point into.
         files: Box<SourceMap>,
     },
-    /// A bad command-line value or an unreadable input.
+    /// A bad command-line value or setting.
     #[error("{0}")]
     Input(String),
-    /// An output could not be written.
-    #[error("{0}")]
-    Output(String),
+    /// An input file (a patch, a golden trace) that cannot be read, or is not what it must be;
+    /// `line` and `column` (1-based) where the problem is in it.
+    #[error("{path}{}: {problem}", place(*.line, *.column))]
+    File {
+        path: String,
+        line: Option<usize>,
+        column: Option<usize>,
+        problem: FileProblem,
+    },
+    /// An output could not be written: `path` as given, `link` the file it leads to when it
+    /// is a symbolic link.
+    #[error("{path}{}: {problem}", .link.as_ref().map(|l| format!(" (a link to {l})")).unwrap_or_default())]
+    Output {
+        path: String,
+        link: Option<String>,
+        problem: OutputProblem,
+    },
     /// The simulation went non-finite or diverged.
     #[error("{0}")]
     Diverged(String),
 }
 
+/// What is wrong with an input file.
+#[derive(Debug, Error)]
+pub enum FileProblem {
+    /// The system refused it (missing, unreadable); [`io::Error::kind`] says how.
+    #[error("{0}")]
+    Io(#[from] io::Error),
+    #[error("is a directory, not a patch file")]
+    Directory,
+    #[error("{bytes} bytes is over the {limit_mib} MiB limit for a patch file")]
+    TooLarge { bytes: u64, limit_mib: u64 },
+    #[error("looks like a binary file (it contains NUL bytes), not a patch")]
+    Binary,
+    #[error("not valid UTF-8 text; save the patch as UTF-8")]
+    NotUtf8,
+    /// A CSV the reader cannot parse (unequal rows, a read error).
+    #[error("{0}")]
+    Csv(#[from] csv::Error),
+    #[error("the first column must be `t` (a trace written by `analog run --csv`)")]
+    NoTimeColumn,
+    #[error("`{0}` is not a number")]
+    NotANumber(String),
+}
+
+/// Why an output could not be written.
+#[derive(Debug, Error)]
+pub enum OutputProblem {
+    /// The system refused a write, a sync or a rename; [`io::Error::kind`] says how.
+    #[error("{0}")]
+    Io(#[from] io::Error),
+    #[error("too many levels of symbolic links")]
+    LinkLoop,
+    #[error("the directory {0} does not exist")]
+    NoDirectory(String),
+    #[error("is a directory; name a file to write")]
+    Directory,
+    /// A read-only file without `--force`; `mode` its permission bits (on Unix).
+    #[error("the file is read-only{}; it is left as it is — add --force to replace it", .mode.map(|m| format!(" (mode {m:04o})")).unwrap_or_default())]
+    ReadOnly { mode: Option<u32> },
+    #[error("cannot create a file in {dir}: {source}")]
+    CreateIn { dir: String, source: io::Error },
+    /// The CSV writer failed for another reason than I/O.
+    #[error("{0}")]
+    Csv(#[from] csv::Error),
+    #[error("{0}")]
+    Font(String),
+    #[error("cannot draw the plot: {0}")]
+    Draw(String),
+    /// A report that could not be encoded (JSON).
+    #[error("{0}")]
+    Encode(String),
+}
+
+/// `:line` or `:line:column`, after a file name.
+fn place(line: Option<usize>, column: Option<usize>) -> String {
+    match (line, column) {
+        (Some(l), Some(c)) => format!(":{l}:{c}"),
+        (Some(l), None) => format!(":{l}"),
+        _ => String::new(),
+    }
+}
+
 impl Error {
-    pub fn io(path: &str, e: std::io::Error) -> Self {
-        Error::Input(format!("{path}: {e}"))
+    /// An input file the system refused.
+    pub fn io(path: &str, e: io::Error) -> Self {
+        Error::file(path, None, FileProblem::Io(e))
+    }
+
+    /// A problem with the input file `path`, at `line` where it has one.
+    pub fn file(path: &str, line: Option<usize>, problem: FileProblem) -> Self {
+        Error::File {
+            path: path.to_string(),
+            line,
+            column: None,
+            problem,
+        }
+    }
+
+    /// An output `path` could not be written.
+    pub fn output(path: impl Into<String>, problem: impl Into<OutputProblem>) -> Self {
+        Error::Output {
+            path: path.into(),
+            link: None,
+            problem: problem.into(),
+        }
     }
 
     /// Exit codes: 2 bad input, 3 simulation fault, 4 output failure (1 is a failed `--expect`).
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Patch { .. } | Error::Input(_) => 2,
+            Error::Patch { .. } | Error::Input(_) | Error::File { .. } => 2,
             Error::Diverged(_) => 3,
-            Error::Output(_) => 4,
+            Error::Output { .. } => 4,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The typed errors read as the messages the CLI's tests pin.
+    #[test]
+    fn typed_errors_render_as_before() {
+        let e = Error::io("no/such.patch", io::Error::from(io::ErrorKind::NotFound));
+        assert_eq!(e.to_string(), "no/such.patch: entity not found");
+        let e = Error::file("l.patch", Some(3), FileProblem::NotUtf8);
+        assert_eq!(
+            e.to_string(),
+            "l.patch:3: not valid UTF-8 text; save the patch as UTF-8"
+        );
+        let e = Error::File {
+            path: "g.csv".into(),
+            line: Some(7),
+            column: Some(2),
+            problem: FileProblem::NotANumber("x".into()),
+        };
+        assert_eq!(e.to_string(), "g.csv:7:2: `x` is not a number");
+        let e = Error::Output {
+            path: "g.csv".into(),
+            link: Some("data/g.csv".into()),
+            problem: OutputProblem::ReadOnly { mode: Some(0o444) },
+        };
+        assert_eq!(
+            e.to_string(),
+            "g.csv (a link to data/g.csv): the file is read-only (mode 0444); it is left as it \
+             is — add --force to replace it"
+        );
+        assert_eq!(e.exit_code(), 4);
+        let e = Error::output("nodir/o.csv", OutputProblem::NoDirectory("nodir".into()));
+        assert_eq!(
+            e.to_string(),
+            "nodir/o.csv: the directory nodir does not exist"
+        );
     }
 }

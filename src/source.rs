@@ -1,7 +1,7 @@
 //! Loading a patch file (size cap, UTF-8 check, never modified), and the map of every text a
 //! compile read — the patch, its included files and one entry per subcircuit instance.
 
-use crate::error::Error;
+use crate::error::{Error, FileProblem};
 use crate::span::{FileId, Span};
 use codespan_reporting::files::{Error as FilesError, Files, SimpleFiles};
 use std::ops::Range;
@@ -29,29 +29,23 @@ impl SourceFile {
         let name = path.display().to_string();
         let meta = std::fs::metadata(path).map_err(|e| Error::io(&name, e))?;
         if meta.is_dir() {
-            return Err(Error::Input(format!(
-                "{name}: is a directory, not a patch file"
-            )));
+            return Err(Error::file(&name, None, FileProblem::Directory));
         }
         if meta.len() > MAX_PATCH_BYTES {
-            return Err(Error::Input(format!(
-                "{name}: {} bytes is over the {} MiB limit for a patch file",
-                meta.len(),
-                MAX_PATCH_BYTES / (1024 * 1024)
-            )));
+            let problem = FileProblem::TooLarge {
+                bytes: meta.len(),
+                limit_mib: MAX_PATCH_BYTES / (1024 * 1024),
+            };
+            return Err(Error::file(&name, None, problem));
         }
         let bytes = std::fs::read(path).map_err(|e| Error::io(&name, e))?;
         if bytes.contains(&0) {
-            return Err(Error::Input(format!(
-                "{name}: looks like a binary file (it contains NUL bytes), not a patch"
-            )));
+            return Err(Error::file(&name, None, FileProblem::Binary));
         }
         let text = String::from_utf8(bytes).map_err(|e| {
             let upto = &e.as_bytes()[..e.utf8_error().valid_up_to()];
             let line = upto.iter().filter(|&&b| b == b'\n').count() + 1;
-            Error::Input(format!(
-                "{name}:{line}: not valid UTF-8 text; save the patch as UTF-8"
-            ))
+            Error::file(&name, Some(line), FileProblem::NotUtf8)
         })?;
         // Editors on some systems start UTF-8 files with a byte-order mark; it is not text.
         let text = match text.strip_prefix('\u{feff}') {

@@ -1229,8 +1229,16 @@ fn long_runs_stream_in_bounded_memory() {
     for &v in &cells[1..] {
         assert!((v + 0.1).abs() < 1e-9, "{v}");
     }
-    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
-    assert_eq!(left.len(), 4, "no temporary file is left");
+    let mut left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    left.sort();
+    assert_eq!(
+        left,
+        ["w.csv", "w.png", "wide.patch"],
+        "no temporary file is left"
+    );
 }
 
 /// The full figure of the README's performance section (about two minutes in release mode):

@@ -3,7 +3,7 @@
 use super::args::CheckArgs;
 use crate::check::{self, Report};
 use crate::diagnostic;
-use crate::error::Error;
+use crate::error::{Error, OutputProblem};
 use crate::number::g;
 use crate::source::SourceFile;
 use std::fmt::Write as _;
@@ -49,7 +49,8 @@ pub fn check(a: &CheckArgs) -> Result<i32, Error> {
         Err(e) => return Err(e),
     };
     if a.json {
-        let mut v = serde_json::to_value(&report).map_err(|e| Error::Output(e.to_string()))?;
+        let mut v = serde_json::to_value(&report)
+            .map_err(|e| Error::output("the JSON report", OutputProblem::Encode(e.to_string())))?;
         v["compiled"] = serde_json::Value::Bool(true);
         outln!("{v:#}");
     } else if a.quiet {

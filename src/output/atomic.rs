@@ -21,7 +21,7 @@
 //! output as it was or whole.
 
 use super::stdout;
-use crate::error::Error;
+use crate::error::{Error, OutputProblem};
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -67,8 +67,8 @@ pub fn resolve(path: &Path) -> Result<PathBuf, Error> {
     for _ in 0..40 {
         match fs::symlink_metadata(&p) {
             Ok(m) if m.file_type().is_symlink() => {
-                let link = fs::read_link(&p)
-                    .map_err(|e| Error::Output(format!("{}: {e}", path.display())))?;
+                let link =
+                    fs::read_link(&p).map_err(|e| Error::output(path.display().to_string(), e))?;
                 p = match p.parent() {
                     Some(dir) => dir.join(link),
                     None => link,
@@ -77,10 +77,10 @@ pub fn resolve(path: &Path) -> Result<PathBuf, Error> {
             _ => return Ok(p),
         }
     }
-    Err(Error::Output(format!(
-        "{}: too many levels of symbolic links",
-        path.display()
-    )))
+    Err(Error::output(
+        path.display().to_string(),
+        OutputProblem::LinkLoop,
+    ))
 }
 
 /// How an output path is written.
@@ -104,7 +104,6 @@ struct Plan {
 }
 
 fn plan(path: &Path) -> Result<Plan, Error> {
-    let shown = path.display();
     if is_stdout(path) {
         return Ok(Plan {
             target: path.to_path_buf(),
@@ -124,23 +123,20 @@ fn plan(path: &Path) -> Result<Plan, Error> {
         }
     }
     let target = resolve(path)?;
-    let via = if target == path {
-        String::new()
-    } else {
-        format!(" (a link to {})", target.display())
+    let fail = |problem: OutputProblem| Error::Output {
+        path: path.display().to_string(),
+        link: (target != path).then(|| target.display().to_string()),
+        problem,
     };
     let meta = match fs::metadata(&target) {
         Ok(m) => Some(m),
         Err(e) if e.kind() == io::ErrorKind::NotFound => None,
-        Err(e) => return Err(Error::Output(format!("{shown}{via}: {e}"))),
+        Err(e) => return Err(fail(e.into())),
     };
     let Some(meta) = meta else {
         let dir = directory(&target);
         if !dir.is_dir() {
-            return Err(Error::Output(format!(
-                "{shown}{via}: the directory {} does not exist",
-                dir.display()
-            )));
+            return Err(fail(OutputProblem::NoDirectory(dir.display().to_string())));
         }
         return Ok(Plan {
             target,
@@ -149,9 +145,7 @@ fn plan(path: &Path) -> Result<Plan, Error> {
         });
     };
     if meta.is_dir() {
-        return Err(Error::Output(format!(
-            "{shown}{via}: is a directory; name a file to write"
-        )));
+        return Err(fail(OutputProblem::Directory));
     }
     if !meta.is_file() {
         return Ok(Plan {
@@ -161,10 +155,8 @@ fn plan(path: &Path) -> Result<Plan, Error> {
         });
     }
     if meta.permissions().readonly() && !FORCE.load(Ordering::Relaxed) {
-        return Err(Error::Output(format!(
-            "{shown}{via}: the file is read-only{}; it is left as it is — add --force to replace it",
-            mode_text(&meta)
-        )));
+        let mode = cfg!(unix).then(|| mode_of(&meta) & 0o777);
+        return Err(fail(OutputProblem::ReadOnly { mode }));
     }
     Ok(Plan {
         target,
@@ -193,14 +185,6 @@ fn mode_of(m: &fs::Metadata) -> u32 {
 #[cfg(not(unix))]
 fn mode_of(_: &fs::Metadata) -> u32 {
     0o644
-}
-
-fn mode_text(m: &fs::Metadata) -> String {
-    if cfg!(unix) {
-        format!(" (mode {:04o})", mode_of(m) & 0o777)
-    } else {
-        String::new()
-    }
 }
 
 fn directory(target: &Path) -> &Path {
@@ -237,7 +221,7 @@ impl Output {
     pub fn create(path: &Path) -> Result<Output, Error> {
         let shown = path.display().to_string();
         let plan = plan(path)?;
-        let fail = |e: io::Error| Error::Output(format!("{shown}: {e}"));
+        let fail = |e: io::Error| Error::output(&shown, e);
         let (inner, id) = match plan.kind {
             Kind::Stdout => (Inner::Stdout(BufWriter::new(stdout::Stdout)), None),
             Kind::Direct => {
@@ -254,11 +238,9 @@ impl Output {
                 let tmp = tempfile::Builder::new()
                     .prefix(".analog-")
                     .tempfile_in(dir)
-                    .map_err(|e| {
-                        Error::Output(format!(
-                            "{shown}: cannot create a file in {}: {e}",
-                            dir.display()
-                        ))
+                    .map_err(|source| {
+                        let dir = dir.display().to_string();
+                        Error::output(&shown, OutputProblem::CreateIn { dir, source })
                     })?;
                 let id = NEXT_ID.fetch_add(1, Ordering::Relaxed);
                 held.push((id, tmp.path().to_path_buf()));
@@ -275,7 +257,7 @@ impl Output {
 
     /// An I/O error while writing this output, as the error the CLI reports (exit 4).
     pub fn error(&self, e: io::Error) -> Error {
-        Error::Output(format!("{}: {e}", self.shown))
+        Error::output(&self.shown, e)
     }
 
     /// Gives the output up: the target stays as it was (what dropping it does, said aloud).
@@ -284,7 +266,7 @@ impl Output {
     /// Finishes the output: flushed, synced, and moved or copied into place.
     pub fn commit(mut self) -> Result<(), Error> {
         let inner = self.inner.take().expect("an output is committed once");
-        let fail = |e: io::Error| Error::Output(format!("{}: {e}", self.shown));
+        let fail = |e: io::Error| Error::output(&self.shown, e);
         match inner {
             Inner::Stdout(mut w) => w.flush().map_err(fail),
             Inner::Direct(w) => {

@@ -3,7 +3,7 @@
 
 use super::atomic::{write_atomically, Output};
 use crate::analysis::FreqPoint;
-use crate::error::Error;
+use crate::error::{Error, FileProblem};
 use crate::number::format_time;
 use crate::trace::{ChannelMeta, Layout, Record, Row, Trace};
 use std::io::Write;
@@ -40,13 +40,12 @@ impl Stream<Output> {
     /// Writes the rest and renames the file into place; a failed write is reported here and
     /// leaves the target as it was (the temporary file is removed).
     pub fn commit(self) -> Result<(), Error> {
-        let fail = |e: &dyn std::fmt::Display| Error::Output(format!("{}: {e}", self.name));
-        if let Some(e) = &self.error {
-            return Err(fail(e));
+        if let Some(e) = self.error {
+            return Err(Error::output(self.name, e));
         }
         let out = match self.out.into_inner() {
             Ok(out) => out,
-            Err(e) => return Err(fail(e.error())),
+            Err(e) => return Err(Error::output(self.name, e.into_error())),
         };
         out.commit()
     }
@@ -196,16 +195,14 @@ impl Reader {
     pub fn open(path: &Path) -> Result<Reader, Error> {
         let shown = path.display().to_string();
         let mut reader =
-            csv::Reader::from_path(path).map_err(|e| Error::Input(format!("{shown}: {e}")))?;
+            csv::Reader::from_path(path).map_err(|e| Error::file(&shown, None, e.into()))?;
         let headers = reader
             .headers()
-            .map_err(|e| Error::Input(format!("{shown}: {e}")))?
+            .map_err(|e| Error::file(&shown, None, e.into()))?
             .clone();
         let t_col = headers.iter().position(|h| h == "t");
         let Some(t_col) = t_col.filter(|&i| i == 0 || (i == 1 && &headers[0] == "rep")) else {
-            return Err(Error::Input(format!(
-                "{shown}:1: the first column must be `t` (a trace written by `analog run --csv`)"
-            )));
+            return Err(Error::file(&shown, Some(1), FileProblem::NoTimeColumn));
         };
         // Channel columns: everything but the time and the bookkeeping columns.
         let keep: Vec<usize> = (0..headers.len())
@@ -229,14 +226,14 @@ impl Reader {
         };
         self.line += 1;
         let (shown, line) = (&self.shown, self.line);
-        let record = record.map_err(|e| Error::Input(format!("{shown}:{line}: {e}")))?;
+        let record = record.map_err(|e| Error::file(shown, Some(line), e.into()))?;
         let number = |col: usize| -> Result<f64, Error> {
             let field = record.get(col).unwrap_or("");
-            field.trim().parse().map_err(|_| {
-                Error::Input(format!(
-                    "{shown}:{line}:{}: `{field}` is not a number",
-                    col + 1
-                ))
+            field.trim().parse().map_err(|_| Error::File {
+                path: shown.clone(),
+                line: Some(line),
+                column: Some(col + 1),
+                problem: FileProblem::NotANumber(field.to_string()),
             })
         };
         let t = number(self.t_col)?;

@@ -7,7 +7,7 @@
 //! writes to a file path (which would bypass the atomic write) and the `image` crate behind
 //! it is not a direct dependency of this crate.
 
-use crate::error::Error;
+use crate::error::{Error, OutputProblem};
 use crate::output::atomic::write_bytes;
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
@@ -32,10 +32,10 @@ pub(super) trait Drawing {
 
 /// Renders `figure` in memory in `format` and writes it to `path` atomically.
 pub(super) fn render(path: &Path, format: Format, figure: &impl Drawing) -> Result<(), Error> {
-    let shown = path.display();
-    register_fonts().map_err(|e| Error::Output(format!("{shown}: {e}")))?;
+    let shown = path.display().to_string();
+    register_fonts().map_err(|e| Error::output(&shown, OutputProblem::Font(e)))?;
     let (w, h) = figure.size();
-    let drawn = |e: String| Error::Output(format!("{shown}: cannot draw the plot: {e}"));
+    let drawn = |e: String| Error::output(&shown, OutputProblem::Draw(e));
     let bytes = match format {
         Format::Png => {
             let mut rgb = vec![255u8; w as usize * h as usize * 3];

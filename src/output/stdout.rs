@@ -12,8 +12,8 @@ use std::sync::Mutex;
 static CLOSED: AtomicBool = AtomicBool::new(false);
 /// The report goes to standard error because a CSV (`-`) holds standard output.
 static REPORT_ON_STDERR: AtomicBool = AtomicBool::new(false);
-/// The first write error other than a closed pipe.
-static FAILED: Mutex<Option<String>> = Mutex::new(None);
+/// The first write error other than a closed pipe, and what was being written.
+static FAILED: Mutex<Option<(&str, io::Error)>> = Mutex::new(None);
 
 /// Standard output as a `Write` that treats a closed pipe as the end of the stream: writes
 /// after it succeed and go nowhere.
@@ -56,9 +56,9 @@ pub fn report_on_stderr() {
     REPORT_ON_STDERR.store(true, Ordering::Relaxed);
 }
 
-fn keep(e: io::Error, what: &str) {
+fn keep(e: io::Error, what: &'static str) {
     let mut failed = FAILED.lock().unwrap_or_else(|p| p.into_inner());
-    failed.get_or_insert_with(|| format!("{what}: {e}"));
+    failed.get_or_insert((what, e));
 }
 
 /// Where the human-readable report goes: standard output, or standard error when a CSV
@@ -105,7 +105,7 @@ pub fn finish() -> Result<(), Error> {
     }
     let failed = FAILED.lock().unwrap_or_else(|p| p.into_inner()).take();
     match failed {
-        Some(msg) => Err(Error::Output(msg)),
+        Some((what, e)) => Err(Error::output(what, e)),
         None => Ok(()),
     }
 }
