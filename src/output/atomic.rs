@@ -85,7 +85,7 @@ pub fn resolve(path: &Path) -> Result<PathBuf, Error> {
 
 /// How an output path is written.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Kind {
+enum Strategy {
     Stdout,
     /// A special file: opened and written as it is.
     Direct,
@@ -97,7 +97,7 @@ enum Kind {
 
 struct Plan {
     target: PathBuf,
-    kind: Kind,
+    strategy: Strategy,
     /// The mode the written file gets: the target's, or 0644 for a new file.
     #[cfg_attr(not(unix), allow(dead_code))]
     mode: u32,
@@ -107,7 +107,7 @@ fn plan(path: &Path) -> Result<Plan, Error> {
     if is_stdout(path) {
         return Ok(Plan {
             target: path.to_path_buf(),
-            kind: Kind::Stdout,
+            strategy: Strategy::Stdout,
             mode: 0,
         });
     }
@@ -117,7 +117,7 @@ fn plan(path: &Path) -> Result<Plan, Error> {
         if !m.is_file() && !m.is_dir() {
             return Ok(Plan {
                 target: path.to_path_buf(),
-                kind: Kind::Direct,
+                strategy: Strategy::Direct,
                 mode: 0,
             });
         }
@@ -140,7 +140,7 @@ fn plan(path: &Path) -> Result<Plan, Error> {
         }
         return Ok(Plan {
             target,
-            kind: Kind::Replace,
+            strategy: Strategy::Replace,
             mode: 0o644,
         });
     };
@@ -150,7 +150,7 @@ fn plan(path: &Path) -> Result<Plan, Error> {
     if !meta.is_file() {
         return Ok(Plan {
             target,
-            kind: Kind::Direct,
+            strategy: Strategy::Direct,
             mode: 0,
         });
     }
@@ -160,10 +160,10 @@ fn plan(path: &Path) -> Result<Plan, Error> {
     }
     Ok(Plan {
         target,
-        kind: if links(&meta) > 1 {
-            Kind::InPlace
+        strategy: if links(&meta) > 1 {
+            Strategy::InPlace
         } else {
-            Kind::Replace
+            Strategy::Replace
         },
         mode: mode_of(&meta),
     })
@@ -222,16 +222,16 @@ impl Output {
         let shown = path.display().to_string();
         let plan = plan(path)?;
         let fail = |e: io::Error| Error::output(&shown, e);
-        let (inner, id) = match plan.kind {
-            Kind::Stdout => (Inner::Stdout(BufWriter::new(stdout::Stdout)), None),
-            Kind::Direct => {
+        let (inner, id) = match plan.strategy {
+            Strategy::Stdout => (Inner::Stdout(BufWriter::new(stdout::Stdout)), None),
+            Strategy::Direct => {
                 let f = fs::OpenOptions::new()
                     .write(true)
                     .open(&plan.target)
                     .map_err(fail)?;
                 (Inner::Direct(BufWriter::new(f)), None)
             }
-            Kind::Replace | Kind::InPlace => {
+            Strategy::Replace | Strategy::InPlace => {
                 let dir = directory(&plan.target);
                 // Created and registered in one step, so a signal cannot leave it behind.
                 let mut held = temporaries();
@@ -285,8 +285,8 @@ impl Output {
                         .set_permissions(fs::Permissions::from_mode(self.plan.mode));
                 }
                 let mut held = temporaries();
-                let done = match self.plan.kind {
-                    Kind::InPlace => {
+                let done = match self.plan.strategy {
+                    Strategy::InPlace => {
                         let copied = copy_into(tmp.path(), &self.plan.target).map_err(fail);
                         // Removed while registered: a signal cannot find it unlisted.
                         drop(tmp);
