@@ -83,7 +83,7 @@ pub fn sniff(name: &str, text: &str, errors: &mut Vec<Diagnostic>) {
 /// Words a patch line starts with, beyond the element kinds and the subcircuits the file
 /// defines.
 const STATEMENTS: &[&str] = &[
-    "record",
+    crate::parser::RECORD,
     "title",
     "machine",
     "run",

@@ -54,6 +54,9 @@ pub enum Statement {
 /// The keywords of lines that configure the patch rather than declare an element.
 pub const DIRECTIVES: &[&str] = &["modes", "repop", "include", "check"];
 
+/// The keyword of recorder channel lines, which have an element line's shape.
+pub const RECORD: &str = "record";
+
 /// `modes ic=0.1 op=6 hold=1`, `include "lib/filters.patch"`, ...
 #[derive(Clone, Debug, PartialEq)]
 pub struct Directive {

@@ -53,7 +53,7 @@ pub fn parse(text: &str) -> (Patch, Vec<Diagnostic>) {
             },
             Ok(Some(Line::Statement(stmt))) => match (&mut open, stmt) {
                 (None, stmt) => patch.statements.push(stmt),
-                (Some(def), Statement::Element(decl)) if decl.kind.node != "record" => {
+                (Some(def), Statement::Element(decl)) if decl.kind.node != RECORD => {
                     def.body.push(decl)
                 }
                 (Some(def), stmt) => errors.push(

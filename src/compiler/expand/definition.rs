@@ -1,11 +1,11 @@
 //! Subcircuit definitions: collected by name, each checked once (ports, parameters, locals).
 
 use super::Expander;
-use super::{aux_args, is_reference, Info, RECORD};
+use super::{aux_args, is_reference, Info};
 use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::elements::{IdForm, Kind};
-use crate::parser::{Definition, Value};
+use crate::parser::{Definition, Value, RECORD};
 use crate::span::{Span, Spanned};
 use crate::suggest::did_you_mean;
 use std::collections::{HashMap, HashSet};

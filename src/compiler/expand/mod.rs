@@ -16,7 +16,7 @@ mod instance;
 use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::elements::{Kind, ParamType, SPECS};
-use crate::parser::{Definition, ElementDecl, Patch, Statement, Value};
+use crate::parser::{Definition, ElementDecl, Patch, Statement, Value, RECORD};
 use crate::source::SourceMap;
 use crate::span::{Span, Spanned};
 use crate::suggest::did_you_mean;
@@ -28,8 +28,6 @@ pub const MAX_DEPTH: usize = 16;
 /// Element lines expansion may produce: nesting multiplies, so a few lines could otherwise
 /// ask for billions.
 pub const MAX_EXPANDED: usize = 1_000_000;
-
-const RECORD: &str = "record";
 
 /// What expansion knows of a definition beyond its text.
 struct Info {

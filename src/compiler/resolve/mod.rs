@@ -13,14 +13,12 @@ use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::elements::{IdForm, Kind, ParamType, Signal, SPECS};
 use crate::machine::{self, Machine};
-use crate::parser::{Directive, ElementDecl, Patch, Statement, Value};
+use crate::parser::{Directive, ElementDecl, Patch, Statement, Value, RECORD};
 use crate::span::{Span, Spanned};
 use crate::suggest::did_you_mean;
 use element::{params_of, parse_id};
 use std::collections::HashMap;
 use std::path::Path;
-
-const RECORD: &str = "record";
 
 /// The CSV columns of traces (time, problem time, mode segments, rep-op repetitions), which
 /// a recorder channel's name would clash with.
