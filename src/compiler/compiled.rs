@@ -1,6 +1,6 @@
 //! `Compiled`, what every later stage takes: the program and the names to report it with.
 
-use super::Graph;
+use super::graph::Graph;
 use crate::diagnostic::Diagnostic;
 use crate::error::Error;
 use crate::program::Program;

@@ -4,13 +4,17 @@ use super::compiled::{describe_path, Compiled, LoopInfo, PotInfo};
 use super::graph::Graph;
 use super::lower::{lower, slot_of, Equation, Lowered};
 use super::order::{cycle, order, switched, Block, NotSwitched};
-use super::MAX_LOOP_EQUATIONS;
 use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::elements::Kind;
 use crate::ir::{Def, Term};
 use crate::program::{LoopBlock, Op, Piece, Program, NO_PARAM};
 use std::collections::HashSet;
+
+/// The largest algebraic loop (strongly connected set of equations with no integrator in it)
+/// the compiler solves exactly. Solving needs a dense n×n matrix, n² memory and n³ time, so a
+/// larger loop is an `algebraic-loop` error rather than gigabytes and minutes.
+pub const MAX_LOOP_EQUATIONS: usize = 1000;
 
 #[derive(Default)]
 struct Terms {

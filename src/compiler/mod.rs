@@ -13,6 +13,7 @@ mod sniff;
 
 pub(crate) use compiled::describe_path;
 pub use compiled::{Compiled, LoopInfo, PotInfo};
+pub use emit::MAX_LOOP_EQUATIONS;
 pub use graph::{Channel, Expect, Graph, RunDefaults, Target};
 pub use resolve::CHECK_TOL;
 
@@ -21,11 +22,6 @@ use crate::diagnostic::Diagnostic;
 use crate::error::Error;
 use crate::machine::Machine;
 use crate::source::{SourceFile, SourceMap};
-
-/// The largest algebraic loop (strongly connected set of equations with no integrator in it)
-/// the compiler solves exactly. Solving needs a dense n×n matrix, n² memory and n³ time, so a
-/// larger loop is an `algebraic-loop` error rather than gigabytes and minutes.
-pub const MAX_LOOP_EQUATIONS: usize = 1000;
 
 /// How a patch is compiled.
 #[derive(Clone, Debug, Default)]
