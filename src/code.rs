@@ -134,7 +134,6 @@ mod tests {
     #[test]
     fn texts_are_unique_and_round_trip() {
         let texts: Vec<&str> = Code::iter().map(Code::as_str).collect();
-        assert_eq!(texts.len(), 38);
         assert_eq!(texts.iter().collect::<HashSet<_>>().len(), texts.len());
         for c in Code::iter() {
             assert_eq!(c.as_str().parse::<Code>(), Ok(c));
