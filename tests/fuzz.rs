@@ -12,7 +12,7 @@
 use analog::code::Code;
 use analog::compiler::compile;
 use analog::diagnostic::{render, Diagnostic};
-use analog::error::Error;
+use analog::error::{Error, FileProblem};
 use analog::parser::parse;
 use analog::simulate::{run, Settings};
 use analog::solver::Outcome;
@@ -813,9 +813,16 @@ proptest! {
                 prop_assert_eq!(f.text.as_bytes(), &bytes[..]);
                 exercise(&f.text)?;
             }
-            Err(Error::Input(msg)) => {
-                prop_assert!(bytes.contains(&0) || std::str::from_utf8(&bytes).is_err(), "{msg}");
-                prop_assert!(msg.contains("f.patch"), "{msg}");
+            Err(ref e @ Error::File { ref path, ref problem, .. }) => {
+                match problem {
+                    FileProblem::Binary => prop_assert!(bytes.contains(&0), "{e}"),
+                    FileProblem::NotUtf8 => {
+                        prop_assert!(std::str::from_utf8(&bytes).is_err(), "{e}")
+                    }
+                    _ => prop_assert!(false, "{e}"),
+                }
+                prop_assert!(path.ends_with("f.patch"), "{e}");
+                prop_assert!(e.to_string().contains("f.patch"), "{e}");
             }
             Err(e) => prop_assert!(false, "{e}"),
         }
