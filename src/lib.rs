@@ -6,6 +6,7 @@
 pub mod analysis;
 pub mod check;
 pub mod cli;
+pub mod code;
 pub mod compiler;
 pub mod diagnostic;
 pub mod elements;
@@ -23,4 +24,5 @@ pub mod simulate;
 pub mod solver;
 pub mod source;
 pub mod span;
+pub mod suggest;
 pub mod trace;

@@ -2,6 +2,7 @@
 //! run into a trace ([`run`]) or stream the rows into any [`Record`] ([`record`]). Shared by
 //! every command that runs a patch.
 
+use crate::code::Code;
 use crate::compiler::Compiled;
 use crate::diagnostic::Diagnostic;
 use crate::error::Error;
@@ -100,7 +101,7 @@ pub fn config(compiled: &Compiled, s: &Settings) -> Result<(RunConfig, Vec<Strin
                  leave out --time or make them agree",
                 g(t),
                 sch.describe(),
-                crate::output::csv::format_time(sch.total())
+                crate::number::format_time(sch.total())
             )))
         }
         (Some(sch), _) => sch.total(),
@@ -120,7 +121,7 @@ pub fn config(compiled: &Compiled, s: &Settings) -> Result<(RunConfig, Vec<Strin
         let span = compiled.graph.timing_span.unwrap_or_default();
         Error::Patch {
             file: compiled.files.name(span.file).to_string(),
-            diagnostics: vec![Diagnostic::error("bad-timing", span, message)
+            diagnostics: vec![Diagnostic::error(Code::BadTiming, span, message)
                 .with_hint("give a smaller `dt=` on the `run` line, or --dt")],
             files: Box::new(compiled.files.clone()),
         }
@@ -349,7 +350,7 @@ impl<T> Run<T> {
             "HALT: {} overloaded ({:+} V) at t = {} s",
             compiled.amplifiers.get(monitor).map_or("?", String::as_str),
             value.signum() * compiled.program.overload,
-            crate::output::csv::format_time(t)
+            crate::number::format_time(t)
         ))
     }
 
@@ -363,7 +364,7 @@ impl<T> Run<T> {
                  or try a smaller --dt",
                 compiled.amplifiers.get(monitor).map_or("?", String::as_str),
                 1e6 * compiled.program.overload,
-                crate::output::csv::format_time(t)
+                crate::number::format_time(t)
             ))),
             Outcome::Halted { .. } => Some(Error::Diverged(format!(
                 "{} (--overload halt); the trace up to that time is kept",

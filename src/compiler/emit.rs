@@ -1,14 +1,20 @@
 //! Ordered equations → [`Program`].
 
+use super::compiled::{describe_path, Compiled, LoopInfo, PotInfo};
 use super::graph::Graph;
 use super::lower::{lower, slot_of, Equation, Lowered};
 use super::order::{cycle, order, switched, Block, NotSwitched};
-use super::{describe_path, Compiled, LoopInfo, PotInfo, MAX_LOOP_EQUATIONS};
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::elements::Kind;
 use crate::ir::{Def, Term};
 use crate::program::{LoopBlock, Op, Piece, Program, NO_PARAM};
 use std::collections::HashSet;
+
+/// The largest algebraic loop (strongly connected set of equations with no integrator in it)
+/// the compiler solves exactly. Solving needs a dense n×n matrix, n² memory and n³ time, so a
+/// larger loop is an `algebraic-loop` error rather than gigabytes and minutes.
+pub const MAX_LOOP_EQUATIONS: usize = 1000;
 
 #[derive(Default)]
 struct Terms {
@@ -144,7 +150,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                             continue;
                         }
                         Err(NotSwitched::Transparent) => Diagnostic::error(
-                            "algebraic-loop",
+                            Code::AlgebraicLoop,
                             graph.spans[first],
                             format!(
                                 "algebraic loop through track/holds or switches that can pass their inputs at the same time: {}",
@@ -155,7 +161,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                             "a memory pair needs comparators that are never high together: give the second the exact negative of the first one's input (`comparator C02 <- A09` with `inverter A09 <- X` when `comparator C01 <- X`)",
                         ),
                         Err(NotSwitched::Nonlinear) => Diagnostic::error(
-                            "algebraic-loop",
+                            Code::AlgebraicLoop,
                             graph.spans[first],
                             format!(
                                 "algebraic loop through a nonlinear element: {}",
@@ -282,7 +288,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
             .position(|el| el.id == path[0])
             .unwrap_or(0);
         return Err(vec![Diagnostic::error(
-            "algebraic-loop",
+            Code::AlgebraicLoop,
             compiled.graph.spans[first],
             format!("algebraic loop with no unique solution: {}", describe_path(path)),
         )
@@ -331,7 +337,7 @@ fn too_large(
     }
     let owner = lowered.equations[rotated[0]].owner.unwrap_or(0);
     Diagnostic::error(
-        "algebraic-loop",
+        Code::AlgebraicLoop,
         graph.spans[owner],
         format!(
             "algebraic loop of {} elements ({} equations) is too large to solve exactly \

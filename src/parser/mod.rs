@@ -10,6 +10,7 @@ mod token;
 
 pub use ast::*;
 
+use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use statement::Line;
 
@@ -46,18 +47,18 @@ pub fn parse(text: &str) -> (Patch, Vec<Diagnostic>) {
             Ok(Some(Line::End(span))) => match open.take() {
                 Some(def) => patch.definitions.push(def),
                 None => errors.push(
-                    Diagnostic::error("syntax", span, "`end` without a `subcircuit` to end")
+                    Diagnostic::error(Code::Syntax, span, "`end` without a `subcircuit` to end")
                         .with_hint("`end` closes a subcircuit definition"),
                 ),
             },
             Ok(Some(Line::Statement(stmt))) => match (&mut open, stmt) {
                 (None, stmt) => patch.statements.push(stmt),
-                (Some(def), Statement::Element(decl)) if decl.kind.node != "record" => {
+                (Some(def), Statement::Element(decl)) if decl.kind.node != RECORD => {
                     def.body.push(decl)
                 }
                 (Some(def), stmt) => errors.push(
                     Diagnostic::error(
-                        "syntax",
+                        Code::Syntax,
                         statement_span(&stmt),
                         format!("this line cannot be inside subcircuit `{}`", def.name.node),
                     )
@@ -87,7 +88,7 @@ pub fn parse(text: &str) -> (Patch, Vec<Diagnostic>) {
 
 fn unterminated(def: &Definition, where_: &str) -> Diagnostic {
     Diagnostic::error(
-        "syntax",
+        Code::Syntax,
         def.span,
         format!("subcircuit `{}` has no `end` {where_}", def.name.node),
     )
