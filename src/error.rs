@@ -17,6 +17,9 @@ pub enum Error {
     /// A bad command-line value or an unreadable input.
     #[error("{0}")]
     Input(String),
+    /// A setting that cannot be used (the CLI words it with its flags).
+    #[error("{0}")]
+    Setup(#[from] crate::setup::SetupError),
     /// An output could not be written.
     #[error("{0}")]
     Output(String),
@@ -33,7 +36,7 @@ impl Error {
     /// Exit codes: 2 bad input, 3 simulation fault, 4 output failure (1 is a failed `--expect`).
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Patch { .. } | Error::Input(_) => 2,
+            Error::Patch { .. } | Error::Input(_) | Error::Setup(_) => 2,
             Error::Diverged(_) => 3,
             Error::Output(_) => 4,
         }

@@ -19,6 +19,7 @@ pub mod output;
 pub mod parser;
 pub mod program;
 pub mod realtime;
+pub mod setup;
 pub mod simulate;
 pub mod solver;
 pub mod source;

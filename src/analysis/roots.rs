@@ -3,6 +3,7 @@
 use super::linear::{linearise, stability, Eigenvalue, Stability};
 use crate::compiler::Compiled;
 use crate::error::Error;
+use crate::setup::{PotSlot, Pots};
 
 /// The eigenvalues at one pot setting.
 #[derive(Clone, Debug, PartialEq)]
@@ -11,75 +12,33 @@ pub struct LocusPoint {
     pub eigenvalues: Vec<Eigenvalue>,
 }
 
-/// A pot range `FROM:TO:STEP`, as the settings it visits (TO included when on the grid).
-pub fn settings(from: f64, to: f64, step: f64) -> Result<Vec<f64>, Error> {
-    for (name, v) in [("FROM", from), ("TO", to), ("STEP", step)] {
-        if !v.is_finite() {
-            return Err(Error::Input(format!(
-                "--pot range: {name} must be a number, not {}",
-                crate::number::g(v)
-            )));
-        }
-    }
-    if step <= 0.0 {
-        return Err(Error::Input(format!(
-            "--pot range: the step must be positive, not {} (write FROM:TO:STEP with FROM ≤ TO)",
-            crate::number::g(step)
-        )));
-    }
-    if from > to {
-        return Err(Error::Input(format!(
-            "--pot range: FROM {} is above TO {}",
-            crate::number::g(from),
-            crate::number::g(to)
-        )));
-    }
-    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
-    if n > 1_000_000 {
-        return Err(Error::Input(format!(
-            "--pot range: {n} settings; use a larger step (at most 1000000)"
-        )));
-    }
-    Ok((0..n).map(|i| from + i as f64 * step).collect())
-}
-
-/// Sets `pot` (beyond 0..1 only when `unbounded`) and prepares the program.
-pub fn set(compiled: &mut Compiled, pot: &str, value: f64, unbounded: bool) -> Result<(), Error> {
-    if unbounded {
-        let Some(param) = compiled.pot(pot).map(|p| p.param) else {
-            // Setting an unknown pot fails with the message that lists the patch's pots.
-            return compiled.set_pot(pot, 0.0);
-        };
-        compiled.program.params[param] = value;
-    } else {
-        compiled.set_pot(pot, value)?;
-    }
-    compiled.prepare()
-}
-
-fn unstable_at(
-    compiled: &mut Compiled,
-    pot: &str,
+/// The patch as set by `pots`, with `pot` at `value` (refused beyond the pots' range policy).
+fn at(
+    work: &mut Compiled,
+    base: &Compiled,
+    pots: &Pots,
+    pot: PotSlot,
     value: f64,
-    unbounded: bool,
-) -> Result<bool, Error> {
-    set(compiled, pot, value, unbounded)?;
-    Ok(linearise(compiled)?.stability()? == Stability::Unstable)
+) -> Result<(), Error> {
+    pots.with(pot, value, base)?.apply(work)?;
+    Ok(())
 }
 
+/// The eigenvalues at each of `settings` of `pot`, the other pots as `pots` sets them.
 pub fn locus(
-    compiled: &mut Compiled,
-    pot: &str,
+    compiled: &Compiled,
+    pots: &Pots,
+    pot: PotSlot,
     settings: &[f64],
-    unbounded: bool,
 ) -> Result<Vec<LocusPoint>, Error> {
+    let mut work = compiled.clone();
     settings
         .iter()
         .map(|&s| {
-            set(compiled, pot, s, unbounded)?;
+            at(&mut work, compiled, pots, pot, s)?;
             Ok(LocusPoint {
                 setting: s,
-                eigenvalues: linearise(compiled)?.eigenvalues()?,
+                eigenvalues: linearise(&work)?.eigenvalues()?,
             })
         })
         .collect()
@@ -88,10 +47,10 @@ pub fn locus(
 /// The lowest setting in the locus where some eigenvalue has a positive real part, refined by
 /// bisection between the last stable and the first unstable point to `resolution`.
 pub fn stability_limit(
-    compiled: &mut Compiled,
-    pot: &str,
+    compiled: &Compiled,
+    pots: &Pots,
+    pot: PotSlot,
     locus: &[LocusPoint],
-    unbounded: bool,
     resolution: f64,
 ) -> Result<Option<f64>, Error> {
     let unstable = |p: &LocusPoint| stability(&p.eigenvalues) == Stability::Unstable;
@@ -101,10 +60,12 @@ pub fn stability_limit(
     if k == 0 {
         return Ok(Some(locus[0].setting));
     }
+    let mut work = compiled.clone();
     let (mut lo, mut hi) = (locus[k - 1].setting, locus[k].setting);
     while hi - lo > resolution {
         let mid = 0.5 * (lo + hi);
-        if unstable_at(compiled, pot, mid, unbounded)? {
+        at(&mut work, compiled, pots, pot, mid)?;
+        if linearise(&work)?.stability()? == Stability::Unstable {
             hi = mid;
         } else {
             lo = mid;

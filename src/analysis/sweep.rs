@@ -34,6 +34,7 @@ use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::number::g;
 use crate::program::{Op, Program};
+use crate::setup::Setup;
 use crate::solver::{self, Method, Outcome, RunConfig, Sink};
 use nalgebra::Complex;
 use rayon::prelude::*;
@@ -158,15 +159,18 @@ pub struct Point {
 }
 
 impl Plan {
-    /// Checks the channels and the generator against the patch and works out the caps.
-    /// `compiled` must be prepared (pots set); `dt` overrides the patch's step.
+    /// Checks the channels and the generator against the patch as `setup` sets it and works
+    /// out the caps; the setup's step is the nominal one.
     pub fn new(
         compiled: &Compiled,
+        setup: &Setup,
         input: &str,
         output: &str,
         source: Option<&str>,
-        dt: Option<f64>,
     ) -> Result<Plan, Error> {
+        let mut work = compiled.clone();
+        setup.apply(&mut work)?;
+        let compiled = &work;
         let model = linearise(compiled)?;
         let in_ch = model.output_index(input, "--input")?;
         let out_ch = model.output_index(output, "--output")?;
@@ -207,15 +211,7 @@ impl Plan {
                 if sines.is_empty() { "(none)".to_string() } else { sines.join(", ") }
             )));
         };
-        let dt = match dt {
-            None => compiled.graph.run.dt,
-            Some(v) if v.is_finite() && v > 0.0 => v,
-            Some(v) => {
-                return Err(Error::Input(format!(
-                    "--dt {v}: the step must be a positive number of seconds"
-                )))
-            }
-        };
+        let dt = setup.config().dt;
         let reference = compiled.graph.machine.reference;
         let mut notes = Vec::new();
         let amplitude = if amplitude == 0.0 {
@@ -296,7 +292,7 @@ impl Plan {
             input: in_ch,
             output: out_ch,
             dt,
-            method: compiled.graph.run.method,
+            method: setup.config().method,
             tol: TOLERANCE,
             slowest_decay,
             modes,

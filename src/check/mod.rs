@@ -13,6 +13,7 @@ pub use statics::{AmplifierValue, ChannelValue, ExpectResult, PotValue, Statics}
 use crate::compiler::{self, Compiled, Options};
 use crate::diagnostic::{Diagnostic, Severity};
 use crate::error::Error;
+use crate::setup::{PotRange, Pots, Request, Setup};
 use crate::source::{SourceFile, SourceMap};
 use serde::Serialize;
 
@@ -63,33 +64,32 @@ pub struct Finding {
 
 /// Checks `file`. A patch with errors `check` cannot compile past (syntax, unknown names in
 /// element inputs, …) is an `Error::Patch`, as for every command.
-/// `pots` are settings for the static check (`--pot`), checked as for `run`.
+/// `pots` are settings for the static check, checked as for `run`.
 pub fn check(file: &SourceFile, opts: &Options, pots: &[(String, f64)]) -> Result<Report, Error> {
     let (mut compiled, mut recovered) = compiler::compile_lenient(file, opts)?;
-    for (id, v) in pots {
-        compiled.set_pot(id, *v)?;
-    }
-    compiled.prepare()?;
+    let request = Request {
+        pots: pots.to_vec(),
+        ..Request::default()
+    };
+    Pots::new(&compiled, &request, PotRange::Machine)?.apply(&mut compiled)?;
     // The patch's own timing must be runnable: what `run` would refuse, `check` reports.
     recovered.extend(timing_errors(&compiled));
     Ok(report(file, &compiled, recovered))
 }
 
 /// What `run` would refuse in the patch's own timing (its `run` line, its schedule), each
-/// with its own message: located where `simulate::config` locates it, else at the `run` line.
+/// with its own message: located where the patch set the value, else at the `run` line.
 pub fn timing_errors(compiled: &Compiled) -> Vec<Diagnostic> {
-    match crate::simulate::config(compiled, &crate::simulate::Settings::default()) {
-        Ok(_) => Vec::new(),
-        Err(Error::Patch { diagnostics, .. }) => diagnostics,
-        Err(e) => {
-            let at = compiled.graph.timing_span.unwrap_or_default();
-            vec![
-                Diagnostic::error("bad-timing", at, e.to_string()).with_hint(
-                    "`analog run` refuses this timing; change the `run` line (or the schedule)",
-                ),
-            ]
-        }
-    }
+    let Err(e) = Setup::new(compiled, &Request::default(), PotRange::Machine) else {
+        return Vec::new();
+    };
+    let located = e.diagnostic().unwrap_or_else(|| {
+        let at = compiled.graph.timing_span.unwrap_or_default();
+        Diagnostic::error("bad-timing", at, e.to_string()).with_hint(
+            "`analog run` refuses this timing; change the `run` line (or the schedule)",
+        )
+    });
+    vec![located]
 }
 
 /// Findings of diagnostics, for a patch that did not compile far enough for a report.

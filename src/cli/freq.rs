@@ -4,17 +4,27 @@ use super::args::FreqArgs;
 use crate::analysis::sweep::{self, Plan, Point};
 use crate::analysis::{gain_phase, unwrap_degrees};
 use crate::error::Error;
+use crate::machine::Machine;
 use crate::number::g;
+use crate::setup::{PotRange, Request};
 use crate::output::{chart, csv};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 
-pub fn freq(a: &FreqArgs) -> Result<i32, Error> {
-    let (file, compiled) = super::load_with_pots(&a.patch, &a.pots)?;
+pub fn freq(a: &FreqArgs, machine: Option<&Machine>) -> Result<i32, Error> {
+    let pots = super::pots::fixed("--pot", &a.pots)?;
+    let (file, compiled) = super::load(&a.patch, machine)?;
+    // The step obeys the rules of `run` (positive, at most half of any delay, …).
+    let request = Request {
+        pots,
+        dt: a.dt,
+        ..Request::default()
+    };
+    let setup = super::setup::setup(&compiled, &request, PotRange::Machine)?;
     let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
     super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
     let freqs = sweep::frequencies(a.from, a.to, a.points, a.log)?;
-    let plan = Plan::new(&compiled, &a.input, &a.output, a.source.as_deref(), a.dt)?;
+    let plan = Plan::new(&compiled, &setup, &a.input, &a.output, a.source.as_deref())?;
     plan.check(&freqs)?;
     if !a.quiet {
         for n in &plan.notes {

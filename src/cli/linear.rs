@@ -5,7 +5,9 @@ use crate::analysis::linear::{abscissa, linearise, stability, Eigenvalue, Linear
 use crate::analysis::{gain_phase, sweep, unwrap_degrees, FreqPoint};
 use crate::compiler::Compiled;
 use crate::error::Error;
+use crate::machine::Machine;
 use crate::output::{chart, csv};
+use crate::setup::{PotRange, Pots, Request};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressFinish, ProgressStyle};
 use std::io::IsTerminal;
 
@@ -41,25 +43,30 @@ fn progress(compiled: &Compiled, a: &LinearArgs, models: usize) -> ProgressBar {
     bar
 }
 
-pub fn linear(a: &LinearArgs) -> Result<i32, Error> {
-    let plan = super::run::plan(&a.pots)?;
-    let fixed: Vec<String> = plan
-        .fixed
+pub fn linear(a: &LinearArgs, machine: Option<&Machine>) -> Result<i32, Error> {
+    let plan = super::pots::plan("--pot", &a.pots)?;
+    let (file, mut compiled) = super::load(&a.patch, machine)?;
+    // Every model's settings are checked before the first is computed.
+    let settings = plan.values();
+    let pots = settings
         .iter()
-        .map(|(id, v)| format!("{id}={v}"))
-        .collect();
-    let (file, mut compiled) = super::load_with_pots(&a.patch, &fixed)?;
+        .map(|v| {
+            let request = Request {
+                pots: plan.at(*v),
+                ..Request::default()
+            };
+            super::setup::pots(&compiled, &request, PotRange::Machine)
+        })
+        .collect::<Result<Vec<Pots>, Error>>()?;
     let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
     super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
     let swept = &plan.swept;
-    let settings = plan.values();
     let bar = progress(&compiled, a, settings.len());
     let mut curves = Vec::new();
     let mut json = Vec::new();
-    for v in &settings {
+    for (v, pots) in settings.iter().zip(&pots) {
+        pots.apply(&mut compiled)?;
         if let (Some((id, _)), Some(v)) = (swept, v) {
-            compiled.set_pot(id, *v)?;
-            compiled.prepare()?;
             if !a.json && !a.quiet {
                 bar.suspend(|| outln!("── {id} = {v:.4} ──"));
             }

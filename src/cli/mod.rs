@@ -37,8 +37,11 @@ mod check;
 mod freq;
 mod linear;
 mod outputs;
+mod pots;
 mod roots;
 mod run;
+mod schedule;
+mod setup;
 mod signals;
 
 use crate::compiler::{Compiled, Options};
@@ -48,7 +51,6 @@ use crate::machine::Machine;
 use crate::source::SourceFile;
 use clap::Parser;
 use std::io::IsTerminal;
-use std::sync::OnceLock;
 
 pub use args::Cli;
 
@@ -61,26 +63,23 @@ pub fn main() -> i32 {
             return if e.use_stderr() { 2 } else { 0 };
         }
     };
-    // `--machine` is one option of every command; it is read once, here, and applied where
-    // every command loads its patch (`load`).
-    if let Some(value) = &cli.machine {
-        match crate::machine::select(value) {
-            Ok(m) => {
-                let _ = MACHINE.set(m);
-            }
-            Err(e) => {
-                report(&Error::Input(e));
-                return 2;
-            }
+    // `--machine` is one option of every command, resolved once and handed to each.
+    let machine = match cli.machine.as_deref().map(machine) {
+        None => None,
+        Some(Ok(m)) => Some(m),
+        Some(Err(e)) => {
+            report(&e);
+            return 2;
         }
-    }
+    };
+    let machine = machine.as_ref();
     let _ = signals::install();
     let result = match cli.command {
-        args::Command::Run(a) => run::run(&a),
-        args::Command::Freq(a) => freq::freq(&a),
-        args::Command::Linear(a) => linear::linear(&a),
-        args::Command::Roots(a) => roots::roots(&a),
-        args::Command::Check(a) => check::check(&a),
+        args::Command::Run(a) => run::run(&a, machine),
+        args::Command::Freq(a) => freq::freq(&a, machine),
+        args::Command::Linear(a) => linear::linear(&a, machine),
+        args::Command::Roots(a) => roots::roots(&a, machine),
+        args::Command::Check(a) => check::check(&a, machine),
     };
     // A report that could not be shown (other than to a closed pipe) is an output failure,
     // unless the command failed already.
@@ -96,23 +95,34 @@ pub fn main() -> i32 {
 
 /// Prints an error to stderr, a patch's located diagnostics first with their source lines.
 pub fn report(e: &Error) {
-    if let Error::Patch {
-        diagnostics, files, ..
-    } = e
-    {
-        let color = std::io::stderr().is_terminal();
-        err!("{}", diagnostic::render(files, diagnostics, color));
+    match e {
+        Error::Patch {
+            diagnostics, files, ..
+        } => {
+            let color = std::io::stderr().is_terminal();
+            err!("{}", diagnostic::render(files, diagnostics, color));
+            errln!("error: {e}");
+        }
+        Error::Setup(s) => errln!("error: {}", setup::message(s)),
+        _ => errln!("error: {e}"),
     }
-    errln!("error: {e}");
 }
 
-/// The machine `--machine` selected, if any.
-static MACHINE: OnceLock<Machine> = OnceLock::new();
+/// The `--machine` value: a built-in name or a profile file.
+fn machine(value: &str) -> Result<Machine, Error> {
+    crate::machine::select(value).map_err(|e| {
+        if crate::machine::is_file_name(value) {
+            Error::Input(e)
+        } else {
+            Error::Input(format!("--machine {value}: {e}"))
+        }
+    })
+}
 
 /// How every command compiles: on the `--machine` machine when one was given.
-pub fn options() -> Options {
+pub fn options(machine: Option<&Machine>) -> Options {
     Options {
-        machine: MACHINE.get().cloned(),
+        machine: machine.cloned(),
         ..Options::default()
     }
 }
@@ -120,10 +130,14 @@ pub fn options() -> Options {
 /// Loads and compiles a patch (the files it includes are read relative to it, see
 /// `compiler::include`), printing its warnings with their source lines — in whichever file
 /// each lies — on stderr; its errors come back for `report`.
-pub fn load(path: &std::path::Path) -> Result<(SourceFile, Compiled), Error> {
+pub fn load(
+    path: &std::path::Path,
+    machine: Option<&Machine>,
+) -> Result<(SourceFile, Compiled), Error> {
     let file = SourceFile::load(path)?;
     let color = std::io::stderr().is_terminal();
-    match crate::compiler::compile_with(&file, &options()) {
+    let options = options(machine);
+    match crate::compiler::compile_with(&file, &options) {
         Ok(c) => {
             if !c.warnings.is_empty() {
                 err!("{}", diagnostic::render(&c.files, &c.warnings, color));
@@ -138,7 +152,7 @@ pub fn load(path: &std::path::Path) -> Result<(SourceFile, Compiled), Error> {
             mut diagnostics,
             files,
         }) => {
-            if let Ok((c, _)) = crate::compiler::compile_lenient(&file, &options()) {
+            if let Ok((c, _)) = crate::compiler::compile_lenient(&file, &options) {
                 diagnostics.extend(crate::check::timing_errors(&c));
             }
             Err(Error::Patch {
@@ -149,19 +163,4 @@ pub fn load(path: &std::path::Path) -> Result<(SourceFile, Compiled), Error> {
         }
         Err(e) => Err(e),
     }
-}
-
-/// Loads a patch and sets pots from `ID=VALUE` arguments.
-pub fn load_with_pots(
-    path: &std::path::Path,
-    pots: &[String],
-) -> Result<(SourceFile, Compiled), Error> {
-    let (file, mut c) = load(path)?;
-    run::set_once("--pot", pots)?;
-    for p in pots {
-        let (id, v) = run::parse_pot(p)?;
-        c.set_pot(&id, v)?;
-    }
-    c.prepare()?;
-    Ok((file, c))
 }

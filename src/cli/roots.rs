@@ -1,34 +1,15 @@
 //! `analog roots`: root locus over a pot and the stability limit.
 
 use super::args::RootsArgs;
-use crate::analysis::roots::{locus, settings, stability_limit};
+use crate::analysis::roots::{locus, stability_limit};
 use crate::error::Error;
+use crate::machine::Machine;
+use crate::setup::{PotRange, PotSlot, Request, SetupError};
 use crate::output::csv;
 
-/// Parses `ID=FROM:TO:STEP`.
-fn parse_range(s: &str) -> Result<(String, f64, f64, f64), Error> {
-    let bad = || {
-        Error::Input(format!(
-            "--pot {s}: write the range as ID=FROM:TO:STEP, e.g. --pot Q15=0:1:0.01"
-        ))
-    };
-    let (id, range) = s.split_once('=').ok_or_else(bad)?;
-    let parts: Vec<&str> = range.split(':').collect();
-    let [from, to, step] = parts.as_slice() else {
-        return Err(bad());
-    };
-    let num = |x: &str| {
-        x.trim()
-            .parse::<f64>()
-            .map_err(|_| Error::Input(format!("--pot {s}: `{x}` is not a number")))
-    };
-    Ok((id.trim().to_string(), num(from)?, num(to)?, num(step)?))
-}
-
-pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
-    let (id, from, to, step) = parse_range(&a.pot)?;
-    let values = settings(from, to, step)?;
-    super::run::set_once("--set", &a.set)?;
+pub fn roots(a: &RootsArgs, machine: Option<&Machine>) -> Result<i32, Error> {
+    let (id, values) = super::pots::parse("--pot", &a.pot)?;
+    let set = super::pots::fixed("--set", &a.set)?;
     if let Some(s) = a
         .set
         .iter()
@@ -39,24 +20,41 @@ pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
             a.pot
         )));
     }
-    let (_file, mut compiled) = super::load_with_pots(&a.patch, &a.set)?;
-    if compiled.pot(&id).is_none() {
-        compiled.set_pot(&id, 0.0)?; // the error names the patch's pots
-    }
-    if a.unbounded {
-        if values.iter().any(|v| !(0.0..=1.0).contains(v)) {
-            errln!("warning: --unbounded: settings of {id} outside 0..1 are analysed, but no real pot reaches them");
+    let (_file, compiled) = super::load(&a.patch, machine)?;
+    let range = if a.unbounded {
+        PotRange::Unbounded
+    } else {
+        PotRange::Machine
+    };
+    let request = Request {
+        pots: set,
+        ..Request::default()
+    };
+    let pots = super::setup::pots(&compiled, &request, range)?;
+    let pot = PotSlot::find(&compiled, &id).map_err(|e| super::setup::error(&compiled, e))?;
+    // Every setting is checked before the locus is computed.
+    for &v in &values {
+        match pots.with(pot, v, &compiled) {
+            Ok(_) => {}
+            Err(SetupError::PotOutOfRange {
+                range: PotRange::Machine,
+                ..
+            }) => {
+                return Err(Error::Input(format!(
+                    "--pot {}: {} is outside a pot's 0..1; add --unbounded to analyse beyond the pot's range",
+                    a.pot,
+                    crate::number::g(v)
+                )))
+            }
+            Err(e) => return Err(super::setup::error(&compiled, e)),
         }
-    } else if let Some(v) = values.iter().find(|v| !(0.0..=1.0).contains(*v)) {
-        return Err(Error::Input(format!(
-            "--pot {}: {} is outside a pot's 0..1; add --unbounded to analyse beyond the pot's range",
-            a.pot,
-            crate::number::g(*v)
-        )));
+    }
+    if a.unbounded && values.iter().any(|v| !(0.0..=1.0).contains(v)) {
+        errln!("warning: --unbounded: settings of {id} outside 0..1 are analysed, but no real pot reaches them");
     }
     let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
     super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
-    let points = locus(&mut compiled, &id, &values, a.unbounded)?;
+    let points = locus(&compiled, &pots, pot, &values)?;
     if !a.quiet {
         outln!("{:>10}{:>16}   least-damped root", id, "max Re (1/s)");
     }
@@ -81,7 +79,7 @@ pub fn roots(a: &RootsArgs) -> Result<i32, Error> {
             None => outln!("{:>10.4}{:>16.6}", p.setting, max_re),
         }
     }
-    let limit = stability_limit(&mut compiled, &id, &points, a.unbounded, 1e-6)?;
+    let limit = stability_limit(&compiled, &pots, pot, &points, 1e-6)?;
     match limit {
         _ if a.quiet => {}
         Some(v) => outln!("stability limit: {id} = {v:.4}"),

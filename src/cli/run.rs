@@ -1,14 +1,19 @@
 //! `analog run`: one run, or one per value of a swept pot, overlaid.
 
 use super::args::{MethodArg, RunArgs};
+use super::pots::plan;
+use super::schedule;
+use super::setup::setup;
 use crate::analysis::measure::{measure, Measures};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::golden::{Comparator, Comparison};
+use crate::machine::Machine;
 use crate::modes::Schedule;
 use crate::output::{chart, csv, plot, summary};
 use crate::realtime::Pacer;
-use crate::simulate::{self, Settings};
+use crate::setup::{PotRange, Request, Setup};
+use crate::simulate;
 use crate::solver::{Discard, Method};
 use crate::trace::{Columns, Record};
 use std::path::Path;
@@ -25,105 +30,8 @@ impl From<MethodArg> for Method {
     }
 }
 
-/// Parses `ID=VALUE` (the ID is checked against the patch later).
-pub fn parse_pot(s: &str) -> Result<(String, f64), Error> {
-    let (id, values) = parse_pot_list(s)?;
-    match values.as_slice() {
-        [v] => Ok((id, *v)),
-        _ => Err(Error::Input(format!(
-            "--pot {s}: give one value here, e.g. --pot {id}=0.5"
-        ))),
-    }
-}
-
-/// Parses `ID=V1[,V2...]`.
-pub fn parse_pot_list(s: &str) -> Result<(String, Vec<f64>), Error> {
-    let Some((id, values)) = s.split_once('=') else {
-        return Err(Error::Input(format!(
-            "--pot {s}: write it as ID=VALUE, e.g. --pot Q15=0.231"
-        )));
-    };
-    let values = values
-        .split(',')
-        .map(|value| {
-            let v: f64 = value.trim().parse().map_err(|_| {
-                Error::Input(format!(
-                    "--pot {s}: `{value}` is not a number; a pot setting is 0.0000 to 1.0000"
-                ))
-            })?;
-            if v.is_finite() {
-                Ok(v)
-            } else {
-                Err(Error::Input(format!(
-                    "--pot {s}: a pot setting must be a finite number from 0 to 1"
-                )))
-            }
-        })
-        .collect::<Result<Vec<f64>, Error>>()?;
-    Ok((id.trim().to_string(), values))
-}
-
-/// `--pot` arguments split into the pots set once and the one pot (if any) given a list.
-pub struct PotPlan {
-    pub fixed: Vec<(String, f64)>,
-    pub swept: Option<(String, Vec<f64>)>,
-}
-
-impl PotPlan {
-    /// One entry per run: `Some(value)` of the swept pot, or `None` for the single run.
-    pub fn values(&self) -> Vec<Option<f64>> {
-        match &self.swept {
-            Some((_, v)) => v.iter().copied().map(Some).collect(),
-            None => vec![None],
-        }
-    }
-
-    /// The legend of the run at `value`: `Q15 = 0.0231`, or `single` for an unswept run.
-    pub fn legend(&self, value: Option<f64>, single: &str) -> String {
-        match (&self.swept, value) {
-            (Some((id, _)), Some(v)) => format!("{id} = {v:.4}"),
-            _ => single.to_string(),
-        }
-    }
-}
-
-/// Refuses a pot set twice by `flag` (`--pot Q15=0.1 --pot Q15=0.2` would keep the last
-/// silently); the message names both.
-pub fn set_once(flag: &str, pots: &[String]) -> Result<(), Error> {
-    let id = |s: &str| s.split_once('=').map(|(id, _)| id.trim().to_string());
-    for (i, s) in pots.iter().enumerate() {
-        let Some(this) = id(s) else { continue };
-        if let Some(first) = pots[..i].iter().find(|p| id(p).as_ref() == Some(&this)) {
-            return Err(Error::Input(format!(
-                "{flag} {s}: pot {this} is already set by {flag} {first}; give each pot once"
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// Parses the `--pot` arguments; only one pot may take a list, and each pot is given once.
-pub fn plan(pots: &[String]) -> Result<PotPlan, Error> {
-    set_once("--pot", pots)?;
-    let mut fixed = Vec::new();
-    let mut swept: Option<(String, Vec<f64>)> = None;
-    for s in pots {
-        let (id, values) = parse_pot_list(s)?;
-        if values.len() == 1 {
-            fixed.push((id, values[0]));
-        } else if let Some((other, _)) = &swept {
-            return Err(Error::Input(format!(
-                "--pot {s}: only one pot can take a list of values (already sweeping {other})"
-            )));
-        } else {
-            swept = Some((id, values));
-        }
-    }
-    Ok(PotPlan { fixed, swept })
-}
-
-pub fn run(a: &RunArgs) -> Result<i32, Error> {
-    let (file, mut compiled) = super::load(&a.patch)?;
+pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
+    let (file, mut compiled) = super::load(&a.patch, machine)?;
     let outputs = super::outputs::asked(&[
         ("--csv", &a.csv),
         ("--plot", &a.plot),
@@ -137,8 +45,8 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
             crate::number::g(a.tol)
         )));
     }
-    let pot_plan = plan(&a.pots)?;
-    let (fixed, swept) = (&pot_plan.fixed, &pot_plan.swept);
+    let pot_plan = plan("--pot", &a.pots)?;
+    let swept = &pot_plan.swept;
     if swept.is_some() && a.expect.is_some() {
         return Err(Error::Input(
             "--expect compares one run; give every --pot a single value".into(),
@@ -163,9 +71,22 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
             )));
         }
     }
-    let base = settings(a, fixed.clone())?;
+    let base = request(a, pot_plan.fixed.clone())?;
     check_schedule(&compiled, &base, swept.is_some(), a)?;
-    warn_unstable_step(&mut compiled, &base)?;
+    let first = setup(&compiled, &base, PotRange::Machine)?;
+    warn_unstable_step(&mut compiled, &first)?;
+    // Every run's settings are checked before the first one starts.
+    let values = pot_plan.values();
+    let setups = values
+        .iter()
+        .map(|v| {
+            let request = Request {
+                pots: pot_plan.at(*v),
+                ..base.clone()
+            };
+            setup(&compiled, &request, PotRange::Machine)
+        })
+        .collect::<Result<Vec<Setup>, Error>>()?;
     let stop = match a.realtime {
         Some(speed) if !(speed.is_finite() && speed > 0.0) => {
             return Err(Error::Input(format!(
@@ -177,7 +98,7 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
         None => None,
     };
     if a.realtime.is_none() {
-        simulate::bounded(&compiled, &base)?;
+        bounded(&first)?;
     }
     // Every output streams: the rows go to the CSV's temporary file, the plot's buckets, the
     // golden comparison and the measured columns as they are computed, and nowhere else.
@@ -200,28 +121,19 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
         .filter(|(_, c)| a.measure_channel.as_deref().is_none_or(|m| m == c.name))
         .map(|(i, _)| i)
         .collect();
-    let values = pot_plan.values();
     let mut runs = Vec::with_capacity(values.len());
     let mut strips = Vec::new();
     let mut columns = Vec::new();
-    for v in &values {
-        let mut pots = fixed.clone();
-        if let (Some((id, _)), Some(v)) = (swept, v) {
-            pots.push((id.clone(), *v));
-            if let Some(c) = &mut csv_out {
-                c.setting(*v);
-            }
+    for (v, setup) in values.iter().zip(&setups) {
+        if let (Some(c), Some(v)) = (&mut csv_out, v) {
+            c.setting(*v);
         }
-        let settings = Settings {
-            pots,
-            ..base.clone()
-        };
         let mut plot_run = a.plot.is_some().then(|| plot::Strips::new(&channels));
         let mut kept = a.measure.then(|| Columns::new(measured.clone()));
         let mut rec = (&mut csv_out, (&mut plot_run, (&mut golden, &mut kept)));
         let run = match a.realtime {
-            None => simulate::record(&mut compiled, &settings, &mut rec, &mut Discard)?,
-            Some(speed) => realtime(&mut compiled, &settings, speed, a.quiet, &stop, &mut rec)?,
+            None => simulate::record(&mut compiled, setup, &mut rec, &mut Discard)?,
+            Some(speed) => realtime(&mut compiled, setup, speed, a.quiet, &stop, &mut rec)?,
         };
         if runs.is_empty() {
             for w in &run.warnings {
@@ -275,7 +187,7 @@ pub fn run(a: &RunArgs) -> Result<i32, Error> {
 /// One run paced to the wall clock, streaming the channels to stdout (unless quiet).
 fn realtime(
     compiled: &mut Compiled,
-    settings: &Settings,
+    setup: &Setup,
     speed: f64,
     quiet: bool,
     stop: &Option<Arc<AtomicBool>>,
@@ -283,7 +195,7 @@ fn realtime(
 ) -> Result<simulate::Run<()>, Error> {
     let out = (!quiet).then_some(crate::output::stdout::Report);
     let mut pacer = Pacer::new(speed, &simulate::channel_meta(compiled), out, stop.clone());
-    let run = simulate::record(compiled, settings, rec, &mut pacer)?;
+    let run = simulate::record(compiled, setup, rec, &mut pacer)?;
     let (pace, warnings) = pacer.finish();
     for w in warnings {
         errln!("warning: {w}");
@@ -297,14 +209,14 @@ fn realtime(
     Ok(run)
 }
 
-/// The run settings the arguments ask for, with the pots set once.
-fn settings(a: &RunArgs, pots: Vec<(String, f64)>) -> Result<Settings, Error> {
+/// What the arguments ask for, with the pots set once.
+fn request(a: &RunArgs, pots: Vec<(String, f64)>) -> Result<Request, Error> {
     let schedule = match (&a.modes, &a.repop) {
-        (Some(m), _) => Some(Schedule::parse_cli("--modes", m).map_err(Error::Input)?),
-        (_, Some(r)) => Some(Schedule::parse_cli("--repop", r).map_err(Error::Input)?),
+        (Some(m), _) => Some(schedule::parse(schedule::Kind::Modes, m)?),
+        (_, Some(r)) => Some(schedule::parse(schedule::Kind::Repop, r)?),
         _ => None,
     };
-    Ok(Settings {
+    Ok(Request {
         pots,
         time: a.time,
         dt: a.dt,
@@ -316,10 +228,22 @@ fn settings(a: &RunArgs, pots: Vec<(String, f64)>) -> Result<Settings, Error> {
     })
 }
 
+/// Refuses a schedule that runs until stopped: only a real-time run can be stopped.
+fn bounded(setup: &Setup) -> Result<(), Error> {
+    match setup.schedule().filter(|s| s.endless()) {
+        Some(sch) => Err(Error::Input(format!(
+            "the schedule ({}) runs until stopped, and only a real-time run (--realtime) can be \
+             stopped; give rep-op a count, e.g. count=50",
+            sch.describe()
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// Rejects what a mode schedule cannot be combined with, before anything runs.
 fn check_schedule(
     compiled: &Compiled,
-    s: &Settings,
+    s: &Request,
     swept: bool,
     a: &RunArgs,
 ) -> Result<(), Error> {
@@ -348,12 +272,13 @@ fn check_schedule(
 }
 
 /// Warns before the run when the step is numerically unstable for a linear patch.
-fn warn_unstable_step(compiled: &mut Compiled, settings: &Settings) -> Result<(), Error> {
+fn warn_unstable_step(compiled: &mut Compiled, setup: &Setup) -> Result<(), Error> {
     use crate::analysis::{linear::linearise, step};
     if compiled.program.n_states > step::MAX_STATES {
         return Ok(());
     }
-    let (config, _) = simulate::ready(compiled, settings)?;
+    setup.apply(compiled)?;
+    let config = setup.config();
     let model = linearise(compiled)?;
     match step::check(&model, config.method, config.dt) {
         step::Verdict::Stable => {}

@@ -72,7 +72,7 @@ pub struct Compiled {
     /// is a state has its derivative at the same index of the derivative vector.
     pub outputs: Vec<u32>,
     pub warnings: Vec<Diagnostic>,
-    /// The global time scale folded into the program's derivatives (see `set_timescale`).
+    /// The global time scale folded into the program's derivatives (`setup::Pots::apply` sets it).
     timescale: f64,
     /// Every file the patch read and every subcircuit instance, by the file ids of the spans.
     pub files: SourceMap,
@@ -181,33 +181,6 @@ impl Compiled {
         self.pots.iter().find(|p| p.id == id)
     }
 
-    /// Sets a pot for the next run (the program must be prepared again).
-    pub fn set_pot(&mut self, id: &str, value: f64) -> Result<(), Error> {
-        let Some(p) = self.pots.iter().position(|p| p.id == id) else {
-            let names: Vec<&str> = self.pots.iter().map(|p| p.id.as_str()).collect();
-            let hint = did_you_mean(id, names.iter().copied())
-                .map(|h| format!(" ({h})"))
-                .unwrap_or_default();
-            return Err(Error::Input(format!(
-                "--pot: this patch has no pot `{id}`{hint}; its pots are: {}",
-                if names.is_empty() {
-                    "(none)".to_string()
-                } else {
-                    names.join(", ")
-                }
-            )));
-        };
-        if !(0.0..=1.0).contains(&value) {
-            return Err(Error::Input(format!(
-                "--pot {id}={}: a pot setting must be between 0.0000 and 1.0000",
-                crate::number::g(value)
-            )));
-        }
-        let param = self.pots[p].param;
-        self.program.params[param] = value;
-        Ok(())
-    }
-
     /// The global time scale in effect: every integrator runs `k` times faster.
     pub fn timescale(&self) -> f64 {
         self.timescale
@@ -217,7 +190,7 @@ impl Compiled {
     /// state derivative — each integrator, with its own `k0`, and the integrator inside each
     /// lead network — is multiplied by `k`, so the problem runs `k` times faster in machine
     /// time while the sources, which are external equipment, keep machine time.
-    pub fn set_timescale(&mut self, k: f64) {
+    pub(crate) fn set_timescale(&mut self, k: f64) {
         if k == self.timescale {
             return;
         }
@@ -232,12 +205,11 @@ impl Compiled {
     }
 
     /// Folds the pot settings into the program; a loop with no unique solution is an error.
-    pub fn prepare(&mut self) -> Result<(), Error> {
-        self.program.prepare().map_err(|e| {
-            Error::Input(format!(
-                "the algebraic loop {} has no unique solution at these pot settings (its loop gain is 1)",
-                describe_path(&self.loops[e.block].path)
-            ))
-        })
+    pub(crate) fn prepare(&mut self) -> Result<(), crate::setup::SetupError> {
+        self.program
+            .prepare()
+            .map_err(|e| crate::setup::SetupError::SingularLoop {
+                path: describe_path(&self.loops[e.block].path),
+            })
     }
 }

@@ -118,7 +118,8 @@ pub fn is_file_name(value: &str) -> bool {
     value.contains('/') || value.contains('\\') || value.ends_with(".toml")
 }
 
-/// A `--machine` value: a built-in name, or a profile file (see [`is_file_name`]).
+/// A machine chosen by name: a built-in name, or a profile file (see [`is_file_name`]). An
+/// unknown built-in name's message says what there is; the caller names the value.
 pub fn select(value: &str) -> Result<Machine, String> {
     if is_file_name(value) {
         return load(Path::new(value)).map_err(|e| e.to_string());
@@ -131,7 +132,7 @@ pub fn select(value: &str) -> Result<Machine, String> {
                 .map(|h| format!(" ({h})"))
                 .unwrap_or_default();
             Err(format!(
-                "--machine {value}: no such machine{hint}; the built-in machines are {}, and a profile file is a path ending in .toml",
+                "no such machine{hint}; the built-in machines are {}, and a profile file is a path ending in .toml",
                 names.join(", ")
             ))
         }

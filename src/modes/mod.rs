@@ -195,33 +195,6 @@ impl Schedule {
         Ok(Schedule::RepOp { op, ic, count })
     }
 
-    /// Parses the command-line form: `ic=0.5,op=6,hold=1` or `op=0.02,ic=0.002,count=50`.
-    pub fn parse_cli(flag: &str, text: &str) -> Result<Schedule, String> {
-        let mut pairs = Vec::new();
-        for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-            let Some((k, v)) = part.split_once('=') else {
-                return Err(format!(
-                    "{flag} {text}: write each part as NAME=SECONDS, e.g. {flag} {}",
-                    example(flag)
-                ));
-            };
-            let v: f64 = v
-                .trim()
-                .parse()
-                .map_err(|_| format!("{flag} {text}: `{}` is not a number", v.trim()))?;
-            pairs.push((k.trim(), v));
-        }
-        let parsed = if flag == "--repop" {
-            Schedule::repop(&pairs)
-        } else {
-            Schedule::sequence(&pairs)
-        };
-        parsed.map_err(|e| {
-            let hint = e.hint.map(|h| format!(" ({h})")).unwrap_or_default();
-            format!("{flag} {text}: {}{hint}", e.message)
-        })
-    }
-
     /// Total machine time of the schedule.
     pub fn total(&self) -> f64 {
         match self {
@@ -298,14 +271,6 @@ impl Schedule {
     }
 }
 
-fn example(flag: &str) -> &'static str {
-    if flag == "--repop" {
-        "op=0.02,ic=0.002,count=50"
-    } else {
-        "ic=0.5,op=6,hold=1"
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -349,17 +314,5 @@ mod tests {
             Some(2)
         );
         assert!(Schedule::repop(&[("op", 1.0), ("op", 1.0), ("ic", 1.0), ("count", 1.0)]).is_err());
-    }
-
-    #[test]
-    fn the_cli_form_parses_like_the_patch_form() {
-        assert_eq!(
-            Schedule::parse_cli("--modes", "ic=0.5,op=6,hold=1").unwrap(),
-            Schedule::sequence(&[("ic", 0.5), ("op", 6.0), ("hold", 1.0)]).unwrap()
-        );
-        let e = Schedule::parse_cli("--modes", "ic=0.5,op").unwrap_err();
-        assert!(e.contains("NAME=SECONDS"), "{e}");
-        let e = Schedule::parse_cli("--repop", "op=1,ic=x,count=3").unwrap_err();
-        assert!(e.contains("`x` is not a number"), "{e}");
     }
 }

@@ -1,0 +1,44 @@
+//! The CLI's words for a `SetupError`: each setting named by its flag, a step the patch set
+//! located at its `run` line.
+
+use crate::compiler::Compiled;
+use crate::error::Error;
+use crate::setup::{PotRange, Pots, Quantity, Request, Setup, SetupError};
+
+/// The flag that sets each quantity.
+pub fn flag(q: Quantity) -> &'static str {
+    match q {
+        Quantity::Time => "--time",
+        Quantity::Dt => "--dt",
+        Quantity::Interval => "--interval",
+        Quantity::Timescale => "--timescale",
+        Quantity::Pot => "--pot",
+    }
+}
+
+/// The message, in the flags' words.
+pub fn message(e: &SetupError) -> String {
+    e.describe(&flag)
+}
+
+/// The error to report: located in the patch when the patch set the value.
+pub fn error(compiled: &Compiled, e: SetupError) -> Error {
+    match e.diagnostic() {
+        Some(d) => Error::Patch {
+            file: compiled.files.name(d.span.file).to_string(),
+            diagnostics: vec![d.with_hint("give a smaller `dt=` on the `run` line, or --dt")],
+            files: Box::new(compiled.files.clone()),
+        },
+        None => Error::Setup(e),
+    }
+}
+
+/// `Setup::new`, its error ready to report.
+pub fn setup(compiled: &Compiled, request: &Request, range: PotRange) -> Result<Setup, Error> {
+    Setup::new(compiled, request, range).map_err(|e| error(compiled, e))
+}
+
+/// `Pots::new`, its error ready to report.
+pub fn pots(compiled: &Compiled, request: &Request, range: PotRange) -> Result<Pots, Error> {
+    Pots::new(compiled, request, range).map_err(|e| error(compiled, e))
+}

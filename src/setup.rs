@@ -1,0 +1,470 @@
+//! The user's settings resolved once against a compiled patch: pots by parameter slot, the
+//! timing checked, the method, schedule and overload policy chosen. Every command and analysis
+//! takes a [`Setup`] (or, for an analysis of the model alone, its [`Pots`]) instead of names
+//! and options, and every rule on a setting lives here, once.
+//!
+//! Errors are [`SetupError`]s: data naming the quantity and where its value came from
+//! ([`Origin`]), never a command-line flag; the CLI words them with its flags, `check` locates
+//! the patch's own.
+
+use crate::compiler::{did_you_mean, Compiled};
+use crate::diagnostic::Diagnostic;
+use crate::modes::Schedule;
+use crate::number::g;
+use crate::solver::{Method, Overload, RunConfig};
+use crate::span::Span;
+use std::fmt;
+
+/// What the user asked for (plain data); `None` keeps the patch's own `run` settings.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Request {
+    /// Pot settings by pot ID, applied in order.
+    pub pots: Vec<(String, f64)>,
+    /// Machine seconds to run; with a mode schedule it must equal the schedule's total.
+    pub time: Option<f64>,
+    pub dt: Option<f64>,
+    pub interval: Option<f64>,
+    pub method: Option<Method>,
+    /// Global time scale (every integrator × K); `None` keeps the patch's `run timescale=`.
+    pub timescale: Option<f64>,
+    /// A mode sequence or rep-op replacing the patch's `modes`/`repop` line.
+    pub schedule: Option<Schedule>,
+    /// Overload policy (default: the patch's `run overload=`, else warn).
+    pub overload: Option<Overload>,
+}
+
+/// Which pot settings are accepted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PotRange {
+    /// 0..1, what a real pot reaches.
+    Machine,
+    /// Any finite setting (analyses beyond the machine, `roots --unbounded`).
+    Unbounded,
+}
+
+impl PotRange {
+    fn admits(self, v: f64) -> bool {
+        match self {
+            PotRange::Machine => (0.0..=1.0).contains(&v),
+            PotRange::Unbounded => v.is_finite(),
+        }
+    }
+}
+
+/// A setting a [`SetupError`] is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    Time,
+    Dt,
+    Interval,
+    Timescale,
+    Pot,
+}
+
+/// Where a value came from: the request, or the patch (at this span).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Origin {
+    Request,
+    Patch(Span),
+}
+
+/// What a step must fit in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepLimit {
+    /// The whole run, of this many seconds.
+    Run(f64),
+    /// The shortest OP segment of the schedule, of this many seconds.
+    OpSegment(f64),
+    /// A delay of this many seconds (the step must be at most half of it).
+    Delay(f64),
+}
+
+/// A setting that cannot be used, one variant per rule.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SetupError {
+    /// No pot of this ID; `hint` is a did-you-mean, `known` the patch's pots.
+    UnknownPot {
+        id: String,
+        hint: Option<String>,
+        known: Vec<String>,
+    },
+    PotOutOfRange {
+        id: String,
+        value: f64,
+        range: PotRange,
+    },
+    /// A time, step, interval or time scale that is not a positive number.
+    NotPositive { what: Quantity, value: f64 },
+    StepTooLong {
+        dt: f64,
+        limit: StepLimit,
+        origin: Origin,
+    },
+    TooManySteps { time: f64, dt: f64 },
+    /// A requested time that differs from the schedule's total.
+    TimeVsSchedule { time: f64, schedule: String, total: f64 },
+    /// A requested time with a schedule that runs until stopped.
+    TimeWithEndless { time: f64, schedule: String },
+    /// An algebraic loop with loop gain 1 at these settings.
+    SingularLoop { path: String },
+}
+
+impl SetupError {
+    /// Where the offending value came from.
+    pub fn origin(&self) -> Origin {
+        match self {
+            SetupError::StepTooLong { origin, .. } => *origin,
+            _ => Origin::Request,
+        }
+    }
+
+    /// The message, each setting named by `name` (the CLI passes its flags). A step the patch
+    /// set is "the patch's dt" whatever `name` says.
+    pub fn describe(&self, name: &dyn Fn(Quantity) -> &'static str) -> String {
+        let n = name;
+        match self {
+            SetupError::UnknownPot { id, hint, known } => format!(
+                "{}: this patch has no pot `{id}`{}; its pots are: {}",
+                n(Quantity::Pot),
+                hint.as_ref().map(|h| format!(" ({h})")).unwrap_or_default(),
+                if known.is_empty() {
+                    "(none)".to_string()
+                } else {
+                    known.join(", ")
+                }
+            ),
+            SetupError::PotOutOfRange { id, value, range } => match range {
+                PotRange::Machine => format!(
+                    "{} {id}={}: a pot setting must be between 0.0000 and 1.0000",
+                    n(Quantity::Pot),
+                    g(*value)
+                ),
+                PotRange::Unbounded => format!(
+                    "{} {id}={}: a pot setting must be a finite number",
+                    n(Quantity::Pot),
+                    g(*value)
+                ),
+            },
+            SetupError::NotPositive {
+                what: Quantity::Timescale,
+                value,
+            } => format!(
+                "{} {}: the time scale must be a positive number (problem seconds per machine second)",
+                n(Quantity::Timescale),
+                g(*value)
+            ),
+            SetupError::NotPositive { what, value } => format!(
+                "{} must be a positive number of seconds, not {}",
+                n(*what),
+                g(*value)
+            ),
+            SetupError::StepTooLong { dt, limit, origin } => {
+                let dt_is = match origin {
+                    Origin::Request => n(Quantity::Dt),
+                    Origin::Patch(_) => "the patch's dt",
+                };
+                match limit {
+                    StepLimit::Run(t) => format!(
+                        "{dt_is} {} is longer than the run ({} s); make the step smaller than the run",
+                        g(*dt),
+                        g(*t)
+                    ),
+                    StepLimit::OpSegment(op) => format!(
+                        "{dt_is} {} is longer than the shortest OP segment ({} s); make the step smaller than it",
+                        g(*dt),
+                        g(*op)
+                    ),
+                    StepLimit::Delay(d) => format!(
+                        "a delay of {} s needs a step of at most {} s (half the delay); {dt_is} is {} s",
+                        g(*d),
+                        g(d / 2.0),
+                        g(*dt),
+                    ),
+                }
+            }
+            SetupError::TooManySteps { time, dt } => format!(
+                "{} {} at {} {} would take {:.3e} steps; the limit is 1e9",
+                n(Quantity::Time),
+                g(*time),
+                n(Quantity::Dt),
+                g(*dt),
+                time / dt
+            ),
+            SetupError::TimeVsSchedule {
+                time,
+                schedule,
+                total,
+            } => format!(
+                "{t} {} conflicts with the mode schedule ({schedule}), which runs {} s of machine time; \
+                 leave out {t} or make them agree",
+                g(*time),
+                crate::output::csv::format_time(*total),
+                t = n(Quantity::Time),
+            ),
+            SetupError::TimeWithEndless { time, schedule } => format!(
+                "{} {}: the schedule ({schedule}) runs until stopped; give rep-op a count instead",
+                n(Quantity::Time),
+                g(*time)
+            ),
+            SetupError::SingularLoop { path } => format!(
+                "the algebraic loop {path} has no unique solution at these pot settings (its loop gain is 1)"
+            ),
+        }
+    }
+
+    /// A located `bad-timing` diagnostic, for an error whose value the patch set.
+    pub fn diagnostic(&self) -> Option<Diagnostic> {
+        let Origin::Patch(span) = self.origin() else {
+            return None;
+        };
+        Some(
+            Diagnostic::error("bad-timing", span, self.to_string())
+                .with_hint("give a smaller `dt=` on the `run` line"),
+        )
+    }
+}
+
+/// The library's own words for the settings.
+fn plain(q: Quantity) -> &'static str {
+    match q {
+        Quantity::Time => "time",
+        Quantity::Dt => "dt",
+        Quantity::Interval => "interval",
+        Quantity::Timescale => "timescale",
+        Quantity::Pot => "pot",
+    }
+}
+
+impl fmt::Display for SetupError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.describe(&plain))
+    }
+}
+
+impl std::error::Error for SetupError {}
+
+/// A pot of the patch, resolved: its index in `Compiled::pots`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PotSlot(usize);
+
+impl PotSlot {
+    /// The one lookup of a pot by its ID.
+    pub fn find(compiled: &Compiled, id: &str) -> Result<PotSlot, SetupError> {
+        if let Some(i) = compiled.pots.iter().position(|p| p.id == id) {
+            return Ok(PotSlot(i));
+        }
+        let known: Vec<String> = compiled.pots.iter().map(|p| p.id.clone()).collect();
+        Err(SetupError::UnknownPot {
+            id: id.to_string(),
+            hint: did_you_mean(id, known.iter().map(String::as_str)),
+            known,
+        })
+    }
+
+    /// The pot's ID.
+    pub fn id(self, compiled: &Compiled) -> &str {
+        &compiled.pots[self.0].id
+    }
+}
+
+/// The pot settings (by slot, under a range policy) and the global time scale: everything an
+/// analysis of the model needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pots {
+    slots: Vec<(PotSlot, f64)>,
+    range: PotRange,
+    timescale: f64,
+}
+
+impl Pots {
+    /// Resolves `request.pots` and `request.timescale` against the patch.
+    pub fn new(compiled: &Compiled, request: &Request, range: PotRange) -> Result<Pots, SetupError> {
+        let mut pots = Pots {
+            slots: Vec::with_capacity(request.pots.len()),
+            range,
+            timescale: 1.0,
+        };
+        for (id, v) in &request.pots {
+            pots = pots.with(PotSlot::find(compiled, id)?, *v, compiled)?;
+        }
+        let k = request.timescale.unwrap_or(compiled.graph.run.timescale);
+        if !(k.is_finite() && k > 0.0) {
+            return Err(SetupError::NotPositive {
+                what: Quantity::Timescale,
+                value: k,
+            });
+        }
+        pots.timescale = k;
+        Ok(pots)
+    }
+
+    /// These settings with `slot` at `value` (checked against the range policy).
+    pub fn with(&self, slot: PotSlot, value: f64, compiled: &Compiled) -> Result<Pots, SetupError> {
+        if !self.range.admits(value) {
+            return Err(SetupError::PotOutOfRange {
+                id: slot.id(compiled).to_string(),
+                value,
+                range: self.range,
+            });
+        }
+        let mut pots = self.clone();
+        pots.slots.retain(|(s, _)| *s != slot);
+        pots.slots.push((slot, value));
+        Ok(pots)
+    }
+
+    /// Writes the settings into the program's parameter slots, applies the time scale and
+    /// prepares the program; pots not set keep their current settings.
+    pub fn apply(&self, compiled: &mut Compiled) -> Result<(), SetupError> {
+        for &(PotSlot(i), v) in &self.slots {
+            let param = compiled.pots[i].param;
+            compiled.program.params[param] = v;
+        }
+        compiled.set_timescale(self.timescale);
+        compiled.prepare()
+    }
+
+    pub fn timescale(&self) -> f64 {
+        self.timescale
+    }
+}
+
+/// Everything a run needs, resolved and checked (see [`Setup::new`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Setup {
+    pots: Pots,
+    config: RunConfig,
+    warnings: Vec<String>,
+    schedule: Option<Schedule>,
+    overload: Overload,
+}
+
+impl Setup {
+    /// Resolves `request` against the patch's own `run` settings and checks every rule: the
+    /// time, step and interval positive; the step no longer than the run, the shortest OP
+    /// segment or half of any delay; at most 1e9 steps; a time that agrees with the schedule;
+    /// then the pots and the time scale.
+    pub fn new(compiled: &Compiled, request: &Request, range: PotRange) -> Result<Setup, SetupError> {
+        let schedule = request
+            .schedule
+            .as_ref()
+            .or(compiled.graph.run.schedule.as_ref());
+        let (config, warnings) = timing(compiled, request, schedule)?;
+        let pots = Pots::new(compiled, request, range)?;
+        Ok(Setup {
+            pots,
+            config,
+            warnings,
+            schedule: schedule.cloned(),
+            overload: request.overload.unwrap_or(compiled.graph.run.overload),
+        })
+    }
+
+    /// Sets the pots and the time scale and prepares the program (see [`Pots::apply`]).
+    pub fn apply(&self, compiled: &mut Compiled) -> Result<(), SetupError> {
+        self.pots.apply(compiled)
+    }
+
+    pub fn pots(&self) -> &Pots {
+        &self.pots
+    }
+
+    /// Time, step, recording interval (in steps) and method.
+    pub fn config(&self) -> &RunConfig {
+        &self.config
+    }
+
+    /// What the settings adjusted (an interval rounded to whole steps).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// The schedule in effect: the request's, else the patch's.
+    pub fn schedule(&self) -> Option<&Schedule> {
+        self.schedule.as_ref()
+    }
+
+    pub fn overload(&self) -> Overload {
+        self.overload
+    }
+}
+
+fn positive(what: Quantity, v: f64) -> Result<f64, SetupError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(SetupError::NotPositive { what, value: v })
+    }
+}
+
+/// The timing rules: the run's config, and any warnings.
+fn timing(
+    compiled: &Compiled,
+    s: &Request,
+    schedule: Option<&Schedule>,
+) -> Result<(RunConfig, Vec<String>), SetupError> {
+    let d = &compiled.graph.run;
+    let time = match (schedule, s.time) {
+        (None, t) => positive(Quantity::Time, t.unwrap_or(d.time))?,
+        (Some(sch), Some(t)) if sch.endless() => {
+            return Err(SetupError::TimeWithEndless {
+                time: t,
+                schedule: sch.describe(),
+            })
+        }
+        (Some(sch), Some(t)) if (t - sch.total()).abs() > 1e-9 * sch.total() => {
+            return Err(SetupError::TimeVsSchedule {
+                time: t,
+                schedule: sch.describe(),
+                total: sch.total(),
+            })
+        }
+        (Some(sch), _) => sch.total(),
+    };
+    let dt = positive(Quantity::Dt, s.dt.unwrap_or(d.dt))?;
+    // A step the patch itself sets is the patch's error, located at its `run` line.
+    let origin = match s.dt {
+        Some(_) => Origin::Request,
+        None => Origin::Patch(compiled.graph.timing_span.unwrap_or_default()),
+    };
+    let too_long = |limit| SetupError::StepTooLong { dt, limit, origin };
+    if dt > time {
+        return Err(too_long(StepLimit::Run(time)));
+    }
+    if let Some(op) = schedule.map(Schedule::shortest_op).filter(|&op| dt > op) {
+        return Err(too_long(StepLimit::OpSegment(op)));
+    }
+    // A delay reads its history at t − time, which must lie before the current step.
+    if let Some(d) = compiled.program.delays.iter().find(|d| d.time < 2.0 * dt) {
+        return Err(too_long(StepLimit::Delay(d.time)));
+    }
+    // An endless rep-op is bounded by its repetitions, each checked here.
+    let bounded = match schedule {
+        Some(Schedule::RepOp { op, ic, .. }) if time.is_infinite() => op + ic,
+        _ => time,
+    };
+    if bounded / dt > 1e9 {
+        return Err(SetupError::TooManySteps { time: bounded, dt });
+    }
+    let mut warnings = Vec::new();
+    let interval = positive(Quantity::Interval, s.interval.or(d.interval).unwrap_or(dt))?;
+    let ratio = interval / dt;
+    let every = ratio.round().max(1.0);
+    if (ratio - every).abs() > 1e-6 * ratio {
+        warnings.push(format!(
+            "output interval {} s is not a multiple of dt {} s; recording every {} s instead",
+            g(interval),
+            g(dt),
+            g(every * dt)
+        ));
+    }
+    Ok((
+        RunConfig {
+            time,
+            dt,
+            every: every as usize,
+            method: s.method.unwrap_or(d.method),
+        },
+        warnings,
+    ))
+}
