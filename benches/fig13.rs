@@ -7,7 +7,8 @@
 //!     cargo bench --bench fig13 -- --warm-up-time 1 --measurement-time 3
 
 use analog::compiler::compile;
-use analog::simulate::{run_into, Settings};
+use analog::setup::{PotRange, Request, Setup};
+use analog::simulate::run_into;
 use analog::solver::Discard;
 use analog::source::SourceFile;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -117,12 +118,13 @@ fn bench(c: &mut Criterion) {
     let file =
         SourceFile::load(std::path::Path::new("patches/fig13.patch")).expect("patches/fig13.patch");
     let compiled = compile(&file).expect("fig13 compiles");
-    let settings = Settings {
+    let request = Request {
         pots: vec![("Q15".into(), 0.231)],
         time: Some(10.0),
         dt: Some(1e-4),
         ..Default::default()
     };
+    let settings = Setup::new(&compiled, &request, PotRange::Machine).expect("fig13's settings");
     let mut g = c.benchmark_group("fig13_10s_dt1e-4");
     g.sample_size(20);
     g.bench_function("emulator", |b| {

@@ -39,9 +39,8 @@ fn lag_chain(elements: usize) -> String {
 }
 
 fn prepared(file: &SourceFile) -> Program {
-    let mut c = compile(file).expect("the lag chain compiles");
-    c.prepare().expect("no loops to solve");
-    c.program
+    // `compile` prepares the program (pots folded, loops solved).
+    compile(file).expect("the lag chain compiles").program
 }
 
 fn config() -> RunConfig {

@@ -8,6 +8,7 @@
 
 use analog::analysis::sweep::{self, Plan};
 use analog::compiler::compile;
+use analog::setup::{PotRange, Request, Setup};
 use analog::source::SourceFile;
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::path::PathBuf;
@@ -21,16 +22,19 @@ fn bench(c: &mut Criterion) {
         eprintln!("sweep bench skipped: {} does not exist yet", path.display());
         return;
     };
-    let mut compiled =
+    let compiled =
         compile(&SourceFile::new(path.display().to_string(), text)).expect("the patch compiles");
     let q15: f64 = std::env::var("ANALOG_SWEEP_Q15")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(0.0231);
-    compiled.set_pot("Q15", q15).expect("the patch has pot Q15");
-    compiled.prepare().expect("the patch prepares");
+    let request = Request {
+        pots: vec![("Q15".into(), q15)],
+        ..Request::default()
+    };
+    let setup = Setup::new(&compiled, &request, PotRange::Machine).expect("the patch has pot Q15");
     let plan =
-        Plan::new(&compiled, "zdot_in_s", "xdot_in_s", None, None).expect("fig12's channels");
+        Plan::new(&compiled, &setup, "zdot_in_s", "xdot_in_s", None).expect("fig12's channels");
     let w_m = 30.0 / (2.0 * std::f64::consts::PI);
     let freqs = sweep::frequencies(0.2, 4.0 * w_m, 50, false).unwrap();
     plan.check(&freqs).unwrap();

@@ -1,17 +1,30 @@
 //! Linear models, root loci and transient measures against closed forms.
 
+mod common;
 use analog::analysis::linear::{linearise, Stability};
 use analog::analysis::measure::measure;
-use analog::analysis::roots::{locus, settings, stability_limit};
+use analog::analysis::roots::{locus, stability_limit};
 use analog::compiler::{compile, Compiled};
-use analog::simulate::{run, Settings};
+use analog::setup::{PotRange, PotSlot, Pots, Request, SetupError};
+use common::run;
 use analog::source::SourceFile;
 use std::f64::consts::PI;
 
 fn compiled(src: &str) -> Compiled {
-    let mut c = compile(&SourceFile::new("t.patch", src)).unwrap_or_else(|e| panic!("{e:?}"));
-    c.prepare().unwrap();
-    c
+    compile(&SourceFile::new("t.patch", src)).unwrap_or_else(|e| panic!("{e:?}"))
+}
+
+/// The pots as the patch sets them, under `range`, and the slot of `id`.
+fn pots(c: &Compiled, id: &str, range: PotRange) -> (Pots, PotSlot) {
+    let pots = Pots::new(c, &Request::default(), range).unwrap();
+    (pots, PotSlot::find(c, id).unwrap())
+}
+
+/// `from`, `from + step`, … `to`.
+fn grid(from: f64, to: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| from + (to - from) * i as f64 / (n - 1) as f64)
+        .collect()
 }
 
 /// x'' + 2ζω x' + ω² x = ω² u, ζ = 0.1, ω = 2 rad/s, a unit step of u at 0.5 s (50 V per unit).
@@ -30,7 +43,7 @@ record x <- A02 scale=0.02 unit=m
 #[test]
 fn overshoot_and_half_amplitude_time_of_a_second_order_step() {
     let mut c = compiled(SECOND_ORDER);
-    let r = run(&mut c, &Settings::default()).unwrap();
+    let r = run(&mut c, &Request::default()).unwrap();
     let m = measure(&r.trace.time, r.trace.column("x").unwrap(), 0.5, None).unwrap();
     let (zeta, w) = (0.1f64, 2.0f64);
     let overshoot = (-PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
@@ -66,7 +79,7 @@ fn overshoot_and_half_amplitude_time_of_a_second_order_step() {
 #[test]
 fn half_amplitude_time_is_extrapolated_when_the_run_is_too_short() {
     let mut c = compiled(SECOND_ORDER);
-    let s = Settings {
+    let s = Request {
         time: Some(6.0),
         ..Default::default()
     };
@@ -129,17 +142,46 @@ fn eigenvalues_of_a_ring_of_lags() {
 
 #[test]
 fn stability_limit_of_a_ring_of_lags() {
-    let mut c = compiled(RING);
-    let values = settings(0.0, 1.0, 0.05).unwrap();
-    assert_eq!(values.len(), 21);
-    let points = locus(&mut c, "Q01", &values, false).unwrap();
-    let limit = stability_limit(&mut c, "Q01", &points, false, 1e-7)
+    let c = compiled(RING);
+    let (pots, q01) = pots(&c, "Q01", PotRange::Machine);
+    let values = grid(0.0, 1.0, 21);
+    let points = locus(&c, &pots, q01, &values).unwrap();
+    let limit = stability_limit(&c, &pots, q01, &points, 1e-7)
         .unwrap()
         .unwrap();
     assert!((limit - 0.8).abs() < 1e-6, "{limit}");
-    assert!(stability_limit(&mut c, "Q01", &points[..10], false, 1e-7)
+    assert!(stability_limit(&c, &pots, q01, &points[..10], 1e-7)
         .unwrap()
         .is_none());
+}
+
+#[test]
+fn a_limit_beyond_the_pots_range_is_found_only_unbounded() {
+    // Gain 1: (s + 1)³ + Q = 0 has roots −1 + Q^⅓·e^(±iπ/3), unstable beyond Q = 8.
+    let c = compiled(&RING.replace("Q01*10", "Q01"));
+    let values = grid(0.0, 10.0, 21);
+    let (machine, q01) = pots(&c, "Q01", PotRange::Machine);
+    let refused = locus(&c, &machine, q01, &values).unwrap_err();
+    assert!(
+        matches!(
+            refused,
+            analog::error::Error::Setup(SetupError::PotOutOfRange { value, .. }) if value == 1.5
+        ),
+        "{refused:?}"
+    );
+    let (unbounded, q01) = pots(&c, "Q01", PotRange::Unbounded);
+    let points = locus(&c, &unbounded, q01, &values).unwrap();
+    let limit = stability_limit(&c, &unbounded, q01, &points, 1e-7)
+        .unwrap()
+        .unwrap();
+    assert!((limit - 8.0).abs() < 1e-6, "{limit}");
+    // The right-most pair at Q = 10: real part −1 + 10^⅓/2.
+    let at10 = points[20]
+        .eigenvalues
+        .iter()
+        .map(|e| e.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!((at10 - (-1.0 + 10f64.cbrt() / 2.0)).abs() < 1e-6, "{at10}");
 }
 
 #[test]
@@ -156,14 +198,6 @@ fn frequency_response_of_a_lag() {
             "{f}: {h} vs {exact}"
         );
     }
-}
-
-#[test]
-fn settings_ranges_are_validated() {
-    assert!(settings(0.0, 1.0, 0.0).is_err());
-    assert!(settings(1.0, 0.0, 0.1).is_err());
-    assert!(settings(0.0, f64::NAN, 0.1).is_err());
-    assert_eq!(settings(0.5, 0.5, 0.1).unwrap(), vec![0.5]);
 }
 
 #[test]
@@ -283,7 +317,7 @@ fn a_ring_of_four_integrators_has_the_roots_of_s4_plus_gain() {
     let r = (0.5f64 * 0.2 * 0.8 * 0.25).powf(0.25) * h;
     assert_roots(&ev, &[(r, r), (r, -r), (-r, r), (-r, -r)], 1e-12);
     // … and a short run of it finishes.
-    let r = run(&mut compiled(&one), &Settings::default()).unwrap();
+    let r = run(&mut compiled(&one), &Request::default()).unwrap();
     assert_eq!(r.report.steps, 50);
 }
 
@@ -317,7 +351,7 @@ proptest::proptest! {
             let im: f64 = ev.iter().map(|e| e.im).sum();
             proptest::prop_assert!(sum.abs() < 1e-6 && im.abs() < 1e-6, "Σλ = {sum}{im:+}i\n{src}");
         }
-        let r = run(&mut c, &Settings::default()).unwrap();
+        let r = run(&mut c, &Request::default()).unwrap();
         proptest::prop_assert_eq!(r.report.steps, 50);
     }
 }

@@ -2,7 +2,10 @@
 
 use analog::compiler::compile;
 use analog::error::Error;
+use analog::setup::{PotRange, Request, Setup, SetupError};
 use analog::source::SourceFile;
+
+mod common;
 
 fn errors(src: &str) -> Vec<(String, String)> {
     match compile(&SourceFile::new("t.patch", src)) {
@@ -95,7 +98,7 @@ fn a_solvable_algebraic_loop_is_solved_exactly_and_reported_with_its_cycle() {
     let mut c = compile(&SourceFile::new("t", src)).unwrap();
     assert_eq!(c.loops.len(), 1);
     assert_eq!(c.loops[0].path, vec!["A02", "Q01", "A02"]);
-    let run = analog::simulate::run(&mut c, &Default::default()).unwrap();
+    let run = common::run(&mut c, &Default::default()).unwrap();
     let x = *run.trace.column("x").unwrap().last().unwrap();
     let exact = 90.0 * (-1.0f64 / 1.5).exp();
     assert!((x - exact).abs() < 1e-9, "{x} vs {exact}");
@@ -106,21 +109,36 @@ fn pot_settings_are_parameters_set_before_the_run() {
     let src = "run time=1 dt=1e-3\nintegrator A01 <- Q01\npot Q01 0.5 <- +REF\nrecord x <- A01\n";
     let mut c = compile(&SourceFile::new("t", src)).unwrap();
     assert_eq!(c.pot("Q01").unwrap().setting, 0.5);
-    let s = analog::simulate::Settings {
+    let s = Request {
         pots: vec![("Q01".into(), 0.25)],
         ..Default::default()
     };
-    let run = analog::simulate::run(&mut c, &s).unwrap();
+    let run = common::run(&mut c, &s).unwrap();
     // −∫ 0.25·100 V dt over 1 s.
     assert!((run.trace.column("x").unwrap().last().unwrap() + 25.0).abs() < 1e-9);
-    for bad in [("Q02", 0.5), ("Q01", 1.5), ("Q01", -0.01)] {
-        let s = analog::simulate::Settings {
-            pots: vec![(bad.0.into(), bad.1)],
+    let refused = |id: &str, v: f64| {
+        let s = Request {
+            pots: vec![(id.into(), v)],
             ..Default::default()
         };
-        assert!(
-            matches!(analog::simulate::run(&mut c, &s), Err(Error::Input(_))),
-            "{bad:?}"
+        Setup::new(&c, &s, PotRange::Machine).unwrap_err()
+    };
+    assert_eq!(
+        refused("Q02", 0.5),
+        SetupError::UnknownPot {
+            id: "Q02".into(),
+            hint: Some("did you mean `Q01`?".into()),
+            known: vec!["Q01".into()],
+        }
+    );
+    for v in [1.5, -0.01] {
+        assert_eq!(
+            refused("Q01", v),
+            SetupError::PotOutOfRange {
+                id: "Q01".into(),
+                value: v,
+                range: PotRange::Machine
+            }
         );
     }
 }

@@ -1,7 +1,9 @@
 //! Order of accuracy: halving dt cuts the error 2ᵖ× on a harmonic oscillator.
 
+mod common;
 use analog::compiler::compile;
-use analog::simulate::{run, Settings};
+use analog::setup::Request;
+use common::run;
 use analog::solver::Method;
 use analog::source::SourceFile;
 
@@ -9,7 +11,7 @@ use analog::source::SourceFile;
 fn error(method: Method, dt: f64) -> f64 {
     let src = "run time=10\nintegrator A01 ic=100 <- A02\nintegrator A02 <- A03\ninverter A03 <- A01\nrecord x <- A01\n";
     let mut c = compile(&SourceFile::new("osc", src)).unwrap();
-    let s = Settings {
+    let s = Request {
         dt: Some(dt),
         method: Some(method),
         ..Default::default()
@@ -47,7 +49,7 @@ fn the_folded_step_is_the_stage_by_stage_step() {
     for method in [Method::Rk4, Method::Heun, Method::Euler] {
         let run_with = |overload| {
             let mut c = compile(&file).unwrap();
-            let s = Settings {
+            let s = Request {
                 pots: vec![("Q15".into(), 0.231)],
                 time: Some(2.0),
                 dt: Some(1e-4),

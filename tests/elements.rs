@@ -3,7 +3,8 @@
 mod common;
 
 use analog::compiler::compile;
-use analog::simulate::{run, Settings};
+use analog::setup::Request;
+use common::run;
 use analog::solver::Outcome;
 use analog::source::SourceFile;
 use common::{at, close, simulate};
@@ -78,7 +79,7 @@ fn ramp_is_integrated_exactly() {
 fn overload_lamps_record_first_time_peak_and_time_over() {
     let src = "run time=2 dt=1e-3\nintegrator A01 <- +REF\ninverter A02 <- A01\nrecord x <- A01\n";
     let mut c = compile(&SourceFile::new("t", src)).unwrap();
-    let r = run(&mut c, &Settings::default()).unwrap();
+    let r = run(&mut c, &Request::default()).unwrap();
     assert_eq!(r.report.outcome, Outcome::Completed);
     for (name, a) in c.amplifiers.iter().zip(&r.report.amps) {
         assert!(a.overloaded(), "{name}");
@@ -97,7 +98,7 @@ fn a_diverging_patch_stops_naming_the_amplifier_and_keeps_the_trace() {
     let src =
         "run time=5 dt=1e-3\nintegrator A01 ic=1 <- A02*10\ninverter A02 <- A01\nrecord x <- A01\n";
     let mut c = compile(&SourceFile::new("t", src)).unwrap();
-    let r = run(&mut c, &Settings::default()).unwrap();
+    let r = run(&mut c, &Request::default()).unwrap();
     let Outcome::Diverged { monitor, t } = r.report.outcome else {
         panic!("{:?}", r.report.outcome)
     };

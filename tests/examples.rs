@@ -6,8 +6,10 @@
 //!
 //! Run with `cargo test --test examples -- --nocapture` to see the measured errors.
 
+mod common;
 use analog::compiler::{compile, Compiled};
-use analog::simulate::{run, Settings};
+use analog::setup::Request;
+use common::run;
 use analog::solver::Outcome;
 use analog::source::SourceFile;
 use analog::trace::Trace;
@@ -30,9 +32,9 @@ fn build(name: &str, text: &str) -> Compiled {
 /// Runs a patch with its own settings (or `time`), checks it completed with no overload.
 fn trace(name: &str, text: &str, time: Option<f64>) -> Trace {
     let mut c = build(name, text);
-    let settings = Settings {
+    let settings = Request {
         time,
-        ..Settings::default()
+        ..Request::default()
     };
     let r = run(&mut c, &settings).unwrap_or_else(|e| panic!("{name}: {e}"));
     assert_eq!(r.report.outcome, Outcome::Completed, "{name}");

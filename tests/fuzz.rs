@@ -9,11 +9,13 @@
 //! The crashes these found are kept as named regression tests at the end of the file.
 //! `PROPTEST_CASES=10000 cargo test --release --test fuzz` runs a longer campaign.
 
+mod common;
 use analog::compiler::compile;
 use analog::diagnostic::{render, Diagnostic};
 use analog::error::Error;
 use analog::parser::parse;
-use analog::simulate::{run, Settings};
+use analog::setup::Request;
+use common::run;
 use analog::solver::Outcome;
 use analog::source::{SourceFile, SourceMap};
 use proptest::prelude::*;
@@ -56,11 +58,11 @@ record     d <- L1
 "#;
 
 /// Ten steps, whatever the patch's own `run` line says.
-fn short() -> Settings {
-    Settings {
+fn short() -> Request {
+    Request {
         time: Some(0.01),
         dt: Some(1e-3),
-        ..Settings::default()
+        ..Request::default()
     }
 }
 
@@ -759,7 +761,7 @@ proptest! {
         let text = d.text();
         if let Ok(mut c) = compile(&SourceFile::new("gen.patch", text.as_str())) {
             let pots = c.pots.iter().map(|p| (p.id.clone(), if at_one { 1.0 } else { 0.0 })).collect();
-            match run(&mut c, &Settings { pots, ..short() }) {
+            match run(&mut c, &Request { pots, ..short() }) {
                 Ok(r) => prop_assert!(r.report.steps >= 10 || r.report.outcome != Outcome::Completed),
                 Err(Error::Input(msg)) => prop_assert!(msg.contains("algebraic loop"), "{msg}"),
                 Err(e) => prop_assert!(false, "{e}"),

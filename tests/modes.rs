@@ -5,7 +5,9 @@ mod common;
 use analog::compiler::{compile, Compiled};
 use analog::error::Error;
 use analog::modes::{Mode, Schedule};
-use analog::simulate::{run, Run, Settings};
+use analog::simulate::Run;
+use analog::setup::Request;
+use common::run;
 use analog::source::SourceFile;
 use common::*;
 
@@ -32,20 +34,20 @@ fn sequence(pairs: &[(&str, f64)]) -> Option<Schedule> {
     Some(Schedule::sequence(pairs).unwrap())
 }
 
-fn with(schedule: Option<Schedule>) -> Settings {
-    Settings {
+fn with(schedule: Option<Schedule>) -> Request {
+    Request {
         schedule,
-        ..Settings::default()
+        ..Request::default()
     }
 }
 
-fn run_ok(c: &mut Compiled, s: &Settings) -> Run {
+fn run_ok(c: &mut Compiled, s: &Request) -> Run {
     run(c, s).unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]
 fn a_ramp_is_held_in_ic_and_hold_and_continues_after_hold() {
-    let r = run_ok(&mut compiled(RAMP), &Settings::default());
+    let r = run_ok(&mut compiled(RAMP), &Request::default());
     let tr = &r.trace;
     let x = tr.column("x").unwrap();
     // Closed form over machine time m: held at 10 in IC, +5 V/s in OP, held in HOLD.
@@ -168,7 +170,7 @@ fn sources_see_problem_time_only_in_op() {
         integrator A01 <- S01\n\
         record s <- S01\n\
         record w <- S02\n";
-    let r = run_ok(&mut compiled(text), &Settings::default());
+    let r = run_ok(&mut compiled(text), &Request::default());
     let tr = &r.trace;
     let (s, w) = (tr.column("s").unwrap(), tr.column("w").unwrap());
     for i in 0..tr.len() {
@@ -192,9 +194,9 @@ fn each_repetition_equals_the_single_run() {
     let mut c = compiled(OSC);
     let single = run_ok(
         &mut c,
-        &Settings {
+        &Request {
             time: Some(1.5),
-            ..Settings::default()
+            ..Request::default()
         },
     );
     let reps = run_ok(
@@ -437,7 +439,7 @@ fn in_ic_the_other_amplifiers_compute_from_the_initial_conditions() {
         summer A02 <- A01, Q02\n\
         record x <- A01\n\
         record s <- A02\n";
-    let r = run_ok(&mut compiled(text), &Settings::default());
+    let r = run_ok(&mut compiled(text), &Request::default());
     let (x, s) = (r.trace.column("x").unwrap(), r.trace.column("s").unwrap());
     for i in 0..r.trace.len() {
         let m = r.trace.time[i];

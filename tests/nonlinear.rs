@@ -4,7 +4,9 @@ mod common;
 
 use analog::compiler::compile;
 use analog::error::Error;
-use analog::simulate::{run, Run, Settings};
+use analog::simulate::Run;
+use analog::setup::{Origin, PotRange, Request, Setup, SetupError, StepLimit};
+use common::run;
 use analog::source::SourceFile;
 use common::{at, close, simulate};
 
@@ -115,22 +117,32 @@ fn delay_shorter_than_two_steps_is_a_run_error() {
         "run time=1 dt=1e-2\nsine S <- amplitude=50 freq=1\ndelay T01 time=0.015 <- S\nrecord d <- T01\n",
     ))
     .unwrap();
-    let e = run(&mut c, &Settings::default()).unwrap_err();
-    assert_eq!(e.exit_code(), 2);
+    let e = Setup::new(&c, &Request::default(), PotRange::Machine).unwrap_err();
     // The step is the patch's own: a located error at its `run` line.
-    let Error::Patch { diagnostics, .. } = &e else {
-        panic!("{e}")
+    let SetupError::StepTooLong {
+        dt,
+        limit: StepLimit::Delay(delay),
+        origin: Origin::Patch(span),
+    } = e
+    else {
+        panic!("{e:?}")
     };
-    assert_eq!(diagnostics[0].code, "bad-timing");
-    assert!(diagnostics[0].message.contains("delay of 0.015 s"), "{e}");
-    assert_eq!(diagnostics[0].span.start, 0);
-    // Asked for on the command line, it is the flag's error.
-    let s = Settings {
+    assert_eq!((dt, delay, span.start), (0.01, 0.015, 0));
+    let d = e.diagnostic().expect("located");
+    assert_eq!(d.code, "bad-timing");
+    assert_eq!(
+        d.message,
+        "a delay of 0.015 s needs a step of at most 0.0075 s (half the delay); the patch's dt is 0.01 s"
+    );
+    // Asked for in the request, it is the request's error, not located.
+    let s = Request {
         dt: Some(0.01),
-        ..Settings::default()
+        ..Request::default()
     };
-    let e = run(&mut c, &s).unwrap_err();
-    assert!(e.to_string().contains("--dt is 0.01 s"), "{e}");
+    let e = Setup::new(&c, &s, PotRange::Machine).unwrap_err();
+    assert_eq!(e.origin(), Origin::Request);
+    assert!(e.diagnostic().is_none());
+    assert_eq!(run(&mut c, &s).unwrap_err().exit_code(), 2);
 }
 
 fn noise_run(seed: u64, dt: f64, time: f64) -> Run {
@@ -139,10 +151,10 @@ fn noise_run(seed: u64, dt: f64, time: f64) -> Run {
         format!("noise N01 amplitude=20 bandwidth=50 seed={seed}\nrecord n <- N01\n"),
     ))
     .unwrap();
-    let s = Settings {
+    let s = Request {
         time: Some(time),
         dt: Some(dt),
-        ..Settings::default()
+        ..Request::default()
     };
     run(&mut c, &s).unwrap()
 }

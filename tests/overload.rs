@@ -2,15 +2,17 @@
 //! the located first overload).
 
 use analog::compiler::compile;
-use analog::simulate::{run, Run, Settings};
+use analog::simulate::Run;
+use analog::setup::Request;
+use common::run;
 use analog::solver::{Outcome, Overload};
 use analog::source::SourceFile;
 
 fn simulate(src: &str, overload: Option<Overload>) -> (Run, analog::compiler::Compiled) {
     let mut c = compile(&SourceFile::new("t.patch", src)).unwrap_or_else(|e| panic!("{e:?}"));
-    let s = Settings {
+    let s = Request {
         overload,
-        ..Settings::default()
+        ..Request::default()
     };
     (run(&mut c, &s).unwrap(), c)
 }
@@ -196,9 +198,9 @@ fn lamps_and_clipping_use_the_profiles_overload_level() {
     let file = SourceFile::load(&path).unwrap();
     for (policy, top) in [(Overload::Warn, 150.0), (Overload::Clip, 110.0)] {
         let mut c = compile(&file).unwrap_or_else(|e| panic!("{e}"));
-        let s = Settings {
+        let s = Request {
             overload: Some(policy),
-            ..Settings::default()
+            ..Request::default()
         };
         let r = run(&mut c, &s).unwrap();
         let first = r.report.amps[0].first_over.unwrap();

@@ -4,10 +4,13 @@
 //! several of them took minutes, or would have needed 80 GB, before the compiler's lookups
 //! were made O(1) and algebraic loops were capped.
 
+mod common;
 use analog::compiler::{compile, Compiled, MAX_LOOP_EQUATIONS};
 use analog::diagnostic::{render, Diagnostic};
 use analog::error::Error;
-use analog::simulate::{run, Run, Settings};
+use analog::simulate::Run;
+use analog::setup::Request;
+use common::run;
 use analog::solver::{Method, Outcome};
 use analog::source::{SourceFile, SourceMap};
 use std::fmt::Write;
@@ -51,11 +54,11 @@ fn errors(src: &str) -> Vec<Diagnostic> {
 }
 
 fn run_for(c: &mut Compiled, time: f64, dt: f64, method: Method) -> Run {
-    let s = Settings {
+    let s = Request {
         time: Some(time),
         dt: Some(dt),
         method: Some(method),
-        ..Settings::default()
+        ..Request::default()
     };
     let r = run(c, &s).expect("runs");
     assert_eq!(r.report.outcome, Outcome::Completed);

@@ -2,10 +2,13 @@
 //! search order, every error with its code and both locations (the definition and the
 //! instance), and the standard library `patches/lib/` against closed forms.
 
+mod common;
 use analog::compiler::{compile, Compiled};
 use analog::diagnostic::{render, Diagnostic};
 use analog::error::Error;
-use analog::simulate::{run, Run, Settings};
+use analog::simulate::Run;
+use analog::setup::Request;
+use common::run;
 use analog::source::{SourceFile, SourceMap};
 use std::path::PathBuf;
 
@@ -24,7 +27,7 @@ fn build(src: &str) -> Compiled {
 
 fn simulate(src: &str) -> (Compiled, Run) {
     let mut c = build(src);
-    let r = run(&mut c, &Settings::default()).unwrap();
+    let r = run(&mut c, &Request::default()).unwrap();
     (c, r)
 }
 
@@ -210,7 +213,7 @@ fn nested_instances_rename_through_both_levels() {
     assert_eq!(c.pot("Q53").unwrap().setting, 0.5);
     let label = c.graph.elements.iter().find(|e| e.id == "A51").unwrap();
     assert_eq!(label.label.as_deref(), Some("T1.G: lag output"));
-    let r = run(&mut c, &Settings::default()).unwrap();
+    let r = run(&mut c, &Request::default()).unwrap();
     let (u, p1, p2) = (40.0, 2.5, 5.0);
     assert_follows(&r, "y", 0.1, 1e-6, |t| {
         let tau = t - 0.1;
@@ -236,7 +239,7 @@ fn includes_are_relative_to_the_including_file_and_read_once() {
     let path = root().join("tests/patches/include/diamond.patch");
     let (c, r) = {
         let mut c = compile(&SourceFile::load(&path).unwrap()).unwrap();
-        let r = run(&mut c, &Settings::default()).unwrap();
+        let r = run(&mut c, &Request::default()).unwrap();
         (c, r)
     };
     let names: Vec<&str> = (0..c.files.len() as u32).map(|i| c.files.name(i)).collect();

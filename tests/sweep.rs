@@ -5,6 +5,7 @@
 use analog::analysis::linear::linearise;
 use analog::analysis::sweep::{self, Plan, Point};
 use analog::compiler::{compile, Compiled};
+use analog::setup::{PotRange, Pots, Request, Setup};
 use analog::source::SourceFile;
 use nalgebra::Complex;
 use std::f64::consts::PI;
@@ -81,18 +82,31 @@ const UNSTABLE: &str = "sine F01 amplitude=1 freq=1\npot Q01 0.5 <- A02\ninverte
 const W_M: f64 = 30.0;
 const F_M: f64 = W_M / (2.0 * PI);
 
+/// The patch's own timing, or the step `dt`, for a sweep of the patch as it is set.
+fn setup(c: &Compiled, dt: Option<f64>) -> Setup {
+    let request = Request {
+        dt,
+        ..Request::default()
+    };
+    Setup::new(c, &request, PotRange::Machine).unwrap()
+}
+
 fn compiled(text: &str, pots: &[(&str, f64)]) -> Compiled {
     let mut c = compile(&SourceFile::new("test.patch", text)).expect("the test patch compiles");
-    for (id, v) in pots {
-        c.set_pot(id, *v).unwrap();
-    }
-    c.prepare().unwrap();
+    let request = Request {
+        pots: pots.iter().map(|(id, v)| (id.to_string(), *v)).collect(),
+        ..Request::default()
+    };
+    Pots::new(&c, &request, PotRange::Machine)
+        .unwrap()
+        .apply(&mut c)
+        .unwrap();
     c
 }
 
 fn run(text: &str, pots: &[(&str, f64)], input: &str, output: &str, freqs: &[f64]) -> Vec<Point> {
     let c = compiled(text, pots);
-    let plan = Plan::new(&c, input, output, None, None).unwrap();
+    let plan = Plan::new(&c, &setup(&c, None), input, output, None).unwrap();
     plan.check(freqs).unwrap();
     sweep::sweep(&plan, freqs, &|| {}).unwrap()
 }
@@ -179,7 +193,8 @@ fn a_lightly_damped_second_order_system_matches_its_transfer_function() {
     assert!(peak.gain > 20.0, "the resonance is there: {peak:?}");
     // The transient dies at 0.126 1/s: the resonant point must wait for it (e^{−0.126 t}
     // reaches 1e-5 at 91 s) but not run to the cap.
-    let plan = Plan::new(&compiled(SECOND, &[]), "u", "x", None, None).unwrap();
+    let c = compiled(SECOND, &[]);
+    let plan = Plan::new(&c, &setup(&c, None), "u", "x", None).unwrap();
     assert!(
         (plan.slowest_decay - 0.12565).abs() < 1e-3,
         "{}",
@@ -200,7 +215,7 @@ fn a_lightly_damped_second_order_system_matches_its_transfer_function() {
 #[test]
 fn the_sweep_agrees_with_the_linear_model() {
     let c = compiled(SECOND, &[]);
-    let plan = Plan::new(&c, "u", "z", None, None).unwrap();
+    let plan = Plan::new(&c, &setup(&c, None), "u", "z", None).unwrap();
     let freqs = [0.5, 1.1, 3.0];
     let points = sweep::sweep(&plan, &freqs, &|| {}).unwrap();
     for p in &points {
@@ -220,7 +235,7 @@ fn the_sweep_agrees_with_the_linear_model() {
 #[test]
 fn parallel_and_one_after_another_give_the_same_points() {
     let c = compiled(LAG, &[]);
-    let plan = Plan::new(&c, "u", "y", None, None).unwrap();
+    let plan = Plan::new(&c, &setup(&c, None), "u", "y", None).unwrap();
     let freqs = sweep::frequencies(0.1, 3.0, 4, false).unwrap();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let parallel = sweep::sweep(&plan, &freqs, &|| {
@@ -248,7 +263,7 @@ fn parallel_and_one_after_another_give_the_same_points() {
 fn each_period_is_a_whole_number_of_steps() {
     let c = compiled(LAG, &[]);
     // 0.7 Hz: P/dt = 1428.57 is not whole; the step is shortened to fit.
-    let plan = Plan::new(&c, "u", "y", None, Some(1e-3)).unwrap();
+    let plan = Plan::new(&c, &setup(&c, Some(1e-3)), "u", "y", None).unwrap();
     let p = plan.point(0.7).unwrap();
     let steps_per_period = 1.0 / (0.7 * p.dt);
     assert!(
@@ -257,7 +272,7 @@ fn each_period_is_a_whole_number_of_steps() {
     );
     assert!(p.dt <= 1e-3 && p.dt > 0.99e-3, "{}", p.dt);
     // A long step still gives enough steps per cycle.
-    let plan = Plan::new(&c, "u", "y", None, Some(0.5)).unwrap();
+    let plan = Plan::new(&c, &setup(&c, Some(0.5)), "u", "y", None).unwrap();
     let p = plan.point(1.0).unwrap();
     assert!(p.dt <= 1.0 / 32.0 + 1e-12, "{}", p.dt);
     assert!(
@@ -268,7 +283,8 @@ fn each_period_is_a_whole_number_of_steps() {
 
 #[test]
 fn an_off_generator_is_driven_at_half_the_reference_and_other_sources_are_switched_off() {
-    let plan = Plan::new(&compiled(LAG, &[]), "u", "y", None, None).unwrap();
+    let c = compiled(LAG, &[]);
+    let plan = Plan::new(&c, &setup(&c, None), "u", "y", None).unwrap();
     assert_eq!(plan.amplitude, 50.0);
     assert!(
         plan.notes
@@ -279,7 +295,7 @@ fn an_off_generator_is_driven_at_half_the_reference_and_other_sources_are_switch
     );
     // TWO: y = −(F01 + F02 + S01); sweeping F01 switches F02 and the step off.
     let c = compiled(TWO, &[]);
-    let plan = Plan::new(&c, "u", "y", Some("F01"), None).unwrap();
+    let plan = Plan::new(&c, &setup(&c, None), "u", "y", Some("F01")).unwrap();
     assert!(
         plan.notes
             .iter()
@@ -328,7 +344,7 @@ fn fig12_matches_the_linear_model_and_the_reconstruction() {
     let freqs = [0.2, 2.0, F_M, 7.0, 4.0 * F_M];
     for q15 in [0.0, 0.0231, 0.231] {
         let c = compiled(&text, &[("Q15", q15)]);
-        let plan = Plan::new(&c, "zdot_in_s", "xdot_in_s", None, None).unwrap();
+        let plan = Plan::new(&c, &setup(&c, None), "zdot_in_s", "xdot_in_s", None).unwrap();
         plan.check(&freqs).unwrap();
         let points = sweep::sweep(&plan, &freqs, &|| {}).unwrap();
         let what = format!("fig12, Q15 = {q15}");

@@ -4,7 +4,9 @@
 mod common;
 
 use analog::compiler::compile;
-use analog::simulate::{run, Run, Settings};
+use analog::simulate::Run;
+use analog::setup::Request;
+use common::run;
 use analog::solver::{self, Discard, Method, RunConfig, State};
 use analog::source::SourceFile;
 use common::{at, close};
@@ -12,10 +14,10 @@ use std::f64::consts::{FRAC_PI_2, TAU};
 
 fn simulate(src: &str, dt: f64, method: Method) -> Run {
     let mut c = compile(&SourceFile::new("t.patch", src)).unwrap_or_else(|e| panic!("{e:?}"));
-    let s = Settings {
+    let s = Request {
         dt: Some(dt),
         method: Some(method),
-        ..Settings::default()
+        ..Request::default()
     };
     run(&mut c, &s).unwrap()
 }
@@ -217,7 +219,7 @@ fn bouncing_ball_follows_free_fall_and_the_spring_in_turn() {
         std::fs::read_to_string("tests/patches/springy-floor.patch").unwrap(),
     ))
     .unwrap();
-    let r = run(&mut c, &Settings::default()).unwrap();
+    let r = run(&mut c, &Request::default()).unwrap();
     // Closed form: fall from h0, then y = y_e + A cos(ω(t − t_fall) + φ) on the spring, then
     // a throw upwards at the touchdown speed (the floor is elastic).
     let (g, h0, w) = (981.0_f64, 80.0_f64, 90.0_f64.sqrt());

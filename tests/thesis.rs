@@ -17,7 +17,9 @@ mod common;
 mod reference;
 
 use analog::compiler::{compile, Compiled};
-use analog::simulate::{run, Run, Settings};
+use analog::simulate::Run;
+use analog::setup::Request;
+use common::run;
 use analog::solver::Outcome;
 use analog::source::SourceFile;
 use reference::*;
@@ -52,13 +54,13 @@ fn build(name: &str, text: &str) -> Compiled {
 
 /// Runs a compiled patch and checks that it completed with every amplifier within the reference.
 fn run_checked(c: &mut Compiled, what: &str, pots: &[(&str, f64)], time: Option<f64>) -> Run {
-    let settings = Settings {
+    let settings = Request {
         pots: pots.iter().map(|&(id, v)| (id.to_string(), v)).collect(),
         time,
         dt: Some(1e-4),
         interval: Some(1e-3),
         method: None,
-        ..Settings::default()
+        ..Request::default()
     };
     let r = run(c, &settings).unwrap_or_else(|e| panic!("{what}: {e}"));
     assert_eq!(

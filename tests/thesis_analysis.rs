@@ -6,18 +6,34 @@ mod reference;
 use analog::analysis::linear::linearise;
 use analog::analysis::sweep::{self, Plan};
 use analog::compiler::{compile, Compiled};
+use analog::setup::{PotRange, Pots, Request, Setup};
 use analog::source::SourceFile;
 use std::f64::consts::PI;
 
 const F_M: f64 = 30.0 / (2.0 * PI);
+
+/// The patch's own timing, or the step `dt`, for a sweep of the patch as it is set.
+fn setup(c: &Compiled, dt: Option<f64>) -> Setup {
+    let request = Request {
+        dt,
+        ..Request::default()
+    };
+    Setup::new(c, &request, PotRange::Machine).unwrap()
+}
 
 fn patch(name: &str, q15: f64) -> Compiled {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("patches")
         .join(name);
     let mut c = compile(&SourceFile::load(&path).unwrap()).unwrap();
-    c.set_pot("Q15", q15).unwrap();
-    c.prepare().unwrap();
+    let request = Request {
+        pots: vec![("Q15".into(), q15)],
+        ..Request::default()
+    };
+    Pots::new(&c, &request, PotRange::Machine)
+        .unwrap()
+        .apply(&mut c)
+        .unwrap();
     c
 }
 
@@ -82,7 +98,7 @@ fn fig17_sweep_of_both_masses_matches_the_linear_model() {
         let m = linearise(&c).unwrap();
         let src = m.input_index(Some("F01")).unwrap();
         for out in ["x1dd_g", "x2dd_g"] {
-            let plan = Plan::new(&c, "zdd_g", out, Some("F01"), None).unwrap();
+            let plan = Plan::new(&c, &setup(&c, None), "zdd_g", out, Some("F01")).unwrap();
             plan.check(freqs).unwrap();
             let points = sweep::sweep(&plan, freqs, &|| {}).unwrap();
             let (i, o) = (

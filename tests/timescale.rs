@@ -5,7 +5,9 @@ mod common;
 use analog::compiler::{compile, Compiled};
 use analog::error::Error;
 use analog::modes::Schedule;
-use analog::simulate::{run, Run, Settings};
+use analog::simulate::Run;
+use analog::setup::Request;
+use common::run;
 use analog::source::SourceFile;
 use common::*;
 
@@ -25,7 +27,7 @@ fn compiled(text: &str) -> Compiled {
     compile(&SourceFile::new("t.patch", text)).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn run_ok(c: &mut Compiled, s: &Settings) -> Run {
+fn run_ok(c: &mut Compiled, s: &Request) -> Run {
     run(c, s).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -45,12 +47,12 @@ const RUN: &str = "run time=1 dt=1e-4 interval=1e-2";
 fn k0_ten_on_both_integrators_is_ten_times_the_frequency() {
     let r = run_ok(
         &mut compiled(&oscillator("k0=10", RUN)),
-        &Settings::default(),
+        &Request::default(),
     );
     assert_on_sine(&r, 10.0);
     // A per-integrator k0 is part of the problem as patched: no problem-time column.
     assert!(r.trace.problem_time.is_empty());
-    let slow = run_ok(&mut compiled(&oscillator("", RUN)), &Settings::default());
+    let slow = run_ok(&mut compiled(&oscillator("", RUN)), &Request::default());
     assert_on_sine(&slow, 1.0);
 }
 
@@ -59,9 +61,9 @@ fn the_global_time_scale_runs_every_integrator_k_times_faster() {
     let mut c = compiled(&oscillator("", RUN));
     let r = run_ok(
         &mut c,
-        &Settings {
+        &Request {
             timescale: Some(10.0),
-            ..Settings::default()
+            ..Request::default()
         },
     );
     assert_on_sine(&r, 10.0);
@@ -71,15 +73,15 @@ fn the_global_time_scale_runs_every_integrator_k_times_faster() {
     assert_eq!(r.trace.problem_time.len(), r.trace.len());
     assert!((r.problem_time() - 10.0).abs() < 1e-12);
     // Back to 1 on the same compiled patch: the plain run again.
-    let back = run_ok(&mut c, &Settings::default());
+    let back = run_ok(&mut c, &Request::default());
     assert_on_sine(&back, 1.0);
     assert!(back.trace.problem_time.is_empty());
     // k0 and the global scale multiply.
     let both = run_ok(
         &mut compiled(&oscillator("k0=10", "run time=0.1 dt=1e-5 interval=1e-3")),
-        &Settings {
+        &Request {
             timescale: Some(10.0),
-            ..Settings::default()
+            ..Request::default()
         },
     );
     assert_on_sine(&both, 100.0);
@@ -92,7 +94,7 @@ fn the_patch_time_scale_is_the_machine_as_patched() {
             "",
             "run time=1 dt=1e-4 interval=1e-2 timescale=10",
         )),
-        &Settings::default(),
+        &Request::default(),
     );
     assert_on_sine(&r, 10.0);
     // --timescale overrides it.
@@ -101,9 +103,9 @@ fn the_patch_time_scale_is_the_machine_as_patched() {
             "",
             "run time=1 dt=1e-4 interval=1e-2 timescale=10",
         )),
-        &Settings {
+        &Request {
             timescale: Some(2.0),
-            ..Settings::default()
+            ..Request::default()
         },
     );
     assert_on_sine(&r, 2.0);
@@ -119,9 +121,9 @@ fn the_lag_inside_a_lead_network_is_scaled_too() {
     for k in [1.0, 10.0] {
         let r = run_ok(
             &mut compiled(text),
-            &Settings {
+            &Request {
                 timescale: Some(k),
-                ..Settings::default()
+                ..Request::default()
             },
         );
         let y = r.trace.column("y").unwrap();
@@ -144,9 +146,9 @@ fn sources_keep_machine_time_under_a_time_scale() {
         record x <- A01\n";
     let r = run_ok(
         &mut compiled(text),
-        &Settings {
+        &Request {
             timescale: Some(10.0),
-            ..Settings::default()
+            ..Request::default()
         },
     );
     let x = r.trace.column("x").unwrap();
@@ -162,10 +164,10 @@ fn modes_under_a_time_scale_count_problem_time_in_op_only() {
     let mut c = compiled(&oscillator("", RUN));
     let r = run_ok(
         &mut c,
-        &Settings {
+        &Request {
             timescale: Some(10.0),
             schedule: Some(Schedule::sequence(&[("ic", 0.1), ("op", 0.3), ("hold", 0.2)]).unwrap()),
-            ..Settings::default()
+            ..Request::default()
         },
     );
     let x = r.trace.column("x").unwrap();

@@ -60,11 +60,21 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// Resolves `request` (pots within 0..1) and runs the patch with it.
+pub fn run(
+    c: &mut analog::compiler::Compiled,
+    request: &analog::setup::Request,
+) -> Result<analog::simulate::Run, analog::error::Error> {
+    use analog::setup::{PotRange, Setup};
+    let setup = Setup::new(c, request, PotRange::Machine)?;
+    analog::simulate::run(c, &setup)
+}
+
 /// Compiles and runs `src` with its own settings (panics with the diagnostics if it fails).
 pub fn simulate(src: &str) -> analog::simulate::Run {
     let file = analog::source::SourceFile::new("t.patch", src);
     let mut c = analog::compiler::compile(&file).unwrap_or_else(|e| panic!("{e:?}"));
-    analog::simulate::run(&mut c, &analog::simulate::Settings::default()).unwrap()
+    run(&mut c, &analog::setup::Request::default()).unwrap()
 }
 
 /// The value of `channel` at the sample at time `t`.
