@@ -214,7 +214,10 @@ mod tests {
             msg("--pot", "Q1=0:nan:0.1"),
             "--pot range: TO must be a number, not NaN"
         );
-        assert!(msg("--pot", "Q1=0:1:1e-9").contains("1000000001 settings"));
+        assert_eq!(
+            msg("--pot", "Q1=0:1:1e-6"),
+            "--pot range: 1000001 settings; use a larger step (at most 1000000)"
+        );
         assert_eq!(
             msg("--pot", "Q1=0,x"),
             "--pot Q1=0,x: `x` is not a number; a pot setting is 0.0000 to 1.0000"
