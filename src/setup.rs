@@ -94,19 +94,34 @@ pub enum SetupError {
         range: PotRange,
     },
     /// A time, step, interval or time scale that is not a positive number.
-    NotPositive { what: Quantity, value: f64 },
+    NotPositive {
+        what: Quantity,
+        value: f64,
+    },
     StepTooLong {
         dt: f64,
         limit: StepLimit,
         origin: Origin,
     },
-    TooManySteps { time: f64, dt: f64 },
+    TooManySteps {
+        time: f64,
+        dt: f64,
+    },
     /// A requested time that differs from the schedule's total.
-    TimeVsSchedule { time: f64, schedule: String, total: f64 },
+    TimeVsSchedule {
+        time: f64,
+        schedule: String,
+        total: f64,
+    },
     /// A requested time with a schedule that runs until stopped.
-    TimeWithEndless { time: f64, schedule: String },
+    TimeWithEndless {
+        time: f64,
+        schedule: String,
+    },
     /// An algebraic loop with loop gain 1 at these settings.
-    SingularLoop { path: String },
+    SingularLoop {
+        path: String,
+    },
 }
 
 impl SetupError {
@@ -278,7 +293,11 @@ pub struct Pots {
 
 impl Pots {
     /// Resolves `request.pots` and `request.timescale` against the patch.
-    pub fn new(compiled: &Compiled, request: &Request, range: PotRange) -> Result<Pots, SetupError> {
+    pub fn new(
+        compiled: &Compiled,
+        request: &Request,
+        range: PotRange,
+    ) -> Result<Pots, SetupError> {
         let mut pots = Pots {
             slots: Vec::with_capacity(request.pots.len()),
             range,
@@ -344,7 +363,11 @@ impl Setup {
     /// time, step and interval positive; the step no longer than the run, the shortest OP
     /// segment or half of any delay; at most 1e9 steps; a time that agrees with the schedule;
     /// then the pots and the time scale.
-    pub fn new(compiled: &Compiled, request: &Request, range: PotRange) -> Result<Setup, SetupError> {
+    pub fn new(
+        compiled: &Compiled,
+        request: &Request,
+        range: PotRange,
+    ) -> Result<Setup, SetupError> {
         let schedule = request
             .schedule
             .as_ref()

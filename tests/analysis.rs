@@ -6,8 +6,8 @@ use analog::analysis::measure::measure;
 use analog::analysis::roots::{locus, stability_limit};
 use analog::compiler::{compile, Compiled};
 use analog::setup::{PotRange, PotSlot, Pots, Request, SetupError};
-use common::run;
 use analog::source::SourceFile;
+use common::run;
 use std::f64::consts::PI;
 
 fn compiled(src: &str) -> Compiled {

@@ -476,3 +476,179 @@ fn linear_help_describes_every_option_and_the_table_labels_its_columns() {
         "{out}"
     );
 }
+
+/// x' = −10·Q01·x: one eigenvalue, −10·Q01, and x(t) = e^(−10·Q01·t).
+const DECAY: &str =
+    "run time=1 dt=1e-3\nintegrator A01 ic=1 <- Q01*10\npot Q01 0.1000 <- A01\nrecord x <- A01\n";
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let o = analog(args);
+    assert_eq!(code(&o), 0, "{args:?}: {}", stderr(&o));
+    serde_json::from_str(stdout(&o).trim()).unwrap()
+}
+
+#[test]
+fn a_list_or_a_range_of_pot_values_is_one_model_per_value_as_if_run_separately() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "decay.patch", DECAY);
+    let p = p.to_str().unwrap();
+    let single = |q: &str| json(&["linear", p, "--json", "--pot", &format!("Q01={q}")]);
+    let separate = serde_json::Value::Array(vec![single("0.1"), single("0.4"), single("0.7")]);
+    let list = json(&["linear", p, "--json", "--pot", "Q01=0.1,0.4,0.7"]);
+    let range = json(&["linear", p, "--json", "--pot", "Q01=0.1:0.7:0.3"]);
+    assert_eq!(list, separate);
+    assert_eq!(range, separate);
+    for (model, q) in list.as_array().unwrap().iter().zip([0.1, 0.4, 0.7]) {
+        let re = model["eigenvalues"][0]["re"].as_f64().unwrap();
+        assert!((re + 10.0 * q).abs() < 1e-9, "{q}: {re}");
+    }
+}
+
+#[test]
+fn every_command_takes_the_same_pot_grammar() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "decay.patch", DECAY);
+    let p = p.to_str().unwrap();
+    // run: a range is the list it stands for, and each run is x(1) = e^(−10·Q01).
+    let csv = |pot: &str, name: &str| {
+        let out = dir.path().join(name);
+        let o = analog(&[
+            "run",
+            p,
+            "--quiet",
+            "--pot",
+            pot,
+            "--interval",
+            "0.25",
+            "--csv",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code(&o), 0, "{pot}: {}", stderr(&o));
+        std::fs::read_to_string(out).unwrap()
+    };
+    let list = csv("Q01=0.25,0.75", "list.csv");
+    let range = csv("Q01=0.25:0.75:0.5", "range.csv");
+    assert!(range == list, "{range}\nvs\n{list}");
+    let last = |q: &str| {
+        let row = list
+            .lines()
+            .rfind(|l| l.starts_with(&format!("{q},")))
+            .unwrap();
+        row.rsplit(',').next().unwrap().parse::<f64>().unwrap()
+    };
+    for (q, v) in [("0.25", 0.25f64), ("0.75", 0.75)] {
+        let x = last(q);
+        // RK4 at dt = 1e-3 on e^(−λt): a global error near λ·t·(λ·dt)⁴/120, 4e-10 at most here.
+        assert!((x - (-10.0 * v).exp()).abs() < 1e-9, "{q}: {x}");
+    }
+    // roots: a list is a locus of those settings; --set takes one value.
+    let o = analog(&["roots", p, "--pot", "Q01=0.2,0.5"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = stdout(&o);
+    let rows: Vec<&str> = out.lines().skip(1).take(2).collect();
+    assert!(
+        rows[0].trim_start().starts_with("0.2000") && rows[0].contains("-2.000000"),
+        "{rows:?}"
+    );
+    assert!(
+        rows[1].trim_start().starts_with("0.5000") && rows[1].contains("-5.000000"),
+        "{rows:?}"
+    );
+    // check, freq and roots' --set take one value per pot, in the same words.
+    let o = analog(&["check", p, "--pot", "Q01=0.5"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(stdout(&o).contains("0.5000"), "{}", stdout(&o));
+    for (args, want) in [
+        (
+            &["check", p, "--pot", "Q01=0.1,0.2"][..],
+            "error: --pot Q01=0.1,0.2: give one value here, e.g. --pot Q01=0.5\n",
+        ),
+        (
+            &["check", p, "--pot", "Q01=0:1:0.5"][..],
+            "error: --pot Q01=0:1:0.5: give one value here, e.g. --pot Q01=0.5\n",
+        ),
+        (
+            &[
+                "freq",
+                p,
+                "--input",
+                "x",
+                "--output",
+                "x",
+                "--from",
+                "1",
+                "--to",
+                "2",
+                "--points",
+                "2",
+                "--pot",
+                "Q01=0.1,0.2",
+            ][..],
+            "error: --pot Q01=0.1,0.2: give one value here, e.g. --pot Q01=0.5\n",
+        ),
+        (
+            &["roots", p, "--pot", "Q01=0:1:0.5", "--set", "Q02=0.1,0.2"][..],
+            "error: --set Q02=0.1,0.2: give one value here, e.g. --set Q02=0.5\n",
+        ),
+        (
+            &["linear", p, "--pot", "Q01=0:1"][..],
+            "error: --pot Q01=0:1: write the range as ID=FROM:TO:STEP, e.g. --pot Q15=0:1:0.01\n",
+        ),
+        (
+            &["run", p, "--pot", "Q01=1:0:0.5"][..],
+            "error: --pot range: FROM 1 is above TO 0\n",
+        ),
+        (
+            &["linear", p, "--pot", "Q01=0:1.5:0.5"][..],
+            "error: --pot Q01=1.5: a pot setting must be between 0.0000 and 1.0000\n",
+        ),
+    ] {
+        let o = analog(args);
+        assert_eq!(code(&o), 2, "{args:?}");
+        assert_eq!(stderr(&o), want, "{args:?}");
+    }
+}
+
+#[test]
+fn freq_obeys_the_step_rules_of_run() {
+    // A 0.01 s delay needs a step of at most 0.005 s, whichever command runs the patch.
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "d.patch",
+        "run time=2 dt=1e-3\nsine F01 amplitude=10 freq=1\ndelay T01 time=0.01 <- F01\nrecord u <- F01\nrecord y <- T01\n",
+    );
+    let p = p.to_str().unwrap();
+    let want = "error: a delay of 0.01 s needs a step of at most 0.005 s (half the delay); --dt is 0.02 s\n";
+    let run = analog(&["run", p, "--dt", "0.02"]);
+    let freq = analog(&[
+        "freq", p, "--input", "u", "--output", "y", "--from", "0.5", "--to", "1", "--points", "2",
+        "--dt", "0.02",
+    ]);
+    for o in [&run, &freq] {
+        assert_eq!(code(o), 2);
+        assert_eq!(stderr(o), want);
+        assert!(stdout(o).is_empty(), "{}", stdout(o));
+    }
+}
+
+#[test]
+fn check_locates_the_reason_a_run_would_refuse_the_patchs_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "d.patch",
+        "run time=1 dt=0.01\nsine F01 amplitude=10 freq=1\ndelay T01 time=0.01 <- F01\nrecord y <- T01\n",
+    );
+    let o = analog(&["check", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 1);
+    let want = format!(
+        "error[bad-timing]: a delay of 0.01 s needs a step of at most 0.005 s (half the delay); the patch's dt is 0.01 s\n  ┌─ {}:1:1\n",
+        p.display()
+    );
+    assert!(stdout(&o).contains(&want), "{}", stdout(&o));
+    // `run` refuses it with the same reason, located the same way.
+    let o = analog(&["run", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    assert!(stderr(&o).contains(&want), "{}", stderr(&o));
+}

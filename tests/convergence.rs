@@ -3,9 +3,9 @@
 mod common;
 use analog::compiler::compile;
 use analog::setup::Request;
-use common::run;
 use analog::solver::Method;
 use analog::source::SourceFile;
+use common::run;
 
 /// Error at t = 10 s of x'' = −x, x(0) = 100 V: the exact answer is 100·cos 10.
 fn error(method: Method, dt: f64) -> f64 {

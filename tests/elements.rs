@@ -4,9 +4,9 @@ mod common;
 
 use analog::compiler::compile;
 use analog::setup::Request;
-use common::run;
 use analog::solver::Outcome;
 use analog::source::SourceFile;
+use common::run;
 use common::{at, close, simulate};
 
 #[test]

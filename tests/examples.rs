@@ -9,10 +9,10 @@
 mod common;
 use analog::compiler::{compile, Compiled};
 use analog::setup::Request;
-use common::run;
 use analog::solver::Outcome;
 use analog::source::SourceFile;
 use analog::trace::Trace;
+use common::run;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 

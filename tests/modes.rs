@@ -5,10 +5,10 @@ mod common;
 use analog::compiler::{compile, Compiled};
 use analog::error::Error;
 use analog::modes::{Mode, Schedule};
-use analog::simulate::Run;
 use analog::setup::Request;
-use common::run;
+use analog::simulate::Run;
 use analog::source::SourceFile;
+use common::run;
 use common::*;
 
 /// dx/dt = +5 V/s from ic = 10 V: −(0.05 · −100 V) at gain 1.

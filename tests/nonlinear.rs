@@ -4,10 +4,10 @@ mod common;
 
 use analog::compiler::compile;
 use analog::error::Error;
-use analog::simulate::Run;
 use analog::setup::{Origin, PotRange, Request, Setup, SetupError, StepLimit};
-use common::run;
+use analog::simulate::Run;
 use analog::source::SourceFile;
+use common::run;
 use common::{at, close, simulate};
 
 /// Constant inputs: +50 V, −30 V, +80 V, +25 V, +10 V, +0.5 V.

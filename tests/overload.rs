@@ -2,11 +2,11 @@
 //! the located first overload).
 
 use analog::compiler::compile;
-use analog::simulate::Run;
 use analog::setup::Request;
-use common::run;
+use analog::simulate::Run;
 use analog::solver::{Outcome, Overload};
 use analog::source::SourceFile;
+use common::run;
 
 fn simulate(src: &str, overload: Option<Overload>) -> (Run, analog::compiler::Compiled) {
     let mut c = compile(&SourceFile::new("t.patch", src)).unwrap_or_else(|e| panic!("{e:?}"));

@@ -8,11 +8,11 @@ mod common;
 use analog::compiler::{compile, Compiled, MAX_LOOP_EQUATIONS};
 use analog::diagnostic::{render, Diagnostic};
 use analog::error::Error;
-use analog::simulate::Run;
 use analog::setup::Request;
-use common::run;
+use analog::simulate::Run;
 use analog::solver::{Method, Outcome};
 use analog::source::{SourceFile, SourceMap};
+use common::run;
 use std::fmt::Write;
 
 /// A chain of `stages` first-order lags, 2·stages + 1 elements: pot P0 = 0.5·(+REF) = 50 V

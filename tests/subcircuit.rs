@@ -6,10 +6,10 @@ mod common;
 use analog::compiler::{compile, Compiled};
 use analog::diagnostic::{render, Diagnostic};
 use analog::error::Error;
-use analog::simulate::Run;
 use analog::setup::Request;
-use common::run;
+use analog::simulate::Run;
 use analog::source::{SourceFile, SourceMap};
+use common::run;
 use std::path::PathBuf;
 
 fn root() -> PathBuf {

@@ -568,7 +568,7 @@ fn bad_input_exits_2_with_a_message() {
             freq_args(&lag, "u", "y", &[(9, "-1")], &[]),
             "error: --to -1: the highest frequency must be a positive number of Hz\n",
         ),
-        (freq_args(&lag, "u", "y", &[], &["--dt", "0"]), "error: --dt 0: the step must be a positive number of seconds\n"),
+        (freq_args(&lag, "u", "y", &[], &["--dt", "0"]), "error: --dt must be a positive number of seconds, not 0\n"),
         (freq_args(&lag, "u", "y", &[], &["--dt", "-1e-3"]), "error: --dt -0.001: the step must be a positive number"),
         (freq_args(&lag, "u", "y", &[], &["--dt", "1e-9"]), "the limit is 1e9: use a longer --dt or a lower --to"),
         (freq_args(&lag, "u", "y", &[], &["--pot", "Q99=0.5"]), "error: --pot: this patch has no pot `Q99`"),

@@ -4,11 +4,11 @@
 mod common;
 
 use analog::compiler::compile;
-use analog::simulate::Run;
 use analog::setup::Request;
-use common::run;
+use analog::simulate::Run;
 use analog::solver::{self, Discard, Method, RunConfig, State};
 use analog::source::SourceFile;
+use common::run;
 use common::{at, close};
 use std::f64::consts::{FRAC_PI_2, TAU};
 

@@ -17,11 +17,11 @@ mod common;
 mod reference;
 
 use analog::compiler::{compile, Compiled};
-use analog::simulate::Run;
 use analog::setup::Request;
-use common::run;
+use analog::simulate::Run;
 use analog::solver::Outcome;
 use analog::source::SourceFile;
+use common::run;
 use reference::*;
 use std::f64::consts::PI;
 use std::path::PathBuf;

@@ -5,10 +5,10 @@ mod common;
 use analog::compiler::{compile, Compiled};
 use analog::error::Error;
 use analog::modes::Schedule;
-use analog::simulate::Run;
 use analog::setup::Request;
-use common::run;
+use analog::simulate::Run;
 use analog::source::SourceFile;
+use common::run;
 use common::*;
 
 /// ẍ = −(k0·k0)·x from x = 100: x = 100 cos(k0·t), v = 100 sin(k0·t).

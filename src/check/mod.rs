@@ -85,9 +85,8 @@ pub fn timing_errors(compiled: &Compiled) -> Vec<Diagnostic> {
     };
     let located = e.diagnostic().unwrap_or_else(|| {
         let at = compiled.graph.timing_span.unwrap_or_default();
-        Diagnostic::error("bad-timing", at, e.to_string()).with_hint(
-            "`analog run` refuses this timing; change the `run` line (or the schedule)",
-        )
+        Diagnostic::error("bad-timing", at, e.to_string())
+            .with_hint("`analog run` refuses this timing; change the `run` line (or the schedule)")
     });
     vec![located]
 }

@@ -36,7 +36,7 @@ pub enum Command {
 pub struct CheckArgs {
     /// The patch file.
     pub patch: PathBuf,
-    /// Set a pot for the static check: ID=VALUE (repeatable).
+    /// Set a pot for the static check: ID=VALUE, VALUE in 0..1 (repeatable; one value each).
     #[arg(long = "pot", value_name = "ID=VALUE", allow_hyphen_values = true)]
     pub pots: Vec<String>,
     /// Print the report as JSON.
@@ -76,8 +76,9 @@ impl From<OverloadArg> for crate::solver::Overload {
 pub struct RunArgs {
     /// The patch file.
     pub patch: PathBuf,
-    /// Set a pot: ID=VALUE, VALUE in 0..1 (repeatable). One pot may take a list,
-    /// ID=V1,V2,...: the patch runs once per value and the runs are overlaid.
+    /// Set a pot: ID=VALUE, VALUE in 0..1 (repeatable). One pot may take several values, a
+    /// list ID=V1,V2,... or a range ID=FROM:TO:STEP: the patch runs once per value and the
+    /// runs are overlaid.
     #[arg(long = "pot", value_name = "ID=VALUE", allow_hyphen_values = true)]
     pub pots: Vec<String>,
     /// Machine time to run, in seconds (default: the patch's `run time=`; with a mode
@@ -182,10 +183,11 @@ pub struct FreqArgs {
     /// The sine generator to sweep, when the patch has several.
     #[arg(long, value_name = "ID")]
     pub source: Option<String>,
-    /// Set a pot: ID=VALUE (repeatable).
+    /// Set a pot: ID=VALUE, VALUE in 0..1 (repeatable; one value each).
     #[arg(long = "pot", value_name = "ID=VALUE", allow_hyphen_values = true)]
     pub pots: Vec<String>,
-    /// Integration step, in seconds (default: the patch's; shortened so a period is whole steps).
+    /// Integration step, in seconds (default: the patch's; shortened so a period is whole
+    /// steps); the same rules as `run --dt` (at most half of any delay, …).
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub dt: Option<f64>,
     /// Write `freq_hz,gain,phase_deg` as CSV (`-`: standard output).
@@ -206,8 +208,8 @@ pub struct FreqArgs {
 pub struct LinearArgs {
     /// The patch file.
     pub patch: PathBuf,
-    /// Set a pot: ID=VALUE (repeatable). One pot may take a list, ID=V1,V2,...: one model
-    /// (and one response curve) per value.
+    /// Set a pot: ID=VALUE (repeatable). One pot may take several values, a list
+    /// ID=V1,V2,... or a range ID=FROM:TO:STEP: one model (and one response curve) per value.
     #[arg(long = "pot", value_name = "ID=VALUE", allow_hyphen_values = true)]
     pub pots: Vec<String>,
     /// Print the eigenvalues and stability as JSON.
@@ -265,14 +267,15 @@ pub struct LinearArgs {
 pub struct RootsArgs {
     /// The patch file.
     pub patch: PathBuf,
-    /// The pot to vary and its range: ID=FROM:TO:STEP.
+    /// The pot to vary and its settings: a range ID=FROM:TO:STEP, a list ID=V1,V2,... or
+    /// one value ID=V.
     #[arg(
         long = "pot",
         value_name = "ID=FROM:TO:STEP",
         allow_hyphen_values = true
     )]
     pub pot: String,
-    /// Other pots to set first: ID=VALUE (repeatable).
+    /// Other pots to set first: ID=VALUE (repeatable; one value each).
     #[arg(long = "set", value_name = "ID=VALUE", allow_hyphen_values = true)]
     pub set: Vec<String>,
     /// Let the analysis take settings beyond a pot's 0..1 (a real pot cannot; prints a warning).

@@ -6,8 +6,8 @@ use crate::analysis::{gain_phase, unwrap_degrees};
 use crate::error::Error;
 use crate::machine::Machine;
 use crate::number::g;
-use crate::setup::{PotRange, Request};
 use crate::output::{chart, csv};
+use crate::setup::{PotRange, Request};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 

@@ -189,13 +189,19 @@ mod tests {
 
     #[test]
     fn one_value_a_list_and_a_range_are_one_grammar() {
-        assert_eq!(parse("--pot", " Q15 =0.5").unwrap(), ("Q15".into(), vec![0.5]));
+        assert_eq!(
+            parse("--pot", " Q15 =0.5").unwrap(),
+            ("Q15".into(), vec![0.5])
+        );
         assert_eq!(values("Q15=0, 0.0231,0.231"), vec![0.0, 0.0231, 0.231]);
         assert_eq!(values("Q15=0:1:0.25"), vec![0.0, 0.25, 0.5, 0.75, 1.0]);
         // TO is included when on the grid, within rounding; a lone point is one setting.
         assert_eq!(values("Q15=0:0.3:0.1").len(), 4);
         assert_eq!(values("Q15=0.5:0.5:0.1"), vec![0.5]);
-        assert_eq!(values("Q15=0:1:0.3"), vec![0.0, 0.3, 0.6, 0.8999999999999999]);
+        assert_eq!(
+            values("Q15=0:1:0.3"),
+            vec![0.0, 0.3, 0.6, 0.8999999999999999]
+        );
     }
 
     #[test]
@@ -209,7 +215,10 @@ mod tests {
             msg("--pot", "Q1=0:1:0"),
             "--pot range: the step must be positive, not 0 (write FROM:TO:STEP with FROM ≤ TO)"
         );
-        assert_eq!(msg("--pot", "Q1=1:0:0.1"), "--pot range: FROM 1 is above TO 0");
+        assert_eq!(
+            msg("--pot", "Q1=1:0:0.1"),
+            "--pot range: FROM 1 is above TO 0"
+        );
         assert_eq!(
             msg("--pot", "Q1=0:nan:0.1"),
             "--pot range: TO must be a number, not NaN"
@@ -229,10 +238,15 @@ mod tests {
         let args = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
         let p = plan("--pot", &args(&["Q1=0.1", "Q2=0:0.2:0.1"])).unwrap();
         assert_eq!(p.fixed, vec![("Q1".into(), 0.1)]);
-        assert_eq!(p.at(Some(0.2)), vec![("Q1".into(), 0.1), ("Q2".into(), 0.2)]);
+        assert_eq!(
+            p.at(Some(0.2)),
+            vec![("Q1".into(), 0.1), ("Q2".into(), 0.2)]
+        );
         assert_eq!(p.values().len(), 3);
         assert_eq!(
-            fixed("--set", &args(&["Q1=0.1,0.2"])).unwrap_err().to_string(),
+            fixed("--set", &args(&["Q1=0.1,0.2"]))
+                .unwrap_err()
+                .to_string(),
             "--set Q1=0.1,0.2: give one value here, e.g. --set Q1=0.5"
         );
         assert_eq!(

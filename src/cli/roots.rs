@@ -4,8 +4,8 @@ use super::args::RootsArgs;
 use crate::analysis::roots::{locus, stability_limit};
 use crate::error::Error;
 use crate::machine::Machine;
-use crate::setup::{PotRange, PotSlot, Request, SetupError};
 use crate::output::csv;
+use crate::setup::{PotRange, PotSlot, Request, SetupError};
 
 pub fn roots(a: &RootsArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     let (id, values) = super::pots::parse("--pot", &a.pot)?;

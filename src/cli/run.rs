@@ -241,12 +241,7 @@ fn bounded(setup: &Setup) -> Result<(), Error> {
 }
 
 /// Rejects what a mode schedule cannot be combined with, before anything runs.
-fn check_schedule(
-    compiled: &Compiled,
-    s: &Request,
-    swept: bool,
-    a: &RunArgs,
-) -> Result<(), Error> {
+fn check_schedule(compiled: &Compiled, s: &Request, swept: bool, a: &RunArgs) -> Result<(), Error> {
     let Some(sch) = s.schedule.as_ref().or(compiled.graph.run.schedule.as_ref()) else {
         return Ok(());
     };

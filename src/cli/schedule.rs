@@ -38,9 +38,10 @@ pub fn parse(kind: Kind, text: &str) -> Result<Schedule, Error> {
                 kind.example()
             )));
         };
-        let v: f64 = v.trim().parse().map_err(|_| {
-            Error::Input(format!("{flag} {text}: `{}` is not a number", v.trim()))
-        })?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| Error::Input(format!("{flag} {text}: `{}` is not a number", v.trim())))?;
         pairs.push((k.trim(), v));
     }
     let parsed = match kind {
@@ -65,7 +66,9 @@ mod tests {
         );
         let e = parse(Kind::Modes, "ic=0.5,op").unwrap_err().to_string();
         assert!(e.contains("NAME=SECONDS"), "{e}");
-        let e = parse(Kind::Repop, "op=1,ic=x,count=3").unwrap_err().to_string();
+        let e = parse(Kind::Repop, "op=1,ic=x,count=3")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`x` is not a number"), "{e}");
     }
 }
