@@ -20,6 +20,9 @@ pub enum Error {
     /// A setting that cannot be used (the CLI words it with its flags).
     #[error("{0}")]
     Setup(#[from] crate::setup::SetupError),
+    /// An analysis argument the patch cannot serve (the CLI names it by its flag).
+    #[error("{0}")]
+    Arg(#[from] crate::analysis::ArgError),
     /// An output could not be written.
     #[error("{0}")]
     Output(String),
@@ -36,7 +39,7 @@ impl Error {
     /// Exit codes: 2 bad input, 3 simulation fault, 4 output failure (1 is a failed `--expect`).
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Patch { .. } | Error::Input(_) | Error::Setup(_) => 2,
+            Error::Patch { .. } | Error::Input(_) | Error::Setup(_) | Error::Arg(_) => 2,
             Error::Diverged(_) => 3,
             Error::Output(_) => 4,
         }

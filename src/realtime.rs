@@ -30,8 +30,8 @@ pub struct Pacer<W: Write> {
     next_line: f64,
     /// The last row, and whether it was displayed.
     last: Option<(f64, Vec<f64>, bool)>,
-    warned: bool,
-    warnings: Vec<String>,
+    /// The speed achieved when the run first fell behind.
+    behind: Option<f64>,
     stop: Option<Arc<AtomicBool>>,
 }
 
@@ -43,6 +43,8 @@ pub struct Pace {
     pub wall: f64,
     /// Whether the run was stopped (Ctrl-C) before its end.
     pub stopped: bool,
+    /// Machine seconds per wall second achieved when the run first could not keep up.
+    pub behind: Option<f64>,
 }
 
 impl<W: Write> Pacer<W> {
@@ -68,8 +70,7 @@ impl<W: Write> Pacer<W> {
             start: None,
             next_line: 0.0,
             last: None,
-            warned: false,
-            warnings: Vec::new(),
+            behind: None,
             stop,
         }
     }
@@ -84,19 +85,14 @@ impl<W: Write> Pacer<W> {
         let _ = writeln!(out, "{s}").and_then(|_| out.flush());
     }
 
-    /// Warns, once, that the run is slower than asked, with the speed it achieves.
+    /// Notes, once, that the run is slower than asked, with the speed it achieves.
     fn behind(&mut self, achieved: f64) {
-        if !std::mem::replace(&mut self.warned, true) {
-            self.warnings.push(format!(
-                "--realtime={}: the computation cannot keep up; it runs at {:.3}× real time",
-                self.speed, achieved
-            ));
-        }
+        self.behind.get_or_insert(achieved);
     }
 
-    /// Shows the last row if the display skipped it, and returns the run's pace and the
-    /// warnings (each once): the run could not keep up.
-    pub fn finish(mut self) -> (Pace, Vec<String>) {
+    /// Shows the last row if the display skipped it, and returns the run's pace (with the
+    /// speed achieved if it could not keep up).
+    pub fn finish(mut self) -> Pace {
         let wall = self.start.map_or(0.0, |s| s.elapsed().as_secs_f64());
         let mut machine = 0.0;
         if let Some((t, values, shown)) = self.last.take() {
@@ -109,15 +105,12 @@ impl<W: Write> Pacer<W> {
         if wall > 0.0 && machine / wall < 0.9 * self.speed {
             self.behind(machine / wall);
         }
-        let stopped = self.done();
-        (
-            Pace {
-                machine,
-                wall,
-                stopped,
-            },
-            self.warnings,
-        )
+        Pace {
+            machine,
+            wall,
+            stopped: self.done(),
+            behind: self.behind,
+        }
     }
 }
 
@@ -198,10 +191,10 @@ mod tests {
                 let t = i as f64;
                 p.sample(t, &[t, -t]);
             }
-            let (pace, warnings) = p.finish();
+            let pace = p.finish();
             assert_eq!(pace.machine, 250.0);
             assert!(pace.wall >= 250.0 / 1500.0 * 0.9, "{}", pace.wall);
-            assert!(warnings.is_empty(), "{warnings:?}");
+            assert_eq!(pace.behind, None);
         }
         let text = String::from_utf8(out).unwrap();
         let lines: Vec<&str> = text.lines().collect();

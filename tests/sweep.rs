@@ -4,6 +4,7 @@
 
 use analog::analysis::linear::linearise;
 use analog::analysis::sweep::{self, Plan, Point};
+use analog::analysis::Arg;
 use analog::compiler::{compile, Compiled};
 use analog::setup::{PotRange, Pots, Request, Setup};
 use analog::source::SourceFile;
@@ -350,8 +351,8 @@ fn fig12_matches_the_linear_model_and_the_reconstruction() {
         let what = format!("fig12, Q15 = {q15}");
         let model = linearise(&c).unwrap();
         let (o, i) = (
-            model.output_index("xdot_in_s", "--output").unwrap(),
-            model.output_index("zdot_in_s", "--input").unwrap(),
+            model.output_index("xdot_in_s", Arg::Output).unwrap(),
+            model.output_index("zdot_in_s", Arg::Input).unwrap(),
         );
         let src = model.input_index(Some("F01")).unwrap();
         assert_close(

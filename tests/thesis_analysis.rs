@@ -5,6 +5,7 @@ mod reference;
 
 use analog::analysis::linear::linearise;
 use analog::analysis::sweep::{self, Plan};
+use analog::analysis::Arg;
 use analog::compiler::{compile, Compiled};
 use analog::setup::{PotRange, Pots, Request, Setup};
 use analog::source::SourceFile;
@@ -47,8 +48,8 @@ fn linear_model_of_fig12_and_mode1_is_the_closed_form_transmissibility() {
             let c = patch(name, q15);
             let m = linearise(&c).unwrap();
             let (i, o) = (
-                m.output_index("zdot_in_s", "").unwrap(),
-                m.output_index("xdot_in_s", "").unwrap(),
+                m.output_index("zdot_in_s", Arg::Input).unwrap(),
+                m.output_index("xdot_in_s", Arg::Output).unwrap(),
             );
             for k in 0..40 {
                 let f = F_M * 0.2 * 20f64.powf(k as f64 / 39.0);
@@ -102,8 +103,8 @@ fn fig17_sweep_of_both_masses_matches_the_linear_model() {
             plan.check(freqs).unwrap();
             let points = sweep::sweep(&plan, freqs, &|| {}).unwrap();
             let (i, o) = (
-                m.output_index("zdd_g", "").unwrap(),
-                m.output_index(out, "").unwrap(),
+                m.output_index("zdd_g", Arg::Input).unwrap(),
+                m.output_index(out, Arg::Output).unwrap(),
             );
             for p in points {
                 let exact = m.transfer(o, i, src, p.freq_hz);

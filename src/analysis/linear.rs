@@ -6,6 +6,7 @@
 //! operating point, with every piecewise element on the branch it starts on.
 
 use super::eigen;
+use super::{Arg, ArgError};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use nalgebra::{Complex, DMatrix};
@@ -202,10 +203,15 @@ impl LinearModel {
     pub fn input_index(&self, source: Option<&str>) -> Result<usize, Error> {
         match source {
             Some(id) => self.inputs.iter().position(|s| s == id).ok_or_else(|| {
-                Error::Input(format!(
-                    "--source {id}: the patch has no source `{id}`; its sources are: {}",
-                    list(&self.inputs)
-                ))
+                ArgError::bad(
+                    Arg::Source,
+                    id,
+                    format!(
+                        "the patch has no source `{id}`; its sources are: {}",
+                        list(&self.inputs)
+                    ),
+                )
+                .into()
             }),
             None if self.inputs.len() == 1 => Ok(0),
             None if self.inputs.is_empty() => {
@@ -218,13 +224,22 @@ impl LinearModel {
         }
     }
 
-    pub fn output_index(&self, channel: &str, flag: &str) -> Result<usize, Error> {
-        self.outputs.iter().position(|c| c == channel).ok_or_else(|| {
-            Error::Input(format!(
-                "{flag} {channel}: the patch has no recorder channel `{channel}`; its channels are: {}",
-                list(&self.outputs)
-            ))
-        })
+    /// The index of recorder channel `channel`, given as argument `arg`.
+    pub fn output_index(&self, channel: &str, arg: Arg) -> Result<usize, Error> {
+        self.outputs
+            .iter()
+            .position(|c| c == channel)
+            .ok_or_else(|| {
+                ArgError::bad(
+                    arg,
+                    channel,
+                    format!(
+                        "the patch has no recorder channel `{channel}`; its channels are: {}",
+                        list(&self.outputs)
+                    ),
+                )
+                .into()
+            })
     }
 
     /// The response of channel `output` to source `input` at `freq_hz`: C (jωI − A)⁻¹ B + D.

@@ -2,12 +2,15 @@
 //! sweeps, transient measures. They sit on top of the compiler and the solver and never
 //! touch the text of a patch.
 
+mod arg;
 pub mod eigen;
 pub mod linear;
 pub mod measure;
 pub mod roots;
 pub mod step;
 pub mod sweep;
+
+pub use arg::{Arg, ArgError};
 
 /// One point of a frequency response: (frequency in Hz, gain, phase in degrees).
 pub type FreqPoint = (f64, f64, f64);

@@ -28,8 +28,8 @@
 //! Frequencies run in parallel (rayon); each point clones the program and runs from the
 //! patch's own initial state, as the machine did.
 
-use super::gain_phase;
 use super::linear::{linearise, LinearModel};
+use super::{gain_phase, Arg, ArgError};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::number::g;
@@ -58,35 +58,37 @@ pub const CAP_BOUNDS: (f64, f64) = (10.0, 2000.0);
 const MAX_STEPS: f64 = 1e9;
 
 /// The frequencies of a sweep, validated: `points` from `from` to `to` Hz inclusive.
-pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f64>, Error> {
+pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f64>, ArgError> {
     if !(from.is_finite() && from > 0.0) {
-        return Err(Error::Input(format!(
-            "--from {}: the lowest frequency must be a positive number of Hz",
-            g(from)
-        )));
+        return Err(ArgError::bad(
+            Arg::From,
+            g(from),
+            "the lowest frequency must be a positive number of Hz",
+        ));
     }
     if !(to.is_finite() && to > 0.0) {
-        return Err(Error::Input(format!(
-            "--to {}: the highest frequency must be a positive number of Hz",
-            g(to)
-        )));
+        return Err(ArgError::bad(
+            Arg::To,
+            g(to),
+            "the highest frequency must be a positive number of Hz",
+        ));
     }
     if from > to {
-        return Err(Error::Input(format!(
-            "--from {} is above --to {}; give the range low to high",
-            g(from),
-            g(to)
-        )));
+        return Err(ArgError::Reversed { from, to });
     }
     if points == 0 {
-        return Err(Error::Input(
-            "--points 0: a sweep needs at least one frequency".into(),
+        return Err(ArgError::bad(
+            Arg::Points,
+            0,
+            "a sweep needs at least one frequency",
         ));
     }
     if points > 100_000 {
-        return Err(Error::Input(format!(
-            "--points {points}: at most 100000 frequencies"
-        )));
+        return Err(ArgError::bad(
+            Arg::Points,
+            points,
+            "at most 100000 frequencies",
+        ));
     }
     if points == 1 || from == to {
         return Ok(vec![from; points.min(1)]);
@@ -172,8 +174,8 @@ impl Plan {
         setup.apply(&mut work)?;
         let compiled = &work;
         let model = linearise(compiled)?;
-        let in_ch = model.output_index(input, "--input")?;
-        let out_ch = model.output_index(output, "--output")?;
+        let in_ch = model.output_index(input, Arg::Input)?;
+        let out_ch = model.output_index(output, Arg::Output)?;
         let is_sine = |op: usize| matches!(compiled.program.ops[op], Op::Sine { .. });
         let sines: Vec<&str> = compiled
             .sources
@@ -202,14 +204,21 @@ impl Plan {
         };
         let (source_id, op) = compiled.sources[model_input].clone();
         let Op::Sine { amplitude, .. } = compiled.program.ops[op] else {
-            return Err(Error::Input(format!(
-                "--source {source_id}: `{source_id}` is a {}, not a sine generator; the patch's sine generators are: {}",
-                match compiled.program.ops[op] {
-                    Op::Step { .. } => "step",
-                    _ => "ramp",
-                },
-                if sines.is_empty() { "(none)".to_string() } else { sines.join(", ") }
-            )));
+            let kind = match compiled.program.ops[op] {
+                Op::Step { .. } => "step",
+                _ => "ramp",
+            };
+            let sines = if sines.is_empty() {
+                "(none)".to_string()
+            } else {
+                sines.join(", ")
+            };
+            return Err(ArgError::bad(
+                Arg::Source,
+                &source_id,
+                format!("`{source_id}` is a {kind}, not a sine generator; the patch's sine generators are: {sines}"),
+            )
+            .into());
         };
         let dt = setup.config().dt;
         let reference = compiled.graph.machine.reference;
@@ -613,10 +622,16 @@ impl Sink for Meter {
 }
 
 fn no_reference(channel: &str, source: &str, freq_hz: f64) -> Error {
-    Error::Input(format!(
-        "--input {channel}: the channel carries no signal from the generator {source} at {freq_hz} Hz, so \
-         there is no reference for gain and phase; record the generator (or a signal it drives) as --input"
-    ))
+    ArgError::bad(
+        Arg::Input,
+        channel,
+        format!(
+            "the channel carries no signal from the generator {source} at {freq_hz} Hz, so there is \
+             no reference for gain and phase; record the generator (or a signal it drives) and give \
+             that channel as the input"
+        ),
+    )
+    .into()
 }
 
 /// `|q/(1 − q)|`, the sum of a geometric tail relative to its first term, at most 999 (a

@@ -2,7 +2,7 @@
 
 use super::args::LinearArgs;
 use crate::analysis::linear::{abscissa, linearise, stability, Eigenvalue, LinearModel, Stability};
-use crate::analysis::{gain_phase, sweep, unwrap_degrees, FreqPoint};
+use crate::analysis::{gain_phase, sweep, unwrap_degrees, Arg, FreqPoint};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::machine::Machine;
@@ -207,8 +207,8 @@ fn response(
     };
     let freqs = sweep::frequencies(from, to, points, a.log)?;
     let src = model.input_index(a.source.as_deref())?;
-    let i = model.output_index(input, "--input")?;
-    let o = model.output_index(output, "--output")?;
+    let i = model.output_index(input, Arg::Input)?;
+    let o = model.output_index(output, Arg::Output)?;
     let mut rows: Vec<FreqPoint> = freqs
         .iter()
         .map(|&f| {

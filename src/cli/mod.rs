@@ -104,6 +104,7 @@ pub fn report(e: &Error) {
             errln!("error: {e}");
         }
         Error::Setup(s) => errln!("error: {}", setup::message(s)),
+        Error::Arg(a) => errln!("error: {}", setup::arg_message(a)),
         _ => errln!("error: {e}"),
     }
 }

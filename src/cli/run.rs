@@ -196,9 +196,11 @@ fn realtime(
     let out = (!quiet).then_some(crate::output::stdout::Report);
     let mut pacer = Pacer::new(speed, &simulate::channel_meta(compiled), out, stop.clone());
     let run = simulate::record(compiled, setup, rec, &mut pacer)?;
-    let (pace, warnings) = pacer.finish();
-    for w in warnings {
-        errln!("warning: {w}");
+    let pace = pacer.finish();
+    if let Some(achieved) = pace.behind {
+        errln!(
+            "warning: --realtime={speed}: the computation cannot keep up; it runs at {achieved:.3}× real time"
+        );
     }
     if pace.stopped {
         errln!(

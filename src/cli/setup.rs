@@ -1,6 +1,7 @@
-//! The CLI's words for a `SetupError`: each setting named by its flag, a step the patch set
-//! located at its `run` line.
+//! The CLI's words for a `SetupError` and an analysis `ArgError`: each setting and argument
+//! named by its flag, a step the patch set located at its `run` line.
 
+use crate::analysis::{Arg, ArgError};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::setup::{PotRange, Pots, Quantity, Request, Setup, SetupError};
@@ -19,6 +20,23 @@ pub fn flag(q: Quantity) -> &'static str {
 /// The message, in the flags' words.
 pub fn message(e: &SetupError) -> String {
     e.describe(&flag)
+}
+
+/// The flag that gives each analysis argument.
+pub fn arg_flag(a: Arg) -> &'static str {
+    match a {
+        Arg::Input => "--input",
+        Arg::Output => "--output",
+        Arg::Source => "--source",
+        Arg::From => "--from",
+        Arg::To => "--to",
+        Arg::Points => "--points",
+    }
+}
+
+/// An analysis argument's error, in the flags' words.
+pub fn arg_message(e: &ArgError) -> String {
+    e.describe(&arg_flag)
 }
 
 /// The error to report: located in the patch when the patch set the value.
