@@ -32,7 +32,8 @@ fn bench(c: &mut Criterion) {
         pots: vec![("Q15".into(), q15)],
         ..Request::default()
     };
-    let setup = Setup::new(&compiled, &request, PotRange::Machine).expect("the patch has pot Q15");
+    let setup =
+        Setup::stepping(&compiled, &request, PotRange::Machine).expect("the patch has pot Q15");
     let plan =
         Plan::new(&compiled, &setup, "zdot_in_s", "xdot_in_s", None).expect("fig12's channels");
     let w_m = 30.0 / (2.0 * std::f64::consts::PI);

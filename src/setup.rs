@@ -368,11 +368,44 @@ impl Setup {
         request: &Request,
         range: PotRange,
     ) -> Result<Setup, SetupError> {
+        Setup::resolve(compiled, request, range, Scope::Run)
+    }
+
+    /// As [`Setup::new`] for an analysis that steps the patch for durations of its own (a sine
+    /// sweep's points): the step's own rules (positive, at most half of any delay) hold, the
+    /// run's length and schedule are not checked, and `config().time` is the patch's.
+    pub fn stepping(
+        compiled: &Compiled,
+        request: &Request,
+        range: PotRange,
+    ) -> Result<Setup, SetupError> {
+        Setup::resolve(compiled, request, range, Scope::Step)
+    }
+
+    fn resolve(
+        compiled: &Compiled,
+        request: &Request,
+        range: PotRange,
+        scope: Scope,
+    ) -> Result<Setup, SetupError> {
         let schedule = request
             .schedule
             .as_ref()
             .or(compiled.graph.run.schedule.as_ref());
-        let (config, warnings) = timing(compiled, request, schedule)?;
+        let (config, warnings) = match scope {
+            Scope::Run => timing(compiled, request, schedule)?,
+            Scope::Step => {
+                let dt = positive(Quantity::Dt, request.dt.unwrap_or(compiled.graph.run.dt))?;
+                delay_rule(compiled, request, dt)?;
+                let config = RunConfig {
+                    time: compiled.graph.run.time,
+                    dt,
+                    every: 1,
+                    method: request.method.unwrap_or(compiled.graph.run.method),
+                };
+                (config, Vec::new())
+            }
+        };
         let pots = Pots::new(compiled, request, range)?;
         Ok(Setup {
             pots,
@@ -412,6 +445,35 @@ impl Setup {
     }
 }
 
+/// Which timing rules a setup is held to.
+#[derive(Clone, Copy, PartialEq)]
+enum Scope {
+    /// A run of the patch: every rule.
+    Run,
+    /// Steps of the patch's own length: the step's rules only.
+    Step,
+}
+
+/// Where a step came from: the request, or the patch's `run` line.
+fn step_origin(compiled: &Compiled, s: &Request) -> Origin {
+    match s.dt {
+        Some(_) => Origin::Request,
+        None => Origin::Patch(compiled.graph.timing_span.unwrap_or_default()),
+    }
+}
+
+/// A delay reads its history at t − time, which must lie before the current step.
+fn delay_rule(compiled: &Compiled, s: &Request, dt: f64) -> Result<(), SetupError> {
+    match compiled.program.delays.iter().find(|d| d.time < 2.0 * dt) {
+        Some(d) => Err(SetupError::StepTooLong {
+            dt,
+            limit: StepLimit::Delay(d.time),
+            origin: step_origin(compiled, s),
+        }),
+        None => Ok(()),
+    }
+}
+
 fn positive(what: Quantity, v: f64) -> Result<f64, SetupError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
@@ -446,10 +508,7 @@ fn timing(
     };
     let dt = positive(Quantity::Dt, s.dt.unwrap_or(d.dt))?;
     // A step the patch itself sets is the patch's error, located at its `run` line.
-    let origin = match s.dt {
-        Some(_) => Origin::Request,
-        None => Origin::Patch(compiled.graph.timing_span.unwrap_or_default()),
-    };
+    let origin = step_origin(compiled, s);
     let too_long = |limit| SetupError::StepTooLong { dt, limit, origin };
     if dt > time {
         return Err(too_long(StepLimit::Run(time)));
@@ -457,10 +516,7 @@ fn timing(
     if let Some(op) = schedule.map(Schedule::shortest_op).filter(|&op| dt > op) {
         return Err(too_long(StepLimit::OpSegment(op)));
     }
-    // A delay reads its history at t − time, which must lie before the current step.
-    if let Some(d) = compiled.program.delays.iter().find(|d| d.time < 2.0 * dt) {
-        return Err(too_long(StepLimit::Delay(d.time)));
-    }
+    delay_rule(compiled, s, dt)?;
     // An endless rep-op is bounded by its repetitions, each checked here.
     let bounded = match schedule {
         Some(Schedule::RepOp { op, ic, .. }) if time.is_infinite() => op + ic,

@@ -89,7 +89,7 @@ fn setup(c: &Compiled, dt: Option<f64>) -> Setup {
         dt,
         ..Request::default()
     };
-    Setup::new(c, &request, PotRange::Machine).unwrap()
+    Setup::stepping(c, &request, PotRange::Machine).unwrap()
 }
 
 fn compiled(text: &str, pots: &[(&str, f64)]) -> Compiled {
@@ -570,8 +570,8 @@ fn bad_input_exits_2_with_a_message() {
             "error: --to -1: the highest frequency must be a positive number of Hz\n",
         ),
         (freq_args(&lag, "u", "y", &[], &["--dt", "0"]), "error: --dt must be a positive number of seconds, not 0\n"),
-        (freq_args(&lag, "u", "y", &[], &["--dt", "-1e-3"]), "error: --dt -0.001: the step must be a positive number"),
-        (freq_args(&lag, "u", "y", &[], &["--dt", "1e-9"]), "the limit is 1e9: use a longer --dt or a lower --to"),
+        (freq_args(&lag, "u", "y", &[], &["--dt", "-1e-3"]), "error: --dt must be a positive number of seconds, not -0.001\n"),
+        (freq_args(&lag, "u", "y", &[], &["--dt", "1e-9"]), "the limit is 1e9: use a higher --from (a low frequency needs many slow cycles) or a longer --dt\n"),
         (freq_args(&lag, "u", "y", &[], &["--pot", "Q99=0.5"]), "error: --pot: this patch has no pot `Q99`"),
         (
             freq_args(&lag, "u", "y", &[], &["--plot", "out.pdf"]),

@@ -19,7 +19,7 @@ fn setup(c: &Compiled, dt: Option<f64>) -> Setup {
         dt,
         ..Request::default()
     };
-    Setup::new(c, &request, PotRange::Machine).unwrap()
+    Setup::stepping(c, &request, PotRange::Machine).unwrap()
 }
 
 fn patch(name: &str, q15: f64) -> Compiled {

@@ -14,13 +14,14 @@ use std::io::IsTerminal;
 pub fn freq(a: &FreqArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     let pots = super::pots::fixed("--pot", &a.pots)?;
     let (file, compiled) = super::load(&a.patch, machine)?;
-    // The step obeys the rules of `run` (positive, at most half of any delay, …).
+    // The step obeys the rules of `run --dt` (positive, at most half of any delay); each
+    // point runs for its own time, so the patch's run length does not bound it.
     let request = Request {
         pots,
         dt: a.dt,
         ..Request::default()
     };
-    let setup = super::setup::setup(&compiled, &request, PotRange::Machine)?;
+    let setup = super::setup::stepping(&compiled, &request, PotRange::Machine)?;
     let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
     super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
     let freqs = sweep::frequencies(a.from, a.to, a.points, a.log)?;

@@ -56,6 +56,11 @@ pub fn setup(compiled: &Compiled, request: &Request, range: PotRange) -> Result<
     Setup::new(compiled, request, range).map_err(|e| error(compiled, e))
 }
 
+/// `Setup::stepping`, its error ready to report.
+pub fn stepping(compiled: &Compiled, request: &Request, range: PotRange) -> Result<Setup, Error> {
+    Setup::stepping(compiled, request, range).map_err(|e| error(compiled, e))
+}
+
 /// `Pots::new`, its error ready to report.
 pub fn pots(compiled: &Compiled, request: &Request, range: PotRange) -> Result<Pots, Error> {
     Pots::new(compiled, request, range).map_err(|e| error(compiled, e))
