@@ -14,7 +14,7 @@ use analog::compiler::compile;
 use analog::diagnostic::{render, Diagnostic};
 use analog::error::Error;
 use analog::parser::parse;
-use analog::setup::Request;
+use analog::setup::{Request, SetupError};
 use analog::solver::Outcome;
 use analog::source::{SourceFile, SourceMap};
 use common::run;
@@ -763,7 +763,7 @@ proptest! {
             let pots = c.pots.iter().map(|p| (p.id.clone(), if at_one { 1.0 } else { 0.0 })).collect();
             match run(&mut c, &Request { pots, ..short() }) {
                 Ok(r) => prop_assert!(r.report.steps >= 10 || r.report.outcome != Outcome::Completed),
-                Err(Error::Input(msg)) => prop_assert!(msg.contains("algebraic loop"), "{msg}"),
+                Err(Error::Setup(SetupError::SingularLoop { .. })) => {}
                 Err(e) => prop_assert!(false, "{e}"),
             }
         }
