@@ -547,3 +547,109 @@ fn timing(
         warnings,
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compiler::compile;
+    use crate::source::SourceFile;
+
+    fn compiled(src: &str) -> Compiled {
+        compile(&SourceFile::new("t.patch", src)).unwrap()
+    }
+
+    /// A run of 3 ms and a delay of 10 ms: a step of at most 5 ms for the delay.
+    const DELAY: &str = "run time=0.003 dt=1e-3\nsine F01 amplitude=10 freq=1\n\
+                         delay T01 time=0.01 <- F01\nrecord y <- T01\n";
+
+    fn dt(v: f64, time: Option<f64>) -> Request {
+        Request {
+            dt: Some(v),
+            time,
+            ..Request::default()
+        }
+    }
+
+    #[test]
+    fn a_run_and_a_sweep_share_the_step_rules_but_only_a_run_is_bounded_by_its_length() {
+        let c = compiled(DELAY);
+        for resolve in [Setup::new, Setup::stepping] {
+            assert_eq!(
+                resolve(&c, &dt(0.02, Some(1.0)), PotRange::Machine),
+                Err(SetupError::StepTooLong {
+                    dt: 0.02,
+                    limit: StepLimit::Delay(0.01),
+                    origin: Origin::Request
+                })
+            );
+            assert_eq!(
+                resolve(&c, &dt(0.0, None), PotRange::Machine),
+                Err(SetupError::NotPositive {
+                    what: Quantity::Dt,
+                    value: 0.0
+                })
+            );
+        }
+        // 4 ms fits the delay; it is longer than the 3 ms run, which bounds only a run.
+        assert_eq!(
+            Setup::new(&c, &dt(0.004, None), PotRange::Machine),
+            Err(SetupError::StepTooLong {
+                dt: 0.004,
+                limit: StepLimit::Run(0.003),
+                origin: Origin::Request
+            })
+        );
+        let sweep = Setup::stepping(&c, &dt(0.004, None), PotRange::Machine).unwrap();
+        assert_eq!(sweep.config().dt, 0.004);
+    }
+
+    #[test]
+    fn the_patchs_own_step_is_located_at_its_run_line() {
+        let c = compiled(&DELAY.replace("dt=1e-3", "dt=6e-3").replace("0.003", "1"));
+        let e = Setup::stepping(&c, &Request::default(), PotRange::Machine).unwrap_err();
+        let Origin::Patch(span) = e.origin() else {
+            panic!("{e:?}")
+        };
+        assert_eq!(span.start, 0);
+        let d = e.diagnostic().unwrap();
+        assert_eq!(
+            d.message,
+            "a delay of 0.01 s needs a step of at most 0.005 s (half the delay); the patch's dt is 0.006 s"
+        );
+    }
+
+    #[test]
+    fn pots_resolve_once_under_their_range_policy() {
+        let c = compiled("integrator A01 ic=1 <- Q01\npot Q01 0.5 <- A01\nrecord x <- A01\n");
+        let q01 = PotSlot::find(&c, "Q01").unwrap();
+        assert_eq!(q01.id(&c), "Q01");
+        let machine = Pots::new(&c, &Request::default(), PotRange::Machine).unwrap();
+        assert!(matches!(
+            machine.with(q01, 1.5, &c),
+            Err(SetupError::PotOutOfRange { value, .. }) if value == 1.5
+        ));
+        let unbounded = Pots::new(&c, &Request::default(), PotRange::Unbounded).unwrap();
+        let mut set = c.clone();
+        unbounded
+            .with(q01, 1.5, &c)
+            .unwrap()
+            .apply(&mut set)
+            .unwrap();
+        assert_eq!(set.program.params[c.pots[0].param], 1.5);
+        assert!(unbounded.with(q01, f64::NAN, &c).is_err());
+        // The library's words name no flag.
+        let e = Pots::new(
+            &c,
+            &Request {
+                pots: vec![("Q0l".into(), 0.5)],
+                ..Request::default()
+            },
+            PotRange::Machine,
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "pot: this patch has no pot `Q0l` (did you mean `Q01`?); its pots are: Q01"
+        );
+    }
+}

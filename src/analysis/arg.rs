@@ -19,6 +19,19 @@ pub enum Arg {
     To,
     /// The number of frequencies.
     Points,
+    /// The nominal step of a sweep.
+    Dt,
+}
+
+/// What would shorten a sweep point that takes too many steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shorten {
+    /// A higher lowest frequency (a low one needs many slow cycles), or a longer step.
+    LowFrequency,
+    /// A lower highest frequency (a high one needs a step shorter than the nominal one).
+    HighFrequency,
+    /// A longer step.
+    Step,
 }
 
 /// What is wrong with an analysis argument.
@@ -32,6 +45,16 @@ pub enum ArgError {
     },
     /// The lowest frequency is above the highest.
     Reversed { from: f64, to: f64 },
+    /// Several candidates and none chosen: `arg` must say which.
+    Choose { arg: Arg, reason: String },
+    /// A sweep point at `freq_hz` would take `steps` steps of `step` s over `time` s.
+    PointTooLong {
+        freq_hz: f64,
+        steps: f64,
+        time: f64,
+        step: f64,
+        fix: Shorten,
+    },
 }
 
 impl ArgError {
@@ -54,6 +77,35 @@ impl ArgError {
                 name(Arg::To),
                 g(*to)
             ),
+            ArgError::Choose { arg, reason } => format!("{reason}; choose one with {}", name(*arg)),
+            ArgError::PointTooLong {
+                freq_hz,
+                steps,
+                time,
+                step,
+                fix,
+            } => {
+                let fix = match fix {
+                    Shorten::LowFrequency => format!(
+                        "a higher {} (a low frequency needs many slow cycles) or a longer {}",
+                        name(Arg::From),
+                        name(Arg::Dt)
+                    ),
+                    Shorten::HighFrequency => format!(
+                        "a lower {} (a high frequency needs a step shorter than {})",
+                        name(Arg::To),
+                        name(Arg::Dt)
+                    ),
+                    Shorten::Step => format!("a longer {}", name(Arg::Dt)),
+                };
+                format!(
+                    "the point at {} Hz could take {steps:.3e} steps ({} s of problem time at a step of {} s); \
+                     the limit is 1e9: use {fix}",
+                    g(*freq_hz),
+                    g(time.round()),
+                    g(*step),
+                )
+            }
         }
     }
 }
@@ -67,6 +119,7 @@ fn plain(arg: Arg) -> &'static str {
         Arg::From => "from",
         Arg::To => "to",
         Arg::Points => "points",
+        Arg::Dt => "dt",
     }
 }
 

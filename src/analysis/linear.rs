@@ -217,10 +217,11 @@ impl LinearModel {
             None if self.inputs.is_empty() => {
                 Err(Error::Input("the patch has no source to drive".into()))
             }
-            None => Err(Error::Input(format!(
-                "the patch has several sources ({}); choose one with --source",
-                list(&self.inputs)
-            ))),
+            None => Err(ArgError::Choose {
+                arg: Arg::Source,
+                reason: format!("the patch has several sources ({})", list(&self.inputs)),
+            }
+            .into()),
         }
     }
 

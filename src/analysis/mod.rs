@@ -10,7 +10,7 @@ pub mod roots;
 pub mod step;
 pub mod sweep;
 
-pub use arg::{Arg, ArgError};
+pub use arg::{Arg, ArgError, Shorten};
 
 /// One point of a frequency response: (frequency in Hz, gain, phase in degrees).
 pub type FreqPoint = (f64, f64, f64);

@@ -29,7 +29,7 @@
 //! patch's own initial state, as the machine did.
 
 use super::linear::{linearise, LinearModel};
-use super::{gain_phase, Arg, ArgError};
+use super::{gain_phase, Arg, ArgError, Shorten};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::number::g;
@@ -195,10 +195,14 @@ impl Plan {
                     )));
                 }
                 several => {
-                    return Err(Error::Input(format!(
-                        "the patch has several sine generators ({}); choose one with --source",
-                        several.join(", ")
-                    )))
+                    return Err(ArgError::Choose {
+                        arg: Arg::Source,
+                        reason: format!(
+                            "the patch has several sine generators ({})",
+                            several.join(", ")
+                        ),
+                    }
+                    .into())
                 }
             },
         };
@@ -346,21 +350,23 @@ impl Plan {
                 let time = blocks as f64 * cycles as f64 / f;
                 let step = 1.0 / (f * (k * m) as f64);
                 // What makes the point long: a low frequency needs its fewest blocks of slow
-                // cycles (beyond the cap), a high one a step shortened below --dt; else the step.
+                // cycles (beyond the cap), a high one a step shortened below the nominal one;
+                // else the step.
                 let fix = if ((self.cap / block).ceil() as usize) < MIN_BLOCKS {
-                    "a higher --from (a low frequency needs many slow cycles) or a longer --dt"
+                    Shorten::LowFrequency
                 } else if step < self.dt * (1.0 - 1e-9) {
-                    "a lower --to (a high frequency needs a step shorter than --dt)"
+                    Shorten::HighFrequency
                 } else {
-                    "a longer --dt"
+                    Shorten::Step
                 };
-                return Err(Error::Input(format!(
-                    "the point at {} Hz could take {steps:.3e} steps ({} s of problem time at a step of {} s); \
-                     the limit is 1e9: use {fix}",
-                    g(f),
-                    g(time.round()),
-                    g(step),
-                )));
+                return Err(ArgError::PointTooLong {
+                    freq_hz: f,
+                    steps,
+                    time,
+                    step,
+                    fix,
+                }
+                .into());
             }
             let reference = self.response(self.input, f).norm();
             if reference.is_nan() || reference <= 1e-12 {

@@ -31,6 +31,7 @@ pub fn arg_flag(a: Arg) -> &'static str {
         Arg::From => "--from",
         Arg::To => "--to",
         Arg::Points => "--points",
+        Arg::Dt => "--dt",
     }
 }
 
