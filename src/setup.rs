@@ -317,6 +317,12 @@ impl Pots {
         Ok(pots)
     }
 
+    /// These settings, later ones ([`Pots::with`]) checked under `range` (`roots --unbounded`
+    /// varies one pot beyond 0..1 while the others stay real settings).
+    pub fn under(self, range: PotRange) -> Pots {
+        Pots { range, ..self }
+    }
+
     /// These settings with `slot` at `value` (checked against the range policy).
     pub fn with(&self, slot: PotSlot, value: f64, compiled: &Compiled) -> Result<Pots, SetupError> {
         if !self.range.admits(value) {

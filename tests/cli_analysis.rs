@@ -652,3 +652,41 @@ fn check_locates_the_reason_a_run_would_refuse_the_patchs_step() {
     assert_eq!(code(&o), 2);
     assert!(stderr(&o).contains(&want), "{}", stderr(&o));
 }
+
+#[test]
+fn roots_unbounded_lifts_the_range_of_the_varied_pot_only() {
+    // x' = −(10·Q01 + Q02)·x: one root, −(10·Q01 + Q02).
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "two.patch",
+        "integrator A01 ic=1 <- Q01*10, Q02\npot Q01 0.1000 <- A01\npot Q02 0.1000 <- A01\nrecord x <- A01\n",
+    );
+    let p = p.to_str().unwrap();
+    let o = analog(&["roots", p, "--pot", "Q01=0:2:1", "--unbounded"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = stdout(&o);
+    let max_re: Vec<f64> = out
+        .lines()
+        .skip(1)
+        .take(3)
+        .map(|l| l.split_whitespace().nth(1).unwrap().parse().unwrap())
+        .collect();
+    for (re, q) in max_re.iter().zip([0.0, 1.0, 2.0]) {
+        assert!((re + 10.0 * q + 0.1).abs() < 1e-6, "{q}: {re}\n{out}");
+    }
+    let o = analog(&[
+        "roots",
+        p,
+        "--pot",
+        "Q01=0:2:1",
+        "--unbounded",
+        "--set",
+        "Q02=1.5",
+    ]);
+    assert_eq!(code(&o), 2);
+    assert_eq!(
+        stderr(&o),
+        "error: --pot Q02=1.5: a pot setting must be between 0.0000 and 1.0000\n"
+    );
+}

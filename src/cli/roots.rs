@@ -30,7 +30,8 @@ pub fn roots(a: &RootsArgs, machine: Option<&Machine>) -> Result<i32, Error> {
         pots: set,
         ..Request::default()
     };
-    let pots = super::setup::pots(&compiled, &request, range)?;
+    // The other pots are real settings; only the varied one may go beyond 0..1.
+    let pots = super::setup::pots(&compiled, &request, PotRange::Machine)?.under(range);
     let pot = PotSlot::find(&compiled, &id).map_err(|e| super::setup::error(&compiled, e))?;
     // Every setting is checked before the locus is computed.
     for &v in &values {
