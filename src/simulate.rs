@@ -169,7 +169,7 @@ pub fn run_into(
 }
 
 impl<T> Run<T> {
-    /// `HALT: A22 overloaded (+100 V) at t = 1.2345 s` when `--overload halt` stopped the run.
+    /// `HALT: A22 overloaded (+100 V) at t = 1.2345 s` when the halt policy stopped the run.
     pub fn halt(&self, compiled: &Compiled) -> Option<String> {
         let Outcome::Halted { monitor, t, value } = self.report.outcome else {
             return None;
@@ -180,24 +180,5 @@ impl<T> Run<T> {
             value.signum() * compiled.program.overload,
             crate::output::csv::format_time(t)
         ))
-    }
-
-    /// The divergence, as an error naming the amplifier and the time.
-    pub fn divergence(&self, compiled: &Compiled) -> Option<Error> {
-        match self.report.outcome {
-            Outcome::Completed => None,
-            Outcome::Diverged { monitor, t } => Some(Error::Diverged(format!(
-                "the run diverged: amplifier {} went non-finite or beyond {:e} V at t = {} s; \
-                 the trace up to that time is kept. Check the patch for a positive feedback loop, \
-                 or try a smaller --dt",
-                compiled.amplifiers.get(monitor).map_or("?", String::as_str),
-                1e6 * compiled.program.overload,
-                crate::output::csv::format_time(t)
-            ))),
-            Outcome::Halted { .. } => Some(Error::Diverged(format!(
-                "{} (--overload halt); the trace up to that time is kept",
-                self.halt(compiled).unwrap_or_default()
-            ))),
-        }
     }
 }

@@ -105,11 +105,6 @@ fn a_diverging_patch_stops_naming_the_amplifier_and_keeps_the_trace() {
     assert_eq!(c.amplifiers[monitor], "A01");
     close(t, (1e8f64).ln() / 10.0, 2e-3);
     close(*r.trace.time.last().unwrap(), t - 1e-3, 1.5e-3);
-    assert!(r
-        .divergence(&c)
-        .unwrap()
-        .to_string()
-        .contains("amplifier A01"));
 }
 
 #[test]

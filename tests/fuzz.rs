@@ -180,7 +180,7 @@ fn exercise(text: &str) -> Result<Reached, TestCaseError> {
             }
             prop_assert!(!r.trace.is_empty());
             prop_assert_eq!(r.trace.columns.len(), compiled.graph.channels.len());
-            let _ = r.divergence(&compiled).map(|e| e.to_string());
+            let _ = r.halt(&compiled);
             Ok(Reached::Ran)
         }
     }

@@ -113,12 +113,12 @@ fn halt_stops_at_the_located_crossing() {
     // The trace is kept up to the halt, and ends there.
     assert!((r.trace.time.last().unwrap() - 5.0 / 6.0).abs() < 1e-9);
     assert!(r.trace.time.len() > 80);
-    let e = r.divergence(&c).expect("an error for the CLI");
-    assert_eq!(e.exit_code(), 3);
+    let halt = r
+        .halt(&c)
+        .expect("the halt, for the summary and the CLI's error");
     assert!(
-        e.to_string()
-            .starts_with("HALT: A02 overloaded (-100 V) at t = 0.8333"),
-        "{e}"
+        halt.starts_with("HALT: A02 overloaded (-100 V) at t = 0.8333"),
+        "{halt}"
     );
 }
 

@@ -14,7 +14,7 @@ use crate::output::{chart, csv, plot, summary};
 use crate::realtime::Pacer;
 use crate::setup::{PotRange, Request, Setup};
 use crate::simulate;
-use crate::solver::{Discard, Method};
+use crate::solver::{Discard, Method, Outcome};
 use crate::trace::{Columns, Record};
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -167,7 +167,7 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
         plot::write_strips(p, &title, &overlay)?;
     }
     for r in &runs {
-        if let Some(e) = r.divergence(&compiled) {
+        if let Some(e) = divergence(r, &compiled) {
             return Err(e);
         }
     }
@@ -228,6 +228,25 @@ fn request(a: &RunArgs, pots: Vec<(String, f64)>) -> Result<Request, Error> {
         overload: a.overload.map(Into::into),
         schedule,
     })
+}
+
+/// A run that did not complete, as an error naming the amplifier and the time.
+fn divergence<T>(run: &simulate::Run<T>, compiled: &Compiled) -> Option<Error> {
+    match run.report.outcome {
+        Outcome::Completed => None,
+        Outcome::Diverged { monitor, t } => Some(Error::Diverged(format!(
+            "the run diverged: amplifier {} went non-finite or beyond {:e} V at t = {} s; \
+             the trace up to that time is kept. Check the patch for a positive feedback loop, \
+             or try a smaller --dt",
+            compiled.amplifiers.get(monitor).map_or("?", String::as_str),
+            1e6 * compiled.program.overload,
+            csv::format_time(t)
+        ))),
+        Outcome::Halted { .. } => Some(Error::Diverged(format!(
+            "{} (--overload halt); the trace up to that time is kept",
+            run.halt(compiled).unwrap_or_default()
+        ))),
+    }
 }
 
 /// Refuses a schedule that runs until stopped: only a real-time run can be stopped.
