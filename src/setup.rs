@@ -258,7 +258,8 @@ impl fmt::Display for SetupError {
 
 impl std::error::Error for SetupError {}
 
-/// A pot of the patch, resolved: its index in `Compiled::pots`.
+/// A pot of the patch, resolved: its index in `Compiled::pots` of the patch it was found in
+/// (only [`PotSlot::find`] makes one).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PotSlot(usize);
 
