@@ -35,6 +35,12 @@ pub enum Error {
         link: Option<String>,
         problem: OutputProblem,
     },
+    /// A setting that cannot be used (the CLI words it with its flags).
+    #[error("{0}")]
+    Setup(#[from] crate::setup::SetupError),
+    /// An analysis argument the patch cannot serve (the CLI names it by its flag).
+    #[error("{0}")]
+    Arg(#[from] crate::analysis::ArgError),
     /// The simulation went non-finite or diverged.
     #[error("{0}")]
     Diverged(String),
@@ -129,7 +135,11 @@ impl Error {
     /// Exit codes: 2 bad input, 3 simulation fault, 4 output failure (1 is a failed `--expect`).
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Patch { .. } | Error::Input(_) | Error::File { .. } => 2,
+            Error::Patch { .. }
+            | Error::Input(_)
+            | Error::File { .. }
+            | Error::Setup(_)
+            | Error::Arg(_) => 2,
             Error::Diverged(_) => 3,
             Error::Output { .. } => 4,
         }

@@ -28,12 +28,13 @@
 //! Frequencies run in parallel (rayon); each point clones the program and runs from the
 //! patch's own initial state, as the machine did.
 
-use super::gain_phase;
 use super::linear::{linearise, LinearModel};
+use super::{gain_phase, Arg, ArgError, Shorten};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::number::g;
 use crate::program::{Op, Program};
+use crate::setup::Setup;
 use crate::solver::{self, Method, Outcome, RunConfig, Sink};
 use nalgebra::Complex;
 use rayon::prelude::*;
@@ -57,35 +58,37 @@ pub const CAP_BOUNDS: (f64, f64) = (10.0, 2000.0);
 const MAX_STEPS: f64 = 1e9;
 
 /// The frequencies of a sweep, validated: `points` from `from` to `to` Hz inclusive.
-pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f64>, Error> {
+pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f64>, ArgError> {
     if !(from.is_finite() && from > 0.0) {
-        return Err(Error::Input(format!(
-            "--from {}: the lowest frequency must be a positive number of Hz",
-            g(from)
-        )));
+        return Err(ArgError::bad(
+            Arg::From,
+            g(from),
+            "the lowest frequency must be a positive number of Hz",
+        ));
     }
     if !(to.is_finite() && to > 0.0) {
-        return Err(Error::Input(format!(
-            "--to {}: the highest frequency must be a positive number of Hz",
-            g(to)
-        )));
+        return Err(ArgError::bad(
+            Arg::To,
+            g(to),
+            "the highest frequency must be a positive number of Hz",
+        ));
     }
     if from > to {
-        return Err(Error::Input(format!(
-            "--from {} is above --to {}; give the range low to high",
-            g(from),
-            g(to)
-        )));
+        return Err(ArgError::Reversed { from, to });
     }
     if points == 0 {
-        return Err(Error::Input(
-            "--points 0: a sweep needs at least one frequency".into(),
+        return Err(ArgError::bad(
+            Arg::Points,
+            0,
+            "a sweep needs at least one frequency",
         ));
     }
     if points > 100_000 {
-        return Err(Error::Input(format!(
-            "--points {points}: at most 100000 frequencies"
-        )));
+        return Err(ArgError::bad(
+            Arg::Points,
+            points,
+            "at most 100000 frequencies",
+        ));
     }
     if points == 1 || from == to {
         return Ok(vec![from; points.min(1)]);
@@ -158,18 +161,21 @@ pub struct Point {
 }
 
 impl Plan {
-    /// Checks the channels and the generator against the patch and works out the caps.
-    /// `compiled` must be prepared (pots set); `dt` overrides the patch's step.
+    /// Checks the channels and the generator against the patch as `setup` sets it and works
+    /// out the caps; the setup's step is the nominal one.
     pub fn new(
         compiled: &Compiled,
+        setup: &Setup,
         input: &str,
         output: &str,
         source: Option<&str>,
-        dt: Option<f64>,
     ) -> Result<Plan, Error> {
+        let mut work = compiled.clone();
+        setup.apply(&mut work)?;
+        let compiled = &work;
         let model = linearise(compiled)?;
-        let in_ch = model.output_index(input, "--input")?;
-        let out_ch = model.output_index(output, "--output")?;
+        let in_ch = model.output_index(input, Arg::Input)?;
+        let out_ch = model.output_index(output, Arg::Output)?;
         let is_sine = |op: usize| matches!(compiled.program.ops[op], Op::Sine { .. });
         let sines: Vec<&str> = compiled
             .sources
@@ -189,33 +195,36 @@ impl Plan {
                     )));
                 }
                 several => {
-                    return Err(Error::Input(format!(
-                        "the patch has several sine generators ({}); choose one with --source",
-                        several.join(", ")
-                    )))
+                    return Err(ArgError::Choose {
+                        arg: Arg::Source,
+                        reason: format!(
+                            "the patch has several sine generators ({})",
+                            several.join(", ")
+                        ),
+                    }
+                    .into())
                 }
             },
         };
         let (source_id, op) = compiled.sources[model_input].clone();
         let Op::Sine { amplitude, .. } = compiled.program.ops[op] else {
-            return Err(Error::Input(format!(
-                "--source {source_id}: `{source_id}` is a {}, not a sine generator; the patch's sine generators are: {}",
-                match compiled.program.ops[op] {
-                    Op::Step { .. } => "step",
-                    _ => "ramp",
-                },
-                if sines.is_empty() { "(none)".to_string() } else { sines.join(", ") }
-            )));
+            let kind = match compiled.program.ops[op] {
+                Op::Step { .. } => "step",
+                _ => "ramp",
+            };
+            let sines = if sines.is_empty() {
+                "(none)".to_string()
+            } else {
+                sines.join(", ")
+            };
+            return Err(ArgError::bad(
+                Arg::Source,
+                &source_id,
+                format!("`{source_id}` is a {kind}, not a sine generator; the patch's sine generators are: {sines}"),
+            )
+            .into());
         };
-        let dt = match dt {
-            None => compiled.graph.run.dt,
-            Some(v) if v.is_finite() && v > 0.0 => v,
-            Some(v) => {
-                return Err(Error::Input(format!(
-                    "--dt {v}: the step must be a positive number of seconds"
-                )))
-            }
-        };
+        let dt = setup.config().dt;
         let reference = compiled.graph.machine.reference;
         let mut notes = Vec::new();
         let amplitude = if amplitude == 0.0 {
@@ -296,7 +305,7 @@ impl Plan {
             input: in_ch,
             output: out_ch,
             dt,
-            method: compiled.graph.run.method,
+            method: setup.config().method,
             tol: TOLERANCE,
             slowest_decay,
             modes,
@@ -341,21 +350,23 @@ impl Plan {
                 let time = blocks as f64 * cycles as f64 / f;
                 let step = 1.0 / (f * (k * m) as f64);
                 // What makes the point long: a low frequency needs its fewest blocks of slow
-                // cycles (beyond the cap), a high one a step shortened below --dt; else the step.
+                // cycles (beyond the cap), a high one a step shortened below the nominal one;
+                // else the step.
                 let fix = if ((self.cap / block).ceil() as usize) < MIN_BLOCKS {
-                    "a higher --from (a low frequency needs many slow cycles) or a longer --dt"
+                    Shorten::LowFrequency
                 } else if step < self.dt * (1.0 - 1e-9) {
-                    "a lower --to (a high frequency needs a step shorter than --dt)"
+                    Shorten::HighFrequency
                 } else {
-                    "a longer --dt"
+                    Shorten::Step
                 };
-                return Err(Error::Input(format!(
-                    "the point at {} Hz could take {steps:.3e} steps ({} s of problem time at a step of {} s); \
-                     the limit is 1e9: use {fix}",
-                    g(f),
-                    g(time.round()),
-                    g(step),
-                )));
+                return Err(ArgError::PointTooLong {
+                    freq_hz: f,
+                    steps,
+                    time,
+                    step,
+                    fix,
+                }
+                .into());
             }
             let reference = self.response(self.input, f).norm();
             if reference.is_nan() || reference <= 1e-12 {
@@ -617,10 +628,16 @@ impl Sink for Meter {
 }
 
 fn no_reference(channel: &str, source: &str, freq_hz: f64) -> Error {
-    Error::Input(format!(
-        "--input {channel}: the channel carries no signal from the generator {source} at {freq_hz} Hz, so \
-         there is no reference for gain and phase; record the generator (or a signal it drives) as --input"
-    ))
+    ArgError::bad(
+        Arg::Input,
+        channel,
+        format!(
+            "the channel carries no signal from the generator {source} at {freq_hz} Hz, so there is \
+             no reference for gain and phase; record the generator (or a signal it drives) and give \
+             that channel as the input"
+        ),
+    )
+    .into()
 }
 
 /// `|q/(1 − q)|`, the sum of a geometric tail relative to its first term, at most 999 (a

@@ -2,12 +2,11 @@
 //! inventory against hand counts, every lint on a small broken patch (its code and line) and
 //! its absence on the thesis patches, and the exit codes through the real binary.
 
-use crate::common;
 use analog::check::{check, Report};
 use analog::compiler::Options;
 use analog::error::Error;
 use analog::source::SourceFile;
-use common::*;
+use crate::common::*;
 
 fn report_of(name: &str, src: &str, pots: &[(&str, f64)]) -> Report {
     let pots: Vec<(String, f64)> = pots.iter().map(|(k, v)| (k.to_string(), *v)).collect();

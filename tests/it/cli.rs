@@ -1,7 +1,6 @@
 //! The real binary: every documented error gives its message and exit code.
 
-use crate::common;
-use common::*;
+use crate::common::*;
 
 const OSC: &str = "patches/examples/oscillator.patch";
 

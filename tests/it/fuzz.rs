@@ -14,9 +14,10 @@ use analog::compiler::compile;
 use analog::diagnostic::{render, Diagnostic};
 use analog::error::{Error, FileProblem};
 use analog::parser::parse;
-use analog::simulate::{run, Settings};
+use analog::setup::{Request, SetupError};
 use analog::solver::Outcome;
 use analog::source::{SourceFile, SourceMap};
+use crate::common::run;
 use proptest::prelude::*;
 use proptest::sample::select;
 use proptest::test_runner::{FileFailurePersistence, TestCaseError};
@@ -57,11 +58,11 @@ record     d <- L1
 "#;
 
 /// Ten steps, whatever the patch's own `run` line says.
-fn short() -> Settings {
-    Settings {
+fn short() -> Request {
+    Request {
         time: Some(0.01),
         dt: Some(1e-3),
-        ..Settings::default()
+        ..Request::default()
     }
 }
 
@@ -179,7 +180,7 @@ fn exercise(text: &str) -> Result<Reached, TestCaseError> {
             }
             prop_assert!(!r.trace.is_empty());
             prop_assert_eq!(r.trace.columns.len(), compiled.graph.channels.len());
-            let _ = r.divergence(&compiled).map(|e| e.to_string());
+            let _ = r.halt(&compiled);
             Ok(Reached::Ran)
         }
     }
@@ -760,9 +761,9 @@ proptest! {
         let text = d.text();
         if let Ok(mut c) = compile(&SourceFile::new("gen.patch", text.as_str())) {
             let pots = c.pots.iter().map(|p| (p.id.clone(), if at_one { 1.0 } else { 0.0 })).collect();
-            match run(&mut c, &Settings { pots, ..short() }) {
+            match run(&mut c, &Request { pots, ..short() }) {
                 Ok(r) => prop_assert!(r.report.steps >= 10 || r.report.outcome != Outcome::Completed),
-                Err(Error::Input(msg)) => prop_assert!(msg.contains("algebraic loop"), "{msg}"),
+                Err(Error::Setup(SetupError::SingularLoop { .. })) => {}
                 Err(e) => prop_assert!(false, "{e}"),
             }
         }

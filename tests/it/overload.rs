@@ -3,15 +3,17 @@
 
 use analog::code::Code;
 use analog::compiler::compile;
-use analog::simulate::{run, Run, Settings};
+use analog::setup::Request;
+use analog::simulate::Run;
 use analog::solver::{Outcome, Overload};
 use analog::source::SourceFile;
+use crate::common::run;
 
 fn simulate(src: &str, overload: Option<Overload>) -> (Run, analog::compiler::Compiled) {
     let mut c = compile(&SourceFile::new("t.patch", src)).unwrap_or_else(|e| panic!("{e:?}"));
-    let s = Settings {
+    let s = Request {
         overload,
-        ..Settings::default()
+        ..Request::default()
     };
     (run(&mut c, &s).unwrap(), c)
 }
@@ -112,12 +114,12 @@ fn halt_stops_at_the_located_crossing() {
     // The trace is kept up to the halt, and ends there.
     assert!((r.trace.time.last().unwrap() - 5.0 / 6.0).abs() < 1e-9);
     assert!(r.trace.time.len() > 80);
-    let e = r.divergence(&c).expect("an error for the CLI");
-    assert_eq!(e.exit_code(), 3);
+    let halt = r
+        .halt(&c)
+        .expect("the halt, for the summary and the CLI's error");
     assert!(
-        e.to_string()
-            .starts_with("HALT: A02 overloaded (-100 V) at t = 0.8333"),
-        "{e}"
+        halt.starts_with("HALT: A02 overloaded (-100 V) at t = 0.8333"),
+        "{halt}"
     );
 }
 
@@ -197,9 +199,9 @@ fn lamps_and_clipping_use_the_profiles_overload_level() {
     let file = SourceFile::load(&path).unwrap();
     for (policy, top) in [(Overload::Warn, 150.0), (Overload::Clip, 110.0)] {
         let mut c = compile(&file).unwrap_or_else(|e| panic!("{e}"));
-        let s = Settings {
+        let s = Request {
             overload: Some(policy),
-            ..Settings::default()
+            ..Request::default()
         };
         let r = run(&mut c, &s).unwrap();
         let first = r.report.amps[0].first_over.unwrap();

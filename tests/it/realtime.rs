@@ -1,7 +1,6 @@
 //! `analog run --realtime`: paced to the wall clock, streamed, outputs still written whole.
 
-use crate::common;
-use common::*;
+use crate::common::*;
 use std::time::Instant;
 
 /// ẍ = −x from x = 100: x = 100 cos t, v = 100 sin t.

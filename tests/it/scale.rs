@@ -8,9 +8,11 @@ use analog::code::Code;
 use analog::compiler::{compile, Compiled, MAX_LOOP_EQUATIONS};
 use analog::diagnostic::{render, Diagnostic};
 use analog::error::Error;
-use analog::simulate::{run, Run, Settings};
+use analog::setup::Request;
+use analog::simulate::Run;
 use analog::solver::{Method, Outcome};
 use analog::source::{SourceFile, SourceMap};
+use crate::common::run;
 use std::fmt::Write;
 
 /// A chain of `stages` first-order lags, 2·stages + 1 elements: pot P0 = 0.5·(+REF) = 50 V
@@ -52,11 +54,11 @@ fn errors(src: &str) -> Vec<Diagnostic> {
 }
 
 fn run_for(c: &mut Compiled, time: f64, dt: f64, method: Method) -> Run {
-    let s = Settings {
+    let s = Request {
         time: Some(time),
         dt: Some(dt),
         method: Some(method),
-        ..Settings::default()
+        ..Request::default()
     };
     let r = run(c, &s).expect("runs");
     assert_eq!(r.report.outcome, Outcome::Completed);

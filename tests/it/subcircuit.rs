@@ -5,8 +5,10 @@
 use analog::compiler::{compile, Compiled};
 use analog::diagnostic::{render, Diagnostic};
 use analog::error::Error;
-use analog::simulate::{run, Run, Settings};
+use analog::setup::Request;
+use analog::simulate::Run;
 use analog::source::{SourceFile, SourceMap};
+use crate::common::run;
 use std::path::PathBuf;
 
 fn root() -> PathBuf {
@@ -24,7 +26,7 @@ fn build(src: &str) -> Compiled {
 
 fn simulate(src: &str) -> (Compiled, Run) {
     let mut c = build(src);
-    let r = run(&mut c, &Settings::default()).unwrap();
+    let r = run(&mut c, &Request::default()).unwrap();
     (c, r)
 }
 
@@ -210,7 +212,7 @@ fn nested_instances_rename_through_both_levels() {
     assert_eq!(c.pot("Q53").unwrap().setting, 0.5);
     let label = c.graph.elements.iter().find(|e| e.id == "A51").unwrap();
     assert_eq!(label.label.as_deref(), Some("T1.G: lag output"));
-    let r = run(&mut c, &Settings::default()).unwrap();
+    let r = run(&mut c, &Request::default()).unwrap();
     let (u, p1, p2) = (40.0, 2.5, 5.0);
     assert_follows(&r, "y", 0.1, 1e-6, |t| {
         let tau = t - 0.1;
@@ -236,7 +238,7 @@ fn includes_are_relative_to_the_including_file_and_read_once() {
     let path = root().join("tests/patches/include/diamond.patch");
     let (c, r) = {
         let mut c = compile(&SourceFile::load(&path).unwrap()).unwrap();
-        let r = run(&mut c, &Settings::default()).unwrap();
+        let r = run(&mut c, &Request::default()).unwrap();
         (c, r)
     };
     let names: Vec<&str> = (0..c.files.len() as u32).map(|i| c.files.name(i)).collect();
