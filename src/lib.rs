@@ -8,6 +8,7 @@ pub mod check;
 pub mod cli;
 pub mod compiler;
 pub mod diagnostic;
+pub mod diagram;
 pub mod elements;
 pub mod error;
 pub mod golden;

@@ -30,6 +30,36 @@ pub enum Command {
     Roots(RootsArgs),
     /// The problem check: static check, machine inventory and lints; exit 1 on any error.
     Check(CheckArgs),
+    /// Draw the patch as an analog-computer circuit diagram (SVG, PNG or Graphviz DOT).
+    Diagram(DiagramArgs),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum DiagramFormat {
+    Svg,
+    Png,
+    Dot,
+}
+
+#[derive(Debug, Args)]
+pub struct DiagramArgs {
+    /// The patch file.
+    pub patch: PathBuf,
+    /// Write the diagram to FILE (.svg, .png, .dot or .gv; `-` or none: standard output).
+    #[arg(short = 'o', long = "output", value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// The output format; by default the extension of -o's file, else svg.
+    #[arg(long, value_enum)]
+    pub format: Option<DiagramFormat>,
+    /// Show a pot at this setting: ID=VALUE (repeatable).
+    #[arg(long = "pot", value_name = "ID=VALUE", allow_hyphen_values = true)]
+    pub pots: Vec<String>,
+    /// Draw inside subcircuit instances instead of one box per instance.
+    #[arg(long)]
+    pub expand: bool,
+    /// Replace the output file even if it is read-only (its mode is kept).
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Debug, Args)]

@@ -34,6 +34,7 @@ macro_rules! err {
 
 mod args;
 mod check;
+mod diagram;
 mod freq;
 mod linear;
 mod outputs;
@@ -81,6 +82,7 @@ pub fn main() -> i32 {
         args::Command::Linear(a) => linear::linear(&a),
         args::Command::Roots(a) => roots::roots(&a),
         args::Command::Check(a) => check::check(&a),
+        args::Command::Diagram(a) => diagram::diagram(&a),
     };
     // A report that could not be shown (other than to a closed pipe) is an output failure,
     // unless the command failed already.

@@ -33,10 +33,16 @@ pub(super) trait Drawing {
 /// Renders `figure` in memory in `format` and writes it to `path` atomically.
 pub(super) fn render(path: &Path, format: Format, figure: &impl Drawing) -> Result<(), Error> {
     let shown = path.display();
-    register_fonts().map_err(|e| Error::Output(format!("{shown}: {e}")))?;
+    let bytes = bytes(format, figure).map_err(|e| Error::Output(format!("{shown}: {e}")))?;
+    write_bytes(path, &bytes)
+}
+
+/// Renders `figure` in memory as PNG or SVG bytes.
+pub(super) fn bytes(format: Format, figure: &impl Drawing) -> Result<Vec<u8>, String> {
+    register_fonts()?;
     let (w, h) = figure.size();
-    let drawn = |e: String| Error::Output(format!("{shown}: cannot draw the plot: {e}"));
-    let bytes = match format {
+    let drawn = |e: String| format!("cannot draw the plot: {e}");
+    Ok(match format {
         Format::Png => {
             let mut rgb = vec![255u8; w as usize * h as usize * 3];
             {
@@ -55,8 +61,7 @@ pub(super) fn render(path: &Path, format: Format, figure: &impl Drawing) -> Resu
             }
             svg.into_bytes()
         }
-    };
-    write_bytes(path, &bytes)
+    })
 }
 
 pub(super) const FONT: &str = "sans-serif";

@@ -6,6 +6,7 @@
 pub mod atomic;
 pub mod chart;
 pub mod csv;
+pub mod diagram;
 mod figure;
 pub mod plot;
 pub mod stdout;

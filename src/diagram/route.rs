@@ -1,0 +1,339 @@
+//! Coordinates and orthogonal cords. Columns of symbols alternate with vertical channels and
+//! rows with horizontal channels; every cord runs in channels only, so none passes through a
+//! symbol. A cord leaves its output to a vertical *trunk* in the channel right of its column
+//! (one per output, shared by all its cords); a cord to the next column turns straight into
+//! its input; any other — a feedback cord or a long one — runs along the horizontal channel
+//! above or below its target row to a *drop* in the channel left of the target. Tracks in a
+//! channel are packed left-edge first, so cords that do not overlap share one.
+
+use super::layout::Grid;
+use super::model::Model;
+use super::scene::{Pt, Rect};
+use super::symbols::Geometry;
+use std::collections::BTreeMap;
+
+/// Space between parallel cords.
+const TRACK: i32 = 8;
+/// Space between a channel's outer cords and the symbols.
+const MARGIN: i32 = 12;
+/// Room in a band boundary for the frames and the next group's name.
+const BAND: i32 = 30;
+/// Space at the top for the title.
+pub const TITLE: i32 = 36;
+
+/// A routed diagram: each node's box and each edge's polyline (edges in model order).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Routed {
+    pub boxes: Vec<Rect>,
+    pub wires: Vec<Vec<Pt>>,
+    /// Each group's frame (None for a group with no nodes).
+    pub frames: Vec<Option<Rect>>,
+    pub width: i32,
+    pub height: i32,
+}
+
+/// A vertical segment in column gap `gap` (gap g lies right of column g; gap −1 left of 0)
+/// over abstract rows: row r is 2r + 1, the channel above row r is 2r.
+struct Vseg {
+    gap: isize,
+    lo: usize,
+    hi: usize,
+}
+
+pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
+    let n = m.nodes.len();
+    let cols = grid.cols;
+    let rows = grid.rows;
+    // Abstract plan.
+    struct Plan {
+        trunk: usize,
+        direct: bool,
+        channel: usize,
+        drop: Option<usize>,
+        hseg: Option<usize>,
+    }
+    let mut trunks: BTreeMap<(usize, usize), usize> = BTreeMap::new();
+    let mut tsegs: Vec<(usize, Vseg)> = Vec::new(); // (source node, segment)
+    let mut dsegs: Vec<Vseg> = Vec::new();
+    let mut hsegs: Vec<(usize, isize, isize)> = Vec::new(); // (channel, lo gap, hi gap)
+    let mut plans = Vec::with_capacity(m.edges.len());
+    let key_row = |r: usize| 2 * r + 1;
+    for e in &m.edges {
+        let (s, t) = (e.from.0, e.to.0);
+        let (cs, ct) = (grid.col[s], grid.col[t]);
+        let (rs, rt) = (grid.row[s], grid.row[t]);
+        let id = *trunks.entry(e.from).or_insert_with(|| {
+            tsegs.push((
+                s,
+                Vseg {
+                    gap: cs as isize,
+                    lo: key_row(rs),
+                    hi: key_row(rs),
+                },
+            ));
+            tsegs.len() - 1
+        });
+        let direct = ct == cs + 1;
+        let channel = if rs <= rt { rt } else { rt + 1 };
+        let reach = if direct { key_row(rt) } else { 2 * channel };
+        let seg = &mut tsegs[id].1;
+        seg.lo = seg.lo.min(reach);
+        seg.hi = seg.hi.max(reach);
+        let (drop, hseg) = if direct {
+            (None, None)
+        } else {
+            let (a, b) = (2 * channel, key_row(rt));
+            dsegs.push(Vseg {
+                gap: ct as isize - 1,
+                lo: a.min(b),
+                hi: a.max(b),
+            });
+            let (g0, g1) = (cs as isize, ct as isize - 1);
+            hsegs.push((channel, g0.min(g1), g0.max(g1)));
+            (Some(dsegs.len() - 1), Some(hsegs.len() - 1))
+        };
+        plans.push(Plan {
+            trunk: id,
+            direct,
+            channel,
+            drop,
+            hseg,
+        });
+    }
+    // Tracks. Trunks: one track each, in the order of their rows, a trunk whose stub lies
+    // at the height of another trunk's straight cord further left than it (so they never
+    // run on top of each other: see `order_trunks`). Drops: packed, right of the trunks.
+    // The rows each trunk's straight cords end in, by gap.
+    let gaps = cols + 1; // gap g at index g + 1
+    let mut straight: Vec<BTreeMap<usize, Vec<usize>>> = vec![BTreeMap::new(); gaps];
+    for (e, p) in m.edges.iter().zip(&plans) {
+        if p.direct {
+            let gi = (tsegs[p.trunk].1.gap + 1) as usize;
+            straight[gi].entry(p.trunk).or_default().push(grid.row[e.to.0]);
+        }
+    }
+    let mut trunk_track = vec![0usize; tsegs.len()];
+    let mut trunk_count = vec![0usize; gaps];
+    {
+        let mut by_gap: Vec<Vec<usize>> = vec![Vec::new(); gaps];
+        for (i, (_, s)) in tsegs.iter().enumerate() {
+            by_gap[(s.gap + 1) as usize].push(i);
+        }
+        for (gi, list) in by_gap.iter_mut().enumerate() {
+            list.sort_by_key(|&i| (grid.row[tsegs[i].0], i));
+            let rows_of: Vec<usize> = list.iter().map(|&i| grid.row[tsegs[i].0]).collect();
+            *list = order_trunks(list, &straight[gi], &rows_of);
+            for (k, &i) in list.iter().enumerate() {
+                trunk_track[i] = k;
+            }
+            trunk_count[gi] = list.len();
+        }
+    }
+    let mut drop_track = vec![0usize; dsegs.len()];
+    let mut drop_count = vec![0usize; gaps];
+    {
+        let mut by_gap: Vec<Vec<usize>> = vec![Vec::new(); gaps];
+        for (i, s) in dsegs.iter().enumerate() {
+            by_gap[(s.gap + 1) as usize].push(i);
+        }
+        for (gi, list) in by_gap.iter().enumerate() {
+            let iv: Vec<(isize, isize)> = list.iter().map(|&i| (dsegs[i].lo as isize, dsegs[i].hi as isize)).collect();
+            let (tracks, count) = pack(&iv);
+            for (&i, t) in list.iter().zip(tracks) {
+                drop_track[i] = t;
+            }
+            drop_count[gi] = count;
+        }
+    }
+    let mut h_track = vec![0usize; hsegs.len()];
+    let mut h_count = vec![0usize; rows + 1];
+    {
+        let mut by_ch: Vec<Vec<usize>> = vec![Vec::new(); rows + 1];
+        for (i, s) in hsegs.iter().enumerate() {
+            by_ch[s.0].push(i);
+        }
+        for (ch, list) in by_ch.iter().enumerate() {
+            let iv: Vec<(isize, isize)> = list.iter().map(|&i| (hsegs[i].1, hsegs[i].2)).collect();
+            let (tracks, count) = pack(&iv);
+            for (&i, t) in list.iter().zip(tracks) {
+                h_track[i] = t;
+            }
+            h_count[ch] = count;
+        }
+    }
+    // Coordinates.
+    let mut col_w = vec![0i32; cols];
+    let mut row_h = vec![0i32; rows];
+    for v in 0..n {
+        col_w[grid.col[v]] = col_w[grid.col[v]].max(geo[v].w);
+        row_h[grid.row[v]] = row_h[grid.row[v]].max(geo[v].h);
+    }
+    let width_of_gap = |gi: usize| 2 * MARGIN + (trunk_count[gi] + drop_count[gi]) as i32 * TRACK;
+    let mut gap_x = vec![0i32; gaps];
+    let mut col_x = vec![0i32; cols];
+    let mut x = 0;
+    for gi in 0..gaps {
+        gap_x[gi] = x;
+        x += width_of_gap(gi);
+        if gi < cols {
+            col_x[gi] = x;
+            x += col_w[gi];
+        }
+    }
+    let width = x;
+    let is_band_start = |r: usize| grid.bands.contains(&r);
+    let mut ch_y = vec![0i32; rows + 1];
+    let mut row_y = vec![0i32; rows];
+    // Where one band's frame ends and the next one's begins.
+    let mut edge_y = vec![0i32; rows + 1];
+    let mut y = TITLE;
+    for ch in 0..=rows {
+        if is_band_start(ch) {
+            if ch > 0 {
+                y += MARGIN;
+            }
+            edge_y[ch] = y;
+            y += BAND;
+        }
+        ch_y[ch] = y + MARGIN;
+        y += 2 * MARGIN + h_count[ch] as i32 * TRACK;
+        if ch < rows {
+            row_y[ch] = y;
+            y += row_h[ch];
+        }
+    }
+    let height = y;
+    let boxes: Vec<Rect> = (0..n)
+        .map(|v| Rect {
+            x: col_x[grid.col[v]],
+            y: row_y[grid.row[v]] + (row_h[grid.row[v]] - geo[v].h) / 2,
+            w: geo[v].w,
+            h: geo[v].h,
+        })
+        .collect();
+    let port = |v: usize, out: bool, k: usize| -> Pt {
+        let p = if out { geo[v].outputs[k] } else { geo[v].inputs[k] };
+        (boxes[v].x + p.0, boxes[v].y + p.1)
+    };
+    let trunk_x = |i: usize| {
+        let gi = (tsegs[i].1.gap + 1) as usize;
+        gap_x[gi] + MARGIN + trunk_track[i] as i32 * TRACK
+    };
+    let wires = m
+        .edges
+        .iter()
+        .zip(&plans)
+        .map(|(e, p)| {
+            let a = port(e.from.0, true, e.from.1);
+            let b = port(e.to.0, false, e.to.1);
+            let tx = trunk_x(p.trunk);
+            let mut pts = vec![a, (tx, a.1)];
+            if p.direct {
+                pts.extend([(tx, b.1), b]);
+            } else {
+                let d = p.drop.expect("an indirect cord has a drop");
+                let gi = (dsegs[d].gap + 1) as usize;
+                let dx = gap_x[gi] + MARGIN + (trunk_count[gi] + drop_track[d]) as i32 * TRACK;
+                let h = p.hseg.expect("an indirect cord has a channel");
+                let cy = ch_y[p.channel] + h_track[h] as i32 * TRACK;
+                pts.extend([(tx, cy), (dx, cy), (dx, b.1), b]);
+            }
+            simplify(pts)
+        })
+        .collect();
+    let frames = (0..m.groups.len())
+        .map(|g| {
+            let (r0, r1) = (grid.bands[g], grid.bands[g + 1]);
+            (r1 > r0).then(|| Rect {
+                x: 4,
+                y: edge_y[r0] + 4,
+                w: width - 8,
+                h: edge_y[r1] - edge_y[r0] - 8,
+            })
+        })
+        .collect();
+    Routed {
+        boxes,
+        wires,
+        frames,
+        width,
+        height: height + MARGIN,
+    }
+}
+
+/// Orders the trunks of one channel (given in row order) so that a trunk whose stub runs at
+/// the height of another trunk's straight cord into the next column lies left of that trunk:
+/// the stub then ends before the straight cord begins, and they never overlap. A cycle of
+/// such demands (rare) keeps row order for what is left.
+fn order_trunks(list: &[usize], straight: &BTreeMap<usize, Vec<usize>>, rows: &[usize]) -> Vec<usize> {
+    let k = list.len();
+    // before[a] lists the positions that must come after a.
+    let mut after: Vec<Vec<usize>> = vec![Vec::new(); k];
+    let mut indeg = vec![0usize; k];
+    for (a, &x) in list.iter().enumerate() {
+        for (b, &z) in list.iter().enumerate() {
+            if a != b && straight.get(&z).is_some_and(|r| r.contains(&rows[a])) {
+                let _ = x;
+                after[a].push(b);
+                indeg[b] += 1;
+            }
+        }
+    }
+    let mut done = vec![false; k];
+    let mut out = Vec::with_capacity(k);
+    while out.len() < k {
+        let next = (0..k)
+            .find(|&a| !done[a] && indeg[a] == 0)
+            .or_else(|| (0..k).find(|&a| !done[a]))
+            .expect("a trunk is left");
+        done[next] = true;
+        for &b in &after[next] {
+            indeg[b] = indeg[b].saturating_sub(1);
+        }
+        out.push(list[next]);
+    }
+    out
+}
+
+/// Left-edge interval packing: a track per interval, intervals on a track disjoint
+/// (inclusive ends). Returns the tracks and their count.
+fn pack(iv: &[(isize, isize)]) -> (Vec<usize>, usize) {
+    let mut order: Vec<usize> = (0..iv.len()).collect();
+    order.sort_by_key(|&i| (iv[i].0, iv[i].1, i));
+    let mut ends: Vec<isize> = Vec::new();
+    let mut track = vec![0usize; iv.len()];
+    for i in order {
+        let (lo, hi) = iv[i];
+        match ends.iter().position(|&e| e < lo) {
+            Some(t) => {
+                ends[t] = hi;
+                track[i] = t;
+            }
+            None => {
+                ends.push(hi);
+                track[i] = ends.len() - 1;
+            }
+        }
+    }
+    let count = ends.len();
+    (track, count)
+}
+
+/// Drops repeated points and the middle of straight runs.
+fn simplify(pts: Vec<Pt>) -> Vec<Pt> {
+    let mut out: Vec<Pt> = Vec::with_capacity(pts.len());
+    for p in pts {
+        if out.last() == Some(&p) {
+            continue;
+        }
+        if out.len() >= 2 {
+            let a = out[out.len() - 2];
+            let b = out[out.len() - 1];
+            if (a.0 == b.0 && b.0 == p.0) || (a.1 == b.1 && b.1 == p.1) {
+                out.pop();
+            }
+        }
+        out.push(p);
+    }
+    out
+}
