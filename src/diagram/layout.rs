@@ -142,13 +142,15 @@ fn assign(cell: &[usize], want: &[Option<usize>], h: usize, start: usize, row: &
     }
 }
 
-/// Columns: longest path from the inputs over the cords that do not close a loop; a node
-/// without inputs sits just left of the first node it feeds.
+/// Columns: longest path from the inputs over the cords of a group that do not close a loop;
+/// a node without inputs sits just left of the first node it feeds.
 fn columns(m: &Model) -> Vec<usize> {
     let n = m.nodes.len();
     let mut out: Vec<Vec<usize>> = vec![Vec::new(); n];
     let mut indeg = vec![0usize; n];
-    for e in &m.edges {
+    // Each group is laid out on its own, from the left edge: cords between groups do not
+    // push columns apart (they run in the channels like feedback).
+    for e in m.edges.iter().filter(|e| m.nodes[e.from.0].group == m.nodes[e.to.0].group) {
         out[e.from.0].push(e.to.0);
         indeg[e.to.0] += 1;
     }

@@ -162,12 +162,19 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
         }
     }
     // Coordinates.
+    // The symbols of a row line up on their main port (the output, else the first input),
+    // so a chain of one-input symbols is one straight cord.
+    let main = |v: usize| geo[v].outputs.first().or(geo[v].inputs.first()).map_or(geo[v].h / 2, |p| p.1);
     let mut col_w = vec![0i32; cols];
-    let mut row_h = vec![0i32; rows];
+    let mut above = vec![0i32; rows];
+    let mut below = vec![0i32; rows];
     for v in 0..n {
-        col_w[grid.col[v]] = col_w[grid.col[v]].max(geo[v].w);
-        row_h[grid.row[v]] = row_h[grid.row[v]].max(geo[v].h);
+        let (c, r) = (grid.col[v], grid.row[v]);
+        col_w[c] = col_w[c].max(geo[v].w);
+        above[r] = above[r].max(main(v));
+        below[r] = below[r].max(geo[v].h - main(v));
     }
+    let row_h: Vec<i32> = (0..rows).map(|r| above[r] + below[r]).collect();
     let width_of_gap = |gi: usize| 2 * MARGIN + (trunk_count[gi] + drop_count[gi]) as i32 * TRACK;
     let mut gap_x = vec![0i32; gaps];
     let mut col_x = vec![0i32; cols];
@@ -206,7 +213,7 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
     let boxes: Vec<Rect> = (0..n)
         .map(|v| Rect {
             x: col_x[grid.col[v]],
-            y: row_y[grid.row[v]] + (row_h[grid.row[v]] - geo[v].h) / 2,
+            y: row_y[grid.row[v]] + above[grid.row[v]] - main(v),
             w: geo[v].w,
             h: geo[v].h,
         })

@@ -7,7 +7,7 @@ use crate::error::Error;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, VPos};
+use plotters::style::text_anchor::HPos;
 
 /// The diagram as PNG bytes.
 pub fn png(scene: &Scene) -> Result<Vec<u8>, Error> {
@@ -87,7 +87,9 @@ impl Drawing for Painted<'_> {
                             Anchor::Middle => HPos::Center,
                             Anchor::End => HPos::Right,
                         };
-                        pen.text(root, text, *at, f64::from(*size), INK, h, VPos::Center).map_err(e)?;
+                        // The baseline of a centred line: about 0.35 em below its middle.
+                        let base = (at.0, at.1 + (f64::from(*size) * 0.35).round() as i32);
+                        pen.on_baseline(root, text, base, f64::from(*size), INK, h).map_err(e)?;
                     }
                 },
             }

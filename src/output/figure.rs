@@ -543,6 +543,43 @@ impl Pen {
         self.draw(area, text, at, size, color, (HPos::Center, VPos::Top), true)
     }
 
+    /// Text standing on the baseline `at.1` (in a bitmap glyph by glyph, as `text` does).
+    pub(super) fn on_baseline<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        text: &str,
+        (x, y): (i32, i32),
+        size: f64,
+        color: RGBColor,
+        h: HPos,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let font = (FONT, size).into_font();
+        let Some(metrics) = self.metrics else {
+            return area.draw(&Text::new(
+                text.to_string(),
+                (x, y),
+                font.color(&color).pos(Pos::new(h, VPos::Bottom)),
+            ));
+        };
+        let width = |s: &str| advance(s, size);
+        let start = match h {
+            HPos::Left => 0,
+            HPos::Center => -width(text) / 2,
+            HPos::Right => -width(text),
+        };
+        // Hung from the top, ab_glyph puts every glyph's baseline half the size below it.
+        let top = y - (size / 2.0).round() as i32;
+        let style = font.color(&color).pos(Pos::new(HPos::Left, VPos::Top));
+        for (i, c) in text.char_indices() {
+            if c.is_whitespace() {
+                continue;
+            }
+            let along = start + width(&text[..i]) + metrics.x_min_px(c, size);
+            area.draw(&Text::new(c.to_string(), (x + along, top), style.clone()))?;
+        }
+        Ok(())
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn draw<DB: DrawingBackend>(
         &self,
