@@ -131,8 +131,6 @@ pub fn build(c: &Compiled, expand: bool) -> Model {
     let mut wires: Vec<(Signal, usize, usize, bool)> = Vec::new(); // (from, to node, to port, control)
     for (i, e) in g.elements.iter().enumerate() {
         let (to, _) = place[i].expect("every element is placed");
-        let collapsed = m.nodes[to].outputs.is_empty() && matches!(m.nodes[to].sym, Sym::Instance { .. });
-        let _ = collapsed;
         let inside = |s: Signal| match s {
             Signal::Element(j) => place[j].map(|p| p.0) == Some(to),
             Signal::Reference(_) => false,

@@ -103,13 +103,32 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
     // Tracks. Trunks: one track each, in the order of their rows, a trunk whose stub lies
     // at the height of another trunk's straight cord further left than it (so they never
     // run on top of each other: see `order_trunks`). Drops: packed, right of the trunks.
-    // The rows each trunk's straight cords end in, by gap.
+    // The symbols of a row line up on their main port (the output, else the first input),
+    // so a chain of one-input symbols is one straight cord.
+    let main = |v: usize| geo[v].outputs.first().or(geo[v].inputs.first()).map_or(geo[v].h / 2, |p| p.1);
+    let mut col_w = vec![0i32; cols];
+    let mut above = vec![0i32; rows];
+    let mut below = vec![0i32; rows];
+    for v in 0..n {
+        let (c, r) = (grid.col[v], grid.row[v]);
+        col_w[c] = col_w[c].max(geo[v].w);
+        above[r] = above[r].max(main(v));
+        below[r] = below[r].max(geo[v].h - main(v));
+    }
+    // A port's height as (row, offset from the row's top): known before the channels are sized.
+    let level = |v: usize, out: bool, k: usize| -> (usize, i32) {
+        let p = if out { geo[v].outputs[k] } else { geo[v].inputs[k] };
+        (grid.row[v], above[grid.row[v]] - main(v) + p.1)
+    };
+    // The heights each trunk's straight cords end at, by gap.
     let gaps = cols + 1; // gap g at index g + 1
-    let mut straight: Vec<BTreeMap<usize, Vec<usize>>> = vec![BTreeMap::new(); gaps];
+    let mut straight: Vec<BTreeMap<usize, Vec<(usize, i32)>>> = vec![BTreeMap::new(); gaps];
+    let mut stub = vec![(0usize, 0i32); tsegs.len()];
     for (e, p) in m.edges.iter().zip(&plans) {
+        stub[p.trunk] = level(e.from.0, true, e.from.1);
         if p.direct {
             let gi = (tsegs[p.trunk].1.gap + 1) as usize;
-            straight[gi].entry(p.trunk).or_default().push(grid.row[e.to.0]);
+            straight[gi].entry(p.trunk).or_default().push(level(e.to.0, false, e.to.1));
         }
     }
     let mut trunk_track = vec![0usize; tsegs.len()];
@@ -121,8 +140,8 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
         }
         for (gi, list) in by_gap.iter_mut().enumerate() {
             list.sort_by_key(|&i| (grid.row[tsegs[i].0], i));
-            let rows_of: Vec<usize> = list.iter().map(|&i| grid.row[tsegs[i].0]).collect();
-            *list = order_trunks(list, &straight[gi], &rows_of);
+            let stubs: Vec<(usize, i32)> = list.iter().map(|&i| stub[i]).collect();
+            *list = order_trunks(list, &straight[gi], &stubs);
             for (k, &i) in list.iter().enumerate() {
                 trunk_track[i] = k;
             }
@@ -162,18 +181,6 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
         }
     }
     // Coordinates.
-    // The symbols of a row line up on their main port (the output, else the first input),
-    // so a chain of one-input symbols is one straight cord.
-    let main = |v: usize| geo[v].outputs.first().or(geo[v].inputs.first()).map_or(geo[v].h / 2, |p| p.1);
-    let mut col_w = vec![0i32; cols];
-    let mut above = vec![0i32; rows];
-    let mut below = vec![0i32; rows];
-    for v in 0..n {
-        let (c, r) = (grid.col[v], grid.row[v]);
-        col_w[c] = col_w[c].max(geo[v].w);
-        above[r] = above[r].max(main(v));
-        below[r] = below[r].max(geo[v].h - main(v));
-    }
     let row_h: Vec<i32> = (0..rows).map(|r| above[r] + below[r]).collect();
     let width_of_gap = |gi: usize| 2 * MARGIN + (trunk_count[gi] + drop_count[gi]) as i32 * TRACK;
     let mut gap_x = vec![0i32; gaps];
@@ -272,15 +279,14 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
 /// the height of another trunk's straight cord into the next column lies left of that trunk:
 /// the stub then ends before the straight cord begins, and they never overlap. A cycle of
 /// such demands (rare) keeps row order for what is left.
-fn order_trunks(list: &[usize], straight: &BTreeMap<usize, Vec<usize>>, rows: &[usize]) -> Vec<usize> {
+fn order_trunks(list: &[usize], straight: &BTreeMap<usize, Vec<(usize, i32)>>, stubs: &[(usize, i32)]) -> Vec<usize> {
     let k = list.len();
     // before[a] lists the positions that must come after a.
     let mut after: Vec<Vec<usize>> = vec![Vec::new(); k];
     let mut indeg = vec![0usize; k];
-    for (a, &x) in list.iter().enumerate() {
+    for a in 0..k {
         for (b, &z) in list.iter().enumerate() {
-            if a != b && straight.get(&z).is_some_and(|r| r.contains(&rows[a])) {
-                let _ = x;
+            if a != b && straight.get(&z).is_some_and(|r| r.contains(&stubs[a])) {
                 after[a].push(b);
                 indeg[b] += 1;
             }

@@ -220,7 +220,6 @@ pub fn draw(n: &Node, g: &Geometry, at: Pt, items: &mut Vec<Item>) -> Rect {
             items.push(text((body_x + tw * 2 / 5, mid), n.id.clone(), id_px, Anchor::Middle));
             let mark = match &n.sym {
                 Sym::Element(Kind::Abs) => Some("|x|"),
-                Sym::Element(Kind::Limiter) => Some("lim"),
                 _ => None,
             };
             if let Some(m) = mark {
@@ -336,7 +335,7 @@ fn boxed_mark(n: &Node, r: Rect, items: &mut Vec<Item>) {
     let mark = match &n.sym {
         Sym::Element(Kind::Multiplier) => "×",
         Sym::Element(Kind::Divider) => "÷",
-        Sym::Element(Kind::Sqrt) => "√",
+        Sym::Element(Kind::Sqrt) => "√x",
         Sym::Element(Kind::TrackHold) => "T/H",
         Sym::Element(Kind::Delay) => "e⁻ˢᵀ",
         Sym::Element(Kind::Lead) => "lead",
