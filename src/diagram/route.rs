@@ -100,9 +100,9 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
             hseg,
         });
     }
-    // Tracks. Trunks: one track each, in the order of their rows, a trunk whose stub lies
-    // at the height of another trunk's straight cord further left than it (so they never
-    // run on top of each other: see `order_trunks`). Drops: packed, right of the trunks.
+    // Tracks. Trunks: in the order of their rows, a trunk whose stub lies at the height of
+    // another trunk's straight cord further left than it (so they never run on top of each
+    // other: see `order_trunks`). Drops: packed, right of the trunks.
     // The symbols of a row line up on their main port (the output, else the first input),
     // so a chain of one-input symbols is one straight cord.
     let main = |v: usize| geo[v].outputs.first().or(geo[v].inputs.first()).map_or(geo[v].h / 2, |p| p.1);
@@ -142,10 +142,21 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
             list.sort_by_key(|&i| (grid.row[tsegs[i].0], i));
             let stubs: Vec<(usize, i32)> = list.iter().map(|&i| stub[i]).collect();
             *list = order_trunks(list, &straight[gi], &stubs);
+            // In that order, each trunk takes the track right of every earlier one it
+            // overlaps; trunks apart (in other bands) share tracks.
+            let mut count = 0;
             for (k, &i) in list.iter().enumerate() {
-                trunk_track[i] = k;
+                let s = &tsegs[i].1;
+                let t = list[..k]
+                    .iter()
+                    .filter(|&&j| tsegs[j].1.lo <= s.hi && s.lo <= tsegs[j].1.hi)
+                    .map(|&j| trunk_track[j] + 1)
+                    .max()
+                    .unwrap_or(0);
+                trunk_track[i] = t;
+                count = count.max(t + 1);
             }
-            trunk_count[gi] = list.len();
+            trunk_count[gi] = count;
         }
     }
     let mut drop_track = vec![0usize; dsegs.len()];

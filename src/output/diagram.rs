@@ -9,19 +9,28 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::HPos;
 
-/// The diagram as PNG bytes.
+/// The diagram as PNG bytes; one too large for a bitmap is refused (SVG has no limit).
 pub fn png(scene: &Scene) -> Result<Vec<u8>, Error> {
+    let (w, h) = (i64::from(scene.width), i64::from(scene.height));
+    if w > MAX_SIDE || h > MAX_SIDE || w * h > MAX_PIXELS {
+        return Err(Error::Input(format!(
+            "the diagram is {w} × {h} pixels, beyond what a PNG is drawn at ({MAX_SIDE} pixels a \
+             side, {} million in all); write it as SVG (-o FILE.svg), which has no such limit",
+            MAX_PIXELS / 1_000_000
+        )));
+    }
     figure::bytes(Format::Png, &Painted(scene)).map_err(Error::Output)
 }
 
 struct Painted<'a>(&'a Scene);
 
-/// Bitmaps beyond this many pixels a side are refused rather than allocated.
-const MAX_SIDE: i32 = 16_000;
+/// The largest bitmap drawn: 3 bytes a pixel, so at most 120 MB in memory.
+const MAX_SIDE: i64 = 20_000;
+const MAX_PIXELS: i64 = 40_000_000;
 
 impl Drawing for Painted<'_> {
     fn size(&self) -> (u32, u32) {
-        let side = |v: i32| v.clamp(1, MAX_SIDE) as u32;
+        let side = |v: i32| v.max(1) as u32;
         (side(self.0.width), side(self.0.height))
     }
 
