@@ -28,7 +28,11 @@ fn bank(n: usize) -> String {
 fn lag_chain(elements: usize) -> String {
     let mut s = String::from("pot P0 0.5 <- +REF\n");
     for i in 1..=elements / 2 {
-        let prev = if i == 1 { "P0".to_string() } else { format!("A{}", i - 1) };
+        let prev = if i == 1 {
+            "P0".to_string()
+        } else {
+            format!("A{}", i - 1)
+        };
         writeln!(s, "integrator A{i} <- {prev}, Q{i}").unwrap();
         writeln!(s, "pot Q{i} 0.5 <- A{i}").unwrap();
     }
@@ -36,7 +40,10 @@ fn lag_chain(elements: usize) -> String {
 }
 
 fn draw(c: &mut Criterion) {
-    for (name, text) in [("bank_1000", bank(200)), ("lag_chain_1000", lag_chain(1000))] {
+    for (name, text) in [
+        ("bank_1000", bank(200)),
+        ("lag_chain_1000", lag_chain(1000)),
+    ] {
         let compiled = compile(&SourceFile::new("b.patch", text)).expect("compiles");
         c.bench_function(&format!("diagram_svg_{name}"), |b| {
             b.iter(|| diagram::svg(black_box(&compiled), Options::default()))

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates every figure and number of docs/thesis.md from the thesis patches.
-# Usage: scripts/thesis-figures.sh   (writes docs/figures/*.png and docs/figures/*.csv)
+# Usage: scripts/thesis-figures.sh   (writes docs/figures/*.png, *.csv and the *-circuit.svg diagrams)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
@@ -37,6 +37,10 @@ for m in x1dd_g x2dd_g; do
 done
 # Figure 19: the 2-DOF payload's 1 g step, control off and on.
 run run patches/fig17.patch --pot Q15=0,0.231 --quiet --csv "$out/fig19.csv" --plot "$out/fig19.png"
+# The lost circuit diagrams (figures 12, 13, 17, and the mode I circuit), drawn from the patches.
+for p in fig12 fig13 fig17 mode1; do
+  run diagram "patches/$p.patch" -o "$out/$p-circuit.svg"
+done
 # Numbers for the table of results.
 run linear patches/mode1.patch --pot Q15=0.00115 | tail -n 8
 run linear patches/fig17.patch --pot Q15=0 --json

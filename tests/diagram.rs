@@ -24,9 +24,12 @@ const PATCHES: [&str; 7] = [
 ];
 
 fn compiled(path: &str) -> Compiled {
-    let file = SourceFile::load(Path::new(env!("CARGO_MANIFEST_DIR")).join(path).as_path()).unwrap();
+    let file =
+        SourceFile::load(Path::new(env!("CARGO_MANIFEST_DIR")).join(path).as_path()).unwrap();
     compile(&file).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
+
+type Pt = (i32, i32);
 
 #[derive(Debug)]
 struct Symbol {
@@ -59,22 +62,36 @@ fn parse(svg: &str) -> (Vec<Symbol>, Vec<Wire>) {
     let doc = roxmltree::Document::parse(svg).expect("well-formed SVG");
     let root = doc.root_element();
     assert_eq!(root.tag_name().name(), "svg");
-    assert_eq!(root.tag_name().namespace(), Some("http://www.w3.org/2000/svg"));
+    assert_eq!(
+        root.tag_name().namespace(),
+        Some("http://www.w3.org/2000/svg")
+    );
     let w: i32 = root.attribute("width").unwrap().parse().unwrap();
     let h: i32 = root.attribute("height").unwrap().parse().unwrap();
-    assert_eq!(root.attribute("viewBox"), Some(format!("0 0 {w} {h}").as_str()));
+    assert_eq!(
+        root.attribute("viewBox"),
+        Some(format!("0 0 {w} {h}").as_str())
+    );
     let mut symbols = Vec::new();
     let mut wires = Vec::new();
     for n in root.descendants().filter(|n| n.is_element()) {
         for a in ["points"] {
             if let Some(p) = n.attribute(a) {
                 for (x, y) in pts(p) {
-                    assert!((0..=w).contains(&x) && (0..=h).contains(&y), "({x}, {y}) outside {w}×{h}");
+                    assert!(
+                        (0..=w).contains(&x) && (0..=h).contains(&y),
+                        "({x}, {y}) outside {w}×{h}"
+                    );
                 }
             }
         }
         if let Some(id) = n.attribute("data-id") {
-            let b: Vec<i32> = n.attribute("data-bbox").unwrap().split(' ').map(|v| v.parse().unwrap()).collect();
+            let b: Vec<i32> = n
+                .attribute("data-bbox")
+                .unwrap()
+                .split(' ')
+                .map(|v| v.parse().unwrap())
+                .collect();
             let texts = n
                 .descendants()
                 .filter(|t| t.tag_name().name() == "text")
@@ -103,7 +120,11 @@ fn parse(svg: &str) -> (Vec<Symbol>, Vec<Wire>) {
 /// The ids a diagram must show: every element of the compiled graph and every channel.
 fn ids(c: &Compiled) -> Vec<String> {
     let g = &c.graph;
-    g.elements.iter().map(|e| e.id.clone()).chain(g.channels.iter().map(|c| c.name.clone())).collect()
+    g.elements
+        .iter()
+        .map(|e| e.id.clone())
+        .chain(g.channels.iter().map(|c| c.name.clone()))
+        .collect()
 }
 
 #[test]
@@ -112,14 +133,27 @@ fn every_amplifier_pot_source_and_channel_is_drawn_with_its_id() {
         let c = compiled(path);
         let (symbols, _) = parse(&diagram::svg(&c, Options { expand: true }));
         for id in ids(&c) {
-            let s = symbols.iter().find(|s| s.id == id).unwrap_or_else(|| panic!("{path}: no symbol {id}"));
-            assert!(s.texts.iter().any(|t| t == &id), "{path}: {id} is not written in its symbol: {:?}", s.texts);
+            let s = symbols
+                .iter()
+                .find(|s| s.id == id)
+                .unwrap_or_else(|| panic!("{path}: no symbol {id}"));
+            assert!(
+                s.texts.iter().any(|t| t == &id),
+                "{path}: {id} is not written in its symbol: {:?}",
+                s.texts
+            );
         }
         // Collapsed, an instance's panel ids are written in its box.
         let (symbols, _) = parse(&diagram::svg(&c, Options::default()));
-        let text: String = symbols.iter().flat_map(|s| s.texts.iter().map(|t| format!("{t} "))).collect();
+        let text: String = symbols
+            .iter()
+            .flat_map(|s| s.texts.iter().map(|t| format!("{t} ")))
+            .collect();
         for id in ids(&c) {
-            assert!(text.split([' ', ':']).any(|w| w == id), "{path}: {id} missing when collapsed");
+            assert!(
+                text.split([' ', ':']).any(|w| w == id),
+                "{path}: {id} missing when collapsed"
+            );
         }
     }
 }
@@ -142,7 +176,11 @@ fn each_pot_shows_its_setting_and_each_input_its_gain() {
     assert_eq!(a22.texts.iter().filter(|t| *t == "10").count(), 1);
     // The recorder terminal names its unit.
     let y = symbols.iter().find(|s| s.id == "y_in").unwrap();
-    assert!(y.texts.iter().any(|t| t.ends_with(" in/V")), "{:?}", y.texts);
+    assert!(
+        y.texts.iter().any(|t| t.ends_with(" in/V")),
+        "{:?}",
+        y.texts
+    );
 }
 
 #[test]
@@ -152,7 +190,11 @@ fn the_same_patch_gives_the_same_bytes() {
         let b = diagram::svg(&compiled(path), Options::default());
         assert_eq!(a, b, "{path}");
         let a = diagram::dot(&compiled(path), Options { expand: true });
-        assert_eq!(a, diagram::dot(&compiled(path), Options { expand: true }), "{path}");
+        assert_eq!(
+            a,
+            diagram::dot(&compiled(path), Options { expand: true }),
+            "{path}"
+        );
     }
     let one = analog(&["diagram", "patches/fig17.patch"]);
     let two = analog(&["diagram", "patches/fig17.patch"]);
@@ -196,48 +238,89 @@ fn check_geometry(path: &str, svg: &str) {
     let (symbols, wires) = parse(svg);
     for (i, a) in symbols.iter().enumerate() {
         for b in &symbols[..i] {
-            assert!(!overlap(a.bbox, b.bbox), "{path}: {} and {} overlap", a.id, b.id);
+            assert!(
+                !overlap(a.bbox, b.bbox),
+                "{path}: {} and {} overlap",
+                a.id,
+                b.id
+            );
         }
         for &(x, y) in &a.ports {
             let (bx, by, bw, bh) = a.bbox;
-            assert!((x == bx || x == bx + bw) && y > by && y < by + bh, "{path}: port of {} off its box", a.id);
+            assert!(
+                (x == bx || x == bx + bw) && y > by && y < by + bh,
+                "{path}: port of {} off its box",
+                a.id
+            );
         }
     }
     let by_id = |s: &str| {
         let id = s.split('.').next().unwrap();
         // A port is named `ID.k` (an input), `ID.OUT` or `ID` (an output).
-        symbols.iter().find(|x| x.id == s || x.id == id).unwrap_or_else(|| panic!("{path}: no symbol for {s}"))
+        symbols
+            .iter()
+            .find(|x| x.id == s || x.id == id)
+            .unwrap_or_else(|| panic!("{path}: no symbol for {s}"))
     };
     for w in &wires {
         assert!(w.pts.len() >= 2);
         let (first, last) = (w.pts[0], *w.pts.last().unwrap());
         let from = by_id(&w.from);
         let to = by_id(&w.to);
-        assert!(from.ports.contains(&first) && first.0 == from.bbox.0 + from.bbox.2, "{path}: {} -> {} starts off an output port", w.from, w.to);
-        assert!(to.ports.contains(&last) && last.0 == to.bbox.0, "{path}: {} -> {} ends off an input port", w.from, w.to);
+        assert!(
+            from.ports.contains(&first) && first.0 == from.bbox.0 + from.bbox.2,
+            "{path}: {} -> {} starts off an output port",
+            w.from,
+            w.to
+        );
+        assert!(
+            to.ports.contains(&last) && last.0 == to.bbox.0,
+            "{path}: {} -> {} ends off an input port",
+            w.from,
+            w.to
+        );
         for s in w.pts.windows(2) {
-            assert!(s[0].0 == s[1].0 || s[0].1 == s[1].1, "{path}: {} -> {} is not orthogonal", w.from, w.to);
+            assert!(
+                s[0].0 == s[1].0 || s[0].1 == s[1].1,
+                "{path}: {} -> {} is not orthogonal",
+                w.from,
+                w.to
+            );
             for sym in &symbols {
-                assert!(!enters(s[0], s[1], sym.bbox), "{path}: {} -> {} passes through {}", w.from, w.to, sym.id);
+                assert!(
+                    !enters(s[0], s[1], sym.bbox),
+                    "{path}: {} -> {} passes through {}",
+                    w.from,
+                    w.to,
+                    sym.id
+                );
             }
         }
     }
     // Cords of different outputs never run on top of each other.
-    let segs: Vec<(&str, (i32, i32), (i32, i32))> =
-        wires.iter().flat_map(|w| w.pts.windows(2).map(move |s| (w.from.as_str(), s[0], s[1]))).collect();
+    let segs: Vec<(&str, Pt, Pt)> = wires
+        .iter()
+        .flat_map(|w| w.pts.windows(2).map(move |s| (w.from.as_str(), s[0], s[1])))
+        .collect();
     for (i, a) in segs.iter().enumerate() {
         for b in &segs[..i] {
             if a.0 == b.0 {
                 continue;
             }
             let shared = if a.1 .1 == a.2 .1 && b.1 .1 == b.2 .1 && a.1 .1 == b.1 .1 {
-                a.1 .0.min(a.2 .0).max(b.1 .0.min(b.2 .0)) < a.1 .0.max(a.2 .0).min(b.1 .0.max(b.2 .0))
+                a.1 .0.min(a.2 .0).max(b.1 .0.min(b.2 .0))
+                    < a.1 .0.max(a.2 .0).min(b.1 .0.max(b.2 .0))
             } else if a.1 .0 == a.2 .0 && b.1 .0 == b.2 .0 && a.1 .0 == b.1 .0 {
-                a.1 .1.min(a.2 .1).max(b.1 .1.min(b.2 .1)) < a.1 .1.max(a.2 .1).min(b.1 .1.max(b.2 .1))
+                a.1 .1.min(a.2 .1).max(b.1 .1.min(b.2 .1))
+                    < a.1 .1.max(a.2 .1).min(b.1 .1.max(b.2 .1))
             } else {
                 false
             };
-            assert!(!shared, "{path}: cords from {} and {} overlap: {:?} {:?}", a.0, b.0, a, b);
+            assert!(
+                !shared,
+                "{path}: cords from {} and {} overlap: {:?} {:?}",
+                a.0, b.0, a, b
+            );
         }
     }
 }
@@ -248,13 +331,29 @@ fn every_patch_cord_is_drawn_once() {
     for path in PATCHES {
         let c = compiled(path);
         let g = &c.graph;
-        let expected = g.elements.iter().map(|e| e.inputs.len() + usize::from(e.data.control.is_some())).sum::<usize>()
+        let expected = g
+            .elements
+            .iter()
+            .map(|e| e.inputs.len() + usize::from(e.data.control.is_some()))
+            .sum::<usize>()
             + g.channels.len();
         let (_, wires) = parse(&diagram::svg(&c, Options { expand: true }));
         assert_eq!(wires.len(), expected, "{path}");
-        let refs = g.elements.iter().flat_map(|e| &e.inputs).filter(|w| matches!(w.from, Signal::Reference(_))).count();
+        let refs = g
+            .elements
+            .iter()
+            .flat_map(|e| &e.inputs)
+            .filter(|w| matches!(w.from, Signal::Reference(_)))
+            .count();
         let (symbols, _) = parse(&diagram::svg(&c, Options { expand: true }));
-        assert_eq!(symbols.iter().filter(|s| s.class.contains("reference")).count(), refs, "{path}");
+        assert_eq!(
+            symbols
+                .iter()
+                .filter(|s| s.class.contains("reference"))
+                .count(),
+            refs,
+            "{path}"
+        );
     }
 }
 
@@ -262,7 +361,10 @@ fn every_patch_cord_is_drawn_once() {
 fn a_subcircuit_instance_is_one_box_with_its_ports_unless_expanded() {
     let c = compiled("tests/patches/diagram-parts.patch");
     let (symbols, wires) = parse(&diagram::svg(&c, Options::default()));
-    let l1 = symbols.iter().find(|s| s.id == "L1").expect("the instance's box");
+    let l1 = symbols
+        .iter()
+        .find(|s| s.id == "L1")
+        .expect("the instance's box");
     assert!(l1.class.contains("instance"));
     assert!(l1.texts.contains(&"L1: lag".to_string()), "{:?}", l1.texts);
     assert!(!symbols.iter().any(|s| s.id == "A30" || s.id == "Q30"));
@@ -273,20 +375,37 @@ fn a_subcircuit_instance_is_one_box_with_its_ports_unless_expanded() {
     let svg = diagram::svg(&c, Options { expand: true });
     let (symbols, wires) = parse(&svg);
     for id in ["A30", "Q30", "Q31"] {
-        assert!(symbols.iter().any(|s| s.id == id), "{id} drawn when expanded");
+        assert!(
+            symbols.iter().any(|s| s.id == id),
+            "{id} drawn when expanded"
+        );
     }
     assert!(!symbols.iter().any(|s| s.id == "L1"));
     assert!(wires.iter().any(|w| w.from == "A09" && w.to == "Q30.1"));
-    assert!(svg.contains(">L1 (lag)</text>"), "the instance's group is named");
+    assert!(
+        svg.contains(">L1 (lag)</text>"),
+        "the instance's group is named"
+    );
 }
 
 #[test]
 fn section_comments_name_the_groups() {
     let svg = diagram::svg(&compiled("patches/fig13.patch"), Options::default());
     let doc = roxmltree::Document::parse(&svg).unwrap();
-    let frames = doc.descendants().filter(|n| n.attribute("class") == Some("group")).count();
-    assert_eq!(frames, 5, "input, payload, lead network, actuator, a_s (the recorder section holds no symbol)");
-    for name in ["input", "payload", "lead network (mode II controller), eq. 12b", "actuator"] {
+    let frames = doc
+        .descendants()
+        .filter(|n| n.attribute("class") == Some("group"))
+        .count();
+    assert_eq!(
+        frames, 5,
+        "input, payload, lead network, actuator, a_s (the recorder section holds no symbol)"
+    );
+    for name in [
+        "input",
+        "payload",
+        "lead network (mode II controller), eq. 12b",
+        "actuator",
+    ] {
         assert!(svg.contains(&format!(">{name}</text>")), "{name}");
     }
 }
@@ -296,7 +415,9 @@ fn tokens(s: &str) -> Vec<Result<f64, String>> {
     let mut out = Vec::new();
     let mut rest = s;
     while !rest.is_empty() {
-        let start = rest.find(|c: char| c.is_ascii_digit() || c == '-').unwrap_or(rest.len());
+        let start = rest
+            .find(|c: char| c.is_ascii_digit() || c == '-')
+            .unwrap_or(rest.len());
         if start > 0 {
             out.push(Err(rest[..start].to_string()));
         }
@@ -321,10 +442,20 @@ fn tokens(s: &str) -> Vec<Result<f64, String>> {
 fn the_oscillator_matches_its_golden_svg_within_a_pixel() {
     // tests/golden/oscillator-diagram.svg was checked by eye against the 231R symbols when it
     // was made; the test only reads it.
-    let golden = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/oscillator-diagram.svg")).unwrap();
-    let svg = diagram::svg(&compiled("patches/examples/oscillator.patch"), Options::default());
+    let golden = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/oscillator-diagram.svg"),
+    )
+    .unwrap();
+    let svg = diagram::svg(
+        &compiled("patches/examples/oscillator.patch"),
+        Options::default(),
+    );
     let (a, b) = (tokens(&golden), tokens(&svg));
-    assert_eq!(a.len(), b.len(), "the golden diagram and this one differ in structure");
+    assert_eq!(
+        a.len(),
+        b.len(),
+        "the golden diagram and this one differ in structure"
+    );
     for (x, y) in a.iter().zip(&b) {
         match (x, y) {
             (Ok(x), Ok(y)) => assert!((x - y).abs() <= 1.0, "{x} vs {y}"),
@@ -365,18 +496,39 @@ fn the_command_writes_svg_png_and_dot() {
     let svg = dir.path().join("f.svg");
     let png = dir.path().join("f.png");
     let dot = dir.path().join("f.dot");
-    for (p, magic) in [(&svg, &b"<svg"[..]), (&png, &b"\x89PNG"[..]), (&dot, &b"digraph"[..])] {
+    for (p, magic) in [
+        (&svg, &b"<svg"[..]),
+        (&png, &b"\x89PNG"[..]),
+        (&dot, &b"digraph"[..]),
+    ] {
         let o = analog(&["diagram", "patches/fig12.patch", "-o", p.to_str().unwrap()]);
         assert_eq!(code(&o), 0, "{}", stderr(&o));
         assert_eq!(stderr(&o), "");
-        assert!(std::fs::read(p).unwrap().starts_with(magic), "{}", p.display());
+        assert!(
+            std::fs::read(p).unwrap().starts_with(magic),
+            "{}",
+            p.display()
+        );
     }
     // The PNG is the SVG's size.
     let bytes = std::fs::read(&png).unwrap();
-    let (w, h) = (u32::from_be_bytes(bytes[16..20].try_into().unwrap()), u32::from_be_bytes(bytes[20..24].try_into().unwrap()));
+    let (w, h) = (
+        u32::from_be_bytes(bytes[16..20].try_into().unwrap()),
+        u32::from_be_bytes(bytes[20..24].try_into().unwrap()),
+    );
     let text = std::fs::read_to_string(&svg).unwrap();
-    assert!(text.contains(&format!("width=\"{w}\" height=\"{h}\"")), "{w}×{h}");
-    let o = analog(&["diagram", "patches/fig12.patch", "--format", "dot", "--pot", "Q15=0.231"]);
+    assert!(
+        text.contains(&format!("width=\"{w}\" height=\"{h}\"")),
+        "{w}×{h}"
+    );
+    let o = analog(&[
+        "diagram",
+        "patches/fig12.patch",
+        "--format",
+        "dot",
+        "--pot",
+        "Q15=0.231",
+    ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let out = stdout(&o);
     assert!(out.starts_with("digraph patch {") && out.trim_end().ends_with('}'));
@@ -389,7 +541,12 @@ fn the_command_writes_svg_png_and_dot() {
 fn bad_formats_and_outputs_are_refused_before_anything_is_written() {
     let dir = tempfile::tempdir().unwrap();
     let jpg = dir.path().join("f.jpg");
-    let o = analog(&["diagram", "patches/fig12.patch", "-o", jpg.to_str().unwrap()]);
+    let o = analog(&[
+        "diagram",
+        "patches/fig12.patch",
+        "-o",
+        jpg.to_str().unwrap(),
+    ]);
     assert_eq!(code(&o), 2);
     assert_eq!(
         stderr(&o),
@@ -397,16 +554,38 @@ fn bad_formats_and_outputs_are_refused_before_anything_is_written() {
     );
     assert!(!jpg.exists());
     let svg = dir.path().join("f.svg");
-    let o = analog(&["diagram", "patches/fig12.patch", "-o", svg.to_str().unwrap(), "--format", "png"]);
+    let o = analog(&[
+        "diagram",
+        "patches/fig12.patch",
+        "-o",
+        svg.to_str().unwrap(),
+        "--format",
+        "png",
+    ]);
     assert_eq!(code(&o), 2);
     assert_eq!(
         stderr(&o),
         format!("error: -o {}: the extension says svg but --format is png; give the file the format's extension\n", svg.display())
     );
-    let o = analog(&["diagram", "patches/fig12.patch", "-o", "patches/fig12.patch", "--format", "svg"]);
+    let o = analog(&[
+        "diagram",
+        "patches/fig12.patch",
+        "-o",
+        "patches/fig12.patch",
+        "--format",
+        "svg",
+    ]);
     assert_eq!(code(&o), 2);
-    assert!(stderr(&o).contains("refusing to overwrite the input patch"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("refusing to overwrite the input patch"),
+        "{}",
+        stderr(&o)
+    );
     let o = analog(&["diagram", "patches/fig12.patch", "--pot", "Q99=0.5"]);
     assert_eq!(code(&o), 2);
-    assert!(stderr(&o).starts_with("error: --pot: this patch has no pot `Q99`"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).starts_with("error: --pot: this patch has no pot `Q99`"),
+        "{}",
+        stderr(&o)
+    );
 }

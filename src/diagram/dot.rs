@@ -6,21 +6,31 @@ use super::symbols::kind_name;
 use std::fmt::Write;
 
 pub fn write(m: &Model) -> String {
-    let mut o = String::from("digraph patch {\n  rankdir=LR;\n  node [fontname=\"DejaVu Sans\", fontsize=10];\n");
+    let mut o = String::from(
+        "digraph patch {\n  rankdir=LR;\n  node [fontname=\"DejaVu Sans\", fontsize=10];\n",
+    );
     if let Some(t) = &m.title {
         let _ = writeln!(o, "  label={};\n  labelloc=t;", quote(t));
     }
     for (g, name) in m.groups.iter().enumerate() {
-        let members: Vec<usize> = (0..m.nodes.len()).filter(|&v| m.nodes[v].group == g).collect();
+        let members: Vec<usize> = (0..m.nodes.len())
+            .filter(|&v| m.nodes[v].group == g)
+            .collect();
         if members.is_empty() {
             continue;
         }
-        let _ = writeln!(o, "  subgraph cluster_{g} {{\n    label={};\n    style=dashed;", quote(name));
+        let _ = writeln!(
+            o,
+            "  subgraph cluster_{g} {{\n    label={};\n    style=dashed;",
+            quote(name)
+        );
         for v in members {
             let n = &m.nodes[v];
             let shape = match &n.sym {
                 Sym::Element(k) => match k.spec().keyword {
-                    "integrator" | "summer" | "inverter" | "limiter" | "abs" => "triangle\", orientation=\"270",
+                    "integrator" | "summer" | "inverter" | "limiter" | "abs" => {
+                        "triangle\", orientation=\"270"
+                    }
                     "pot" => "circle",
                     "sine" | "step" | "ramp" | "noise" => "doublecircle",
                     _ => "box",
@@ -31,7 +41,9 @@ pub fn write(m: &Model) -> String {
             };
             let mut label = match &n.sym {
                 Sym::Reference(s) => if *s > 0 { "+REF" } else { "-REF" }.to_string(),
-                Sym::Instance { subcircuit, inside } => format!("{}: {subcircuit}\n{}", n.id, inside.join(" ")),
+                Sym::Instance { subcircuit, inside } => {
+                    format!("{}: {subcircuit}\n{}", n.id, inside.join(" "))
+                }
                 _ => format!("{}\n{}", n.id, kind_name(n)),
             };
             for note in &n.notes {
@@ -51,7 +63,11 @@ pub fn write(m: &Model) -> String {
         if e.control {
             attrs.push("style=dashed".to_string());
         }
-        let attrs = if attrs.is_empty() { String::new() } else { format!(" [{}]", attrs.join(", ")) };
+        let attrs = if attrs.is_empty() {
+            String::new()
+        } else {
+            format!(" [{}]", attrs.join(", "))
+        };
         let _ = writeln!(o, "  n{} -> n{}{attrs};", e.from.0, e.to.0);
     }
     o.push_str("}\n");

@@ -42,7 +42,8 @@ pub fn grid(m: &Model) -> Grid {
     for (v, node) in m.nodes.iter().enumerate() {
         cells[node.group][col[v]].push(v);
     }
-    let height = |cells: &Vec<Vec<Vec<usize>>>, g: usize| cells[g].iter().map(Vec::len).max().unwrap_or(0);
+    let height =
+        |cells: &Vec<Vec<Vec<usize>>>, g: usize| cells[g].iter().map(Vec::len).max().unwrap_or(0);
     let mut pos = vec![0.0f64; n];
     let place = |cells: &Vec<Vec<Vec<usize>>>, pos: &mut Vec<f64>| {
         let mut start = 0usize;
@@ -58,7 +59,11 @@ pub fn grid(m: &Model) -> Grid {
     place(&cells, &mut pos);
     for sweep in 0..SWEEPS {
         let forward = sweep % 2 == 0;
-        let order: Vec<usize> = if forward { (0..cols).collect() } else { (0..cols).rev().collect() };
+        let order: Vec<usize> = if forward {
+            (0..cols).collect()
+        } else {
+            (0..cols).rev().collect()
+        };
         for c in order {
             let side = |v: usize| -> Option<f64> {
                 let near: Vec<f64> = nb[v]
@@ -70,7 +75,10 @@ pub fn grid(m: &Model) -> Grid {
             };
             for band in cells.iter_mut() {
                 let cell = &mut band[c];
-                let mut keyed: Vec<(f64, usize)> = cell.iter().map(|&v| (side(v).unwrap_or(pos[v]), v)).collect();
+                let mut keyed: Vec<(f64, usize)> = cell
+                    .iter()
+                    .map(|&v| (side(v).unwrap_or(pos[v]), v))
+                    .collect();
                 keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then(pos[a.1].total_cmp(&pos[b.1])));
                 *cell = keyed.into_iter().map(|(_, v)| v).collect();
             }
@@ -88,7 +96,14 @@ pub fn grid(m: &Model) -> Grid {
         for (c, cell) in band.iter().enumerate() {
             let want: Vec<Option<usize>> = cell
                 .iter()
-                .map(|&v| median(nb[v].iter().filter(|&&u| col[u] < c && m.nodes[u].group == g).map(|&u| row[u] - start)))
+                .map(|&v| {
+                    median(
+                        nb[v]
+                            .iter()
+                            .filter(|&&u| col[u] < c && m.nodes[u].group == g)
+                            .map(|&u| row[u] - start),
+                    )
+                })
                 .collect();
             assign(cell, &want, h, start, &mut row);
         }
@@ -102,8 +117,13 @@ pub fn grid(m: &Model) -> Grid {
                     if left {
                         Some(row[v] - start)
                     } else {
-                        median(nb[v].iter().filter(|&&u| col[u] > c && m.nodes[u].group == g).map(|&u| row[u] - start))
-                            .or(Some(row[v] - start))
+                        median(
+                            nb[v]
+                                .iter()
+                                .filter(|&&u| col[u] > c && m.nodes[u].group == g)
+                                .map(|&u| row[u] - start),
+                        )
+                        .or(Some(row[v] - start))
                     }
                 })
                 .collect();
@@ -150,7 +170,11 @@ fn columns(m: &Model) -> Vec<usize> {
     let mut indeg = vec![0usize; n];
     // Each group is laid out on its own, from the left edge: cords between groups do not
     // push columns apart (they run in the channels like feedback).
-    for e in m.edges.iter().filter(|e| m.nodes[e.from.0].group == m.nodes[e.to.0].group) {
+    for e in m
+        .edges
+        .iter()
+        .filter(|e| m.nodes[e.from.0].group == m.nodes[e.to.0].group)
+    {
         out[e.from.0].push(e.to.0);
         indeg[e.to.0] += 1;
     }

@@ -140,7 +140,10 @@ fn junctions(m: &model::Model, wires: &[Vec<Pt>]) -> Vec<Pt> {
         if cords.len() < 2 {
             continue;
         }
-        let points: Vec<Pt> = dirs.range((*net, (i32::MIN, i32::MIN))..=(*net, (i32::MAX, i32::MAX))).map(|(k, _)| k.1).collect();
+        let points: Vec<Pt> = dirs
+            .range((*net, (i32::MIN, i32::MIN))..=(*net, (i32::MAX, i32::MAX)))
+            .map(|(k, _)| k.1)
+            .collect();
         for p in points {
             let mut d = dirs[&(*net, p)];
             for pts in cords {

@@ -15,7 +15,10 @@ pub enum Sym {
     Recorder,
     Reference(i8),
     /// A collapsed subcircuit instance: its definition's name and the panel ids inside.
-    Instance { subcircuit: String, inside: Vec<String> },
+    Instance {
+        subcircuit: String,
+        inside: Vec<String>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -76,9 +79,14 @@ pub fn build(c: &Compiled, expand: bool) -> Model {
         .iter()
         .map(|s| {
             let chain = c.files.origins(s.file);
-            chain
-                .last()
-                .map(|o| (o.instance.clone(), o.subcircuit.clone(), o.at.file, o.at.start))
+            chain.last().map(|o| {
+                (
+                    o.instance.clone(),
+                    o.subcircuit.clone(),
+                    o.at.file,
+                    o.at.start,
+                )
+            })
         })
         .collect();
     let mut place: Vec<Option<Place>> = vec![None; g.elements.len()];
@@ -209,7 +217,7 @@ pub fn build(c: &Compiled, expand: bool) -> Model {
             id: ch.name.clone(),
             sym: Sym::Recorder,
             label: ch.label.clone(),
-            notes: vec![format!("{} {}/V", scale, ch.unit)],
+            notes: vec![format!("{scale} {} per V", ch.unit)],
             inputs: vec![String::new()],
             outputs: Vec::new(),
             curve: Vec::new(),
@@ -333,7 +341,10 @@ fn scan(text: &str) -> Vec<(usize, String)> {
     for line in text.split_inclusive('\n') {
         if let Some(rest) = line.trim_start().strip_prefix('#') {
             let rest = rest.trim();
-            let bar = rest.chars().take_while(|&ch| ch == '-' || ch == '=').count();
+            let bar = rest
+                .chars()
+                .take_while(|&ch| ch == '-' || ch == '=')
+                .count();
             if bar >= 3 {
                 let name = rest
                     .trim_start_matches(['-', '='])
@@ -356,7 +367,10 @@ mod tests {
         let s = scan("a\n# --- payload ------\nx\n  # === lead network (eq. 12b) ===\n# plain\n");
         assert_eq!(
             s,
-            vec![(2, "payload".to_string()), (24, "lead network (eq. 12b)".to_string())]
+            vec![
+                (2, "payload".to_string()),
+                (24, "lead network (eq. 12b)".to_string())
+            ]
         );
     }
 }

@@ -105,19 +105,29 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
     // other: see `order_trunks`). Drops: packed, right of the trunks.
     // The symbols of a row line up on their main port (the output, else the first input),
     // so a chain of one-input symbols is one straight cord.
-    let main = |v: usize| geo[v].outputs.first().or(geo[v].inputs.first()).map_or(geo[v].h / 2, |p| p.1);
+    let main = |v: usize| {
+        geo[v]
+            .outputs
+            .first()
+            .or(geo[v].inputs.first())
+            .map_or(geo[v].h / 2, |p| p.1)
+    };
     let mut col_w = vec![0i32; cols];
     let mut above = vec![0i32; rows];
     let mut below = vec![0i32; rows];
-    for v in 0..n {
+    for (v, g) in geo.iter().enumerate() {
         let (c, r) = (grid.col[v], grid.row[v]);
-        col_w[c] = col_w[c].max(geo[v].w);
+        col_w[c] = col_w[c].max(g.w);
         above[r] = above[r].max(main(v));
-        below[r] = below[r].max(geo[v].h - main(v));
+        below[r] = below[r].max(g.h - main(v));
     }
     // A port's height as (row, offset from the row's top): known before the channels are sized.
     let level = |v: usize, out: bool, k: usize| -> (usize, i32) {
-        let p = if out { geo[v].outputs[k] } else { geo[v].inputs[k] };
+        let p = if out {
+            geo[v].outputs[k]
+        } else {
+            geo[v].inputs[k]
+        };
         (grid.row[v], above[grid.row[v]] - main(v) + p.1)
     };
     // The heights each trunk's straight cords end at, by gap.
@@ -128,7 +138,10 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
         stub[p.trunk] = level(e.from.0, true, e.from.1);
         if p.direct {
             let gi = (tsegs[p.trunk].1.gap + 1) as usize;
-            straight[gi].entry(p.trunk).or_default().push(level(e.to.0, false, e.to.1));
+            straight[gi]
+                .entry(p.trunk)
+                .or_default()
+                .push(level(e.to.0, false, e.to.1));
         }
     }
     let mut trunk_track = vec![0usize; tsegs.len()];
@@ -167,7 +180,10 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
             by_gap[(s.gap + 1) as usize].push(i);
         }
         for (gi, list) in by_gap.iter().enumerate() {
-            let iv: Vec<(isize, isize)> = list.iter().map(|&i| (dsegs[i].lo as isize, dsegs[i].hi as isize)).collect();
+            let iv: Vec<(isize, isize)> = list
+                .iter()
+                .map(|&i| (dsegs[i].lo as isize, dsegs[i].hi as isize))
+                .collect();
             let (tracks, count) = pack(&iv);
             for (&i, t) in list.iter().zip(tracks) {
                 drop_track[i] = t;
@@ -218,6 +234,10 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
                 y += MARGIN;
             }
             edge_y[ch] = y;
+            if ch == rows {
+                // Below the last row: no cord comes from further down.
+                break;
+            }
             y += BAND;
         }
         ch_y[ch] = y + MARGIN;
@@ -237,7 +257,11 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
         })
         .collect();
     let port = |v: usize, out: bool, k: usize| -> Pt {
-        let p = if out { geo[v].outputs[k] } else { geo[v].inputs[k] };
+        let p = if out {
+            geo[v].outputs[k]
+        } else {
+            geo[v].inputs[k]
+        };
         (boxes[v].x + p.0, boxes[v].y + p.1)
     };
     let trunk_x = |i: usize| {
@@ -290,7 +314,11 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
 /// the height of another trunk's straight cord into the next column lies left of that trunk:
 /// the stub then ends before the straight cord begins, and they never overlap. A cycle of
 /// such demands (rare) keeps row order for what is left.
-fn order_trunks(list: &[usize], straight: &BTreeMap<usize, Vec<(usize, i32)>>, stubs: &[(usize, i32)]) -> Vec<usize> {
+fn order_trunks(
+    list: &[usize],
+    straight: &BTreeMap<usize, Vec<(usize, i32)>>,
+    stubs: &[(usize, i32)],
+) -> Vec<usize> {
     let k = list.len();
     // before[a] lists the positions that must come after a.
     let mut after: Vec<Vec<usize>> = vec![Vec::new(); k];

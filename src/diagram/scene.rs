@@ -33,12 +33,25 @@ pub enum Anchor {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Prim {
     /// An open polyline.
-    Line { pts: Vec<Pt>, dashed: bool },
+    Line {
+        pts: Vec<Pt>,
+        dashed: bool,
+    },
     /// A closed outline, filled white (or ink when `solid`).
-    Polygon { pts: Vec<Pt>, solid: bool },
-    Circle { c: Pt, r: i32, solid: bool },
+    Polygon {
+        pts: Vec<Pt>,
+        solid: bool,
+    },
+    Circle {
+        c: Pt,
+        r: i32,
+        solid: bool,
+    },
     /// An outline only; `dashed` for group frames.
-    Frame { rect: Rect, dashed: bool },
+    Frame {
+        rect: Rect,
+        dashed: bool,
+    },
     /// Text whose vertical centre is at `at.1`.
     Text {
         at: Pt,

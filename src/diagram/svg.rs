@@ -60,7 +60,11 @@ pub fn write(s: &Scene) -> String {
                     r#"<polyline class="wire" data-from="{}" data-to="{}" fill="none" stroke-width="1.1"{} points="{}"/>"#,
                     esc(from),
                     esc(to),
-                    if *dashed { r#" stroke-dasharray="5 3""# } else { "" },
+                    if *dashed {
+                        r#" stroke-dasharray="5 3""#
+                    } else {
+                        ""
+                    },
                     points(pts)
                 );
             }
@@ -76,7 +80,11 @@ fn prim(o: &mut String, p: &Prim) {
         Prim::Line { pts, dashed } => writeln!(
             o,
             r#"<polyline fill="none"{} points="{}"/>"#,
-            if *dashed { r#" stroke-dasharray="5 3""# } else { "" },
+            if *dashed {
+                r#" stroke-dasharray="5 3""#
+            } else {
+                ""
+            },
             points(pts)
         ),
         Prim::Polygon { pts, solid } => writeln!(
@@ -99,7 +107,11 @@ fn prim(o: &mut String, p: &Prim) {
             rect.y,
             rect.w,
             rect.h,
-            if *dashed { r#" stroke-dasharray="6 4""# } else { "" }
+            if *dashed {
+                r#" stroke-dasharray="6 4""#
+            } else {
+                ""
+            }
         ),
         Prim::Text {
             at,

@@ -70,7 +70,12 @@ fn body(n: &Node) -> Body {
                 .map(|s| text_width(s, NOTE_PX))
                 .max()
                 .unwrap_or(0);
-            Body::Instance((title + 16).max(text_width(&ids, NOTE_PX) + 12).max(2 * port + 24).max(80))
+            Body::Instance(
+                (title + 16)
+                    .max(text_width(&ids, NOTE_PX) + 12)
+                    .max(2 * port + 24)
+                    .max(80),
+            )
         }
     }
 }
@@ -78,7 +83,9 @@ fn body(n: &Node) -> Body {
 /// Port offsets of `n` ports spread about `mid`, `PITCH` apart.
 fn spread(n: usize, x: i32, mid: i32) -> Vec<Pt> {
     let n = n as i32;
-    (0..n).map(|k| (x, mid - (n - 1) * PITCH / 2 + k * PITCH)).collect()
+    (0..n)
+        .map(|k| (x, mid - (n - 1) * PITCH / 2 + k * PITCH))
+        .collect()
 }
 
 /// The height a body needs for `n` ports.
@@ -92,7 +99,12 @@ pub fn geometry(n: &Node) -> Geometry {
     let (w, h, mid, lead) = match body(n) {
         Body::Integrator => {
             let bh = for_ports(ins, 48);
-            (LEAD + 10 + 52 + OUT, TOP + 6 + bh + 14, TOP + 6 + bh / 2, LEAD)
+            (
+                LEAD + 10 + 52 + OUT,
+                TOP + 6 + bh + 14,
+                TOP + 6 + bh / 2,
+                LEAD,
+            )
         }
         Body::Amplifier(tw) => {
             let bh = for_ports(ins, if tw < 40 { 32 } else { 40 });
@@ -100,12 +112,22 @@ pub fn geometry(n: &Node) -> Geometry {
         }
         Body::Pot => {
             let note = n.notes.first().map_or(0, |s| text_width(s, NOTE_PX));
-            ((LEAD + 30 + OUT).max(note + 4), TOP + 30 + 4, TOP + 15, LEAD)
+            (
+                (LEAD + 30 + OUT).max(note + 4),
+                TOP + 30 + 4,
+                TOP + 15,
+                LEAD,
+            )
         }
         Body::Boxed(bw) => {
             let bh = for_ports(ins, 40);
             let note = n.notes.first().map_or(0, |s| text_width(s, NOTE_PX));
-            ((LEAD + bw + OUT).max(note + 4), TOP + bh + 14, TOP + bh / 2, LEAD)
+            (
+                (LEAD + bw + OUT).max(note + 4),
+                TOP + bh + 14,
+                TOP + bh / 2,
+                LEAD,
+            )
         }
         Body::Source => {
             let note = n.notes.first().map_or(0, |s| text_width(s, NOTE_PX));
@@ -114,7 +136,12 @@ pub fn geometry(n: &Node) -> Geometry {
         Body::Reference => (46, 18, 9, 0),
         Body::Recorder => {
             let name = text_width(&n.id, ID_PX);
-            let note = n.notes.iter().map(|s| text_width(s, NOTE_PX)).max().unwrap_or(0);
+            let note = n
+                .notes
+                .iter()
+                .map(|s| text_width(s, NOTE_PX))
+                .max()
+                .unwrap_or(0);
             (14 + 10 + name.max(note) + 4, 34, 11, 0)
         }
         Body::Instance(bw) => {
@@ -179,7 +206,12 @@ pub fn draw(n: &Node, g: &Geometry, at: Pt, items: &mut Vec<Item>) -> Rect {
             items.push(line(vec![*p, (body_x, p.1)]));
         }
         if !gain.is_empty() && !matches!(body(n), Body::Instance(_)) {
-            items.push(text((p.0 + 2, p.1 - 6), gain.clone(), NOTE_PX, Anchor::Start));
+            items.push(text(
+                (p.0 + 2, p.1 - 6),
+                gain.clone(),
+                NOTE_PX,
+                Anchor::Start,
+            ));
         }
     }
     let id_px = ID_PX;
@@ -190,7 +222,12 @@ pub fn draw(n: &Node, g: &Geometry, at: Pt, items: &mut Vec<Item>) -> Rect {
             let bar = body_x + 10;
             let tip = bar + 52;
             items.push(Item::Draw(Prim::Polygon {
-                pts: vec![(body_x, top), (bar, top), (bar, top + bh), (body_x, top + bh)],
+                pts: vec![
+                    (body_x, top),
+                    (bar, top),
+                    (bar, top + bh),
+                    (body_x, top + bh),
+                ],
                 solid: false,
             }));
             items.push(Item::Draw(Prim::Polygon {
@@ -201,10 +238,20 @@ pub fn draw(n: &Node, g: &Geometry, at: Pt, items: &mut Vec<Item>) -> Rect {
             let icx = body_x + 5;
             items.push(line(vec![(icx, top), (icx, top - 6)]));
             if let Some(ic) = n.notes.first() {
-                items.push(text((icx - 2, y + TOP / 2), ic.clone(), NOTE_PX, Anchor::Start));
+                items.push(text(
+                    (icx - 2, y + TOP / 2),
+                    ic.clone(),
+                    NOTE_PX,
+                    Anchor::Start,
+                ));
             }
             if let Some(k0) = n.notes.get(1) {
-                items.push(text((bar, top + bh + 7), k0.clone(), NOTE_PX, Anchor::Start));
+                items.push(text(
+                    (bar, top + bh + 7),
+                    k0.clone(),
+                    NOTE_PX,
+                    Anchor::Start,
+                ));
             }
             items.push(text((bar + 18, mid), n.id.clone(), id_px, Anchor::Middle));
             items.push(line(vec![(tip, mid), (x + g.w, mid)]));
@@ -217,7 +264,12 @@ pub fn draw(n: &Node, g: &Geometry, at: Pt, items: &mut Vec<Item>) -> Rect {
                 pts: vec![(body_x, top), (tip, mid), (body_x, top + bh)],
                 solid: false,
             }));
-            items.push(text((body_x + tw * 2 / 5, mid), n.id.clone(), id_px, Anchor::Middle));
+            items.push(text(
+                (body_x + tw * 2 / 5, mid),
+                n.id.clone(),
+                id_px,
+                Anchor::Middle,
+            ));
             let mark = match &n.sym {
                 Sym::Element(Kind::Abs) => Some("|x|"),
                 _ => None,
@@ -226,7 +278,12 @@ pub fn draw(n: &Node, g: &Geometry, at: Pt, items: &mut Vec<Item>) -> Rect {
                 items.push(text((body_x + 4, top + 4), m, NOTE_PX, Anchor::Start));
             }
             if let Some(note) = n.notes.first() {
-                items.push(text((body_x, y + TOP / 2), note.clone(), NOTE_PX, Anchor::Start));
+                items.push(text(
+                    (body_x, y + TOP / 2),
+                    note.clone(),
+                    NOTE_PX,
+                    Anchor::Start,
+                ));
             }
             items.push(line(vec![(tip, mid), (x + g.w, mid)]));
         }
@@ -253,13 +310,28 @@ pub fn draw(n: &Node, g: &Geometry, at: Pt, items: &mut Vec<Item>) -> Rect {
                 h: bh,
             };
             items.push(Item::Draw(Prim::Polygon {
-                pts: vec![(r.x, r.y), (r.right(), r.y), (r.right(), r.bottom()), (r.x, r.bottom())],
+                pts: vec![
+                    (r.x, r.y),
+                    (r.right(), r.y),
+                    (r.right(), r.bottom()),
+                    (r.x, r.bottom()),
+                ],
                 solid: false,
             }));
-            items.push(text((body_x + bw / 2, y + TOP / 2), n.id.clone(), id_px, Anchor::Middle));
+            items.push(text(
+                (body_x + bw / 2, y + TOP / 2),
+                n.id.clone(),
+                id_px,
+                Anchor::Middle,
+            ));
             boxed_mark(n, r, items);
             if let Some(note) = n.notes.first() {
-                items.push(text((body_x + bw / 2, r.bottom() + 7), note.clone(), NOTE_PX, Anchor::Middle));
+                items.push(text(
+                    (body_x + bw / 2, r.bottom() + 7),
+                    note.clone(),
+                    NOTE_PX,
+                    Anchor::Middle,
+                ));
             }
             for p in &outs {
                 items.push(line(vec![(r.right(), p.1), *p]));
@@ -275,12 +347,21 @@ pub fn draw(n: &Node, g: &Geometry, at: Pt, items: &mut Vec<Item>) -> Rect {
             items.push(line(wave(n, (cx, mid))));
             items.push(text((cx, y + TOP / 2), n.id.clone(), id_px, Anchor::Middle));
             if let Some(note) = n.notes.first() {
-                items.push(text((x + g.w / 2, mid + 14 + 7), note.clone(), NOTE_PX, Anchor::Middle));
+                items.push(text(
+                    (x + g.w / 2, mid + 14 + 7),
+                    note.clone(),
+                    NOTE_PX,
+                    Anchor::Middle,
+                ));
             }
             items.push(line(vec![(cx + 14, mid), (x + g.w, mid)]));
         }
         Body::Reference => {
-            let s = if matches!(n.sym, Sym::Reference(v) if v > 0) { "+REF" } else { "−REF" };
+            let s = if matches!(n.sym, Sym::Reference(v) if v > 0) {
+                "+REF"
+            } else {
+                "−REF"
+            };
             items.push(text((x + 15, mid), s, 10, Anchor::Middle));
             items.push(Item::Draw(Prim::Circle {
                 c: (x + 33, mid),
@@ -298,7 +379,12 @@ pub fn draw(n: &Node, g: &Geometry, at: Pt, items: &mut Vec<Item>) -> Rect {
             }));
             items.push(text((x + 20, mid), n.id.clone(), id_px, Anchor::Start));
             for (k, note) in n.notes.iter().enumerate() {
-                items.push(text((x + 20, mid + 13 + 11 * k as i32), note.clone(), NOTE_PX, Anchor::Start));
+                items.push(text(
+                    (x + 20, mid + 13 + 11 * k as i32),
+                    note.clone(),
+                    NOTE_PX,
+                    Anchor::Start,
+                ));
             }
         }
         Body::Instance(bw) => {
@@ -309,19 +395,39 @@ pub fn draw(n: &Node, g: &Geometry, at: Pt, items: &mut Vec<Item>) -> Rect {
                 h: g.h - 4,
             };
             items.push(Item::Draw(Prim::Polygon {
-                pts: vec![(r.x, r.y), (r.right(), r.y), (r.right(), r.bottom()), (r.x, r.bottom())],
+                pts: vec![
+                    (r.x, r.y),
+                    (r.right(), r.y),
+                    (r.right(), r.bottom()),
+                    (r.x, r.bottom()),
+                ],
                 solid: false,
             }));
             if let Sym::Instance { subcircuit, inside } = &n.sym {
-                items.push(text((r.x + bw / 2, r.y + 9), format!("{}: {subcircuit}", n.id), id_px, Anchor::Middle));
-                items.push(text((r.x + bw / 2, r.y + 21), inside.join(" "), NOTE_PX, Anchor::Middle));
+                items.push(text(
+                    (r.x + bw / 2, r.y + 9),
+                    format!("{}: {subcircuit}", n.id),
+                    id_px,
+                    Anchor::Middle,
+                ));
+                items.push(text(
+                    (r.x + bw / 2, r.y + 21),
+                    inside.join(" "),
+                    NOTE_PX,
+                    Anchor::Middle,
+                ));
             }
             for (p, name) in ins.iter().zip(&n.inputs) {
                 items.push(text((r.x + 3, p.1), name.clone(), NOTE_PX, Anchor::Start));
             }
             for (p, name) in outs.iter().zip(&n.outputs) {
                 items.push(line(vec![(r.right(), p.1), *p]));
-                items.push(text((r.right() - 3, p.1), name.clone(), NOTE_PX, Anchor::End));
+                items.push(text(
+                    (r.right() - 3, p.1),
+                    name.clone(),
+                    NOTE_PX,
+                    Anchor::End,
+                ));
             }
         }
     }
@@ -341,12 +447,25 @@ fn boxed_mark(n: &Node, r: Rect, items: &mut Vec<Item>) {
         Sym::Element(Kind::Lead) => "lead",
         Sym::Element(Kind::Comparator) => {
             // A relay contact changing over at zero.
-            items.push(line(vec![(r.x + 8, c.1 + 8), (c.0, c.1 + 8), (c.0, c.1 - 8), (r.right() - 8, c.1 - 8)]));
+            items.push(line(vec![
+                (r.x + 8, c.1 + 8),
+                (c.0, c.1 + 8),
+                (c.0, c.1 - 8),
+                (r.right() - 8, c.1 - 8),
+            ]));
             return;
         }
         Sym::Element(Kind::Switch) => {
-            items.push(Item::Draw(Prim::Circle { c: (r.x + 10, c.1), r: 2, solid: true }));
-            items.push(Item::Draw(Prim::Circle { c: (r.right() - 10, c.1 - 6), r: 2, solid: true }));
+            items.push(Item::Draw(Prim::Circle {
+                c: (r.x + 10, c.1),
+                r: 2,
+                solid: true,
+            }));
+            items.push(Item::Draw(Prim::Circle {
+                c: (r.right() - 10, c.1 - 6),
+                r: 2,
+                solid: true,
+            }));
             items.push(line(vec![(r.x + 10, c.1), (r.right() - 12, c.1 - 12)]));
             return;
         }
@@ -362,7 +481,11 @@ fn boxed_mark(n: &Node, r: Rect, items: &mut Vec<Item>) {
 
 /// A curve scaled into a box, with a margin.
 fn sketch(curve: &[(f64, f64)], r: Rect) -> Vec<Pt> {
-    let finite: Vec<(f64, f64)> = curve.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+    let finite: Vec<(f64, f64)> = curve
+        .iter()
+        .copied()
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
     if finite.len() < 2 {
         return vec![(r.x + 6, r.y + r.h / 2), (r.right() - 6, r.y + r.h / 2)];
     }
@@ -373,8 +496,16 @@ fn sketch(curve: &[(f64, f64)], r: Rect) -> Vec<Pt> {
         y0 = y0.min(y);
         y1 = y1.max(y);
     }
-    let sx = if x1 > x0 { f64::from(r.w - 12) / (x1 - x0) } else { 0.0 };
-    let sy = if y1 > y0 { f64::from(r.h - 12) / (y1 - y0) } else { 0.0 };
+    let sx = if x1 > x0 {
+        f64::from(r.w - 12) / (x1 - x0)
+    } else {
+        0.0
+    };
+    let sy = if y1 > y0 {
+        f64::from(r.h - 12) / (y1 - y0)
+    } else {
+        0.0
+    };
     finite
         .iter()
         .map(|&(x, y)| {
@@ -392,12 +523,28 @@ fn wave(n: &Node, (cx, cy): Pt) -> Vec<Pt> {
         Sym::Element(Kind::Sine) => (0..=16)
             .map(|k| {
                 let t = f64::from(k) / 16.0;
-                (cx - 9 + (18.0 * t).round() as i32, cy - (7.0 * (t * std::f64::consts::TAU).sin()).round() as i32)
+                (
+                    cx - 9 + (18.0 * t).round() as i32,
+                    cy - (7.0 * (t * std::f64::consts::TAU).sin()).round() as i32,
+                )
             })
             .collect(),
-        Sym::Element(Kind::Step) => vec![(cx - 9, cy + 6), (cx - 1, cy + 6), (cx - 1, cy - 6), (cx + 9, cy - 6)],
+        Sym::Element(Kind::Step) => vec![
+            (cx - 9, cy + 6),
+            (cx - 1, cy + 6),
+            (cx - 1, cy - 6),
+            (cx + 9, cy - 6),
+        ],
         Sym::Element(Kind::Ramp) => vec![(cx - 9, cy + 6), (cx - 3, cy + 6), (cx + 9, cy - 7)],
-        _ => vec![(cx - 9, cy), (cx - 6, cy - 5), (cx - 3, cy + 4), (cx, cy - 7), (cx + 3, cy + 6), (cx + 6, cy - 3), (cx + 9, cy)],
+        _ => vec![
+            (cx - 9, cy),
+            (cx - 6, cy - 5),
+            (cx - 3, cy + 4),
+            (cx, cy - 7),
+            (cx + 3, cy + 6),
+            (cx + 6, cy - 3),
+            (cx + 9, cy),
+        ],
     }
 }
 

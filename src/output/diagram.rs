@@ -34,7 +34,11 @@ impl Drawing for Painted<'_> {
         (side(self.0.width), side(self.0.height))
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, pen: &Pen) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        pen: &Pen,
+    ) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(e)?;
         let ink = ShapeStyle::from(INK).stroke_width(1);
@@ -44,7 +48,8 @@ impl Drawing for Painted<'_> {
                 Item::Symbol { .. } | Item::End => {}
                 Item::Wire { pts, dashed, .. } => {
                     if *dashed {
-                        root.draw(&DashedPathElement::new(pts.clone(), 5, 3, wire)).map_err(e)?;
+                        root.draw(&DashedPathElement::new(pts.clone(), 5, 3, wire))
+                            .map_err(e)?;
                     } else {
                         root.draw(&PathElement::new(pts.clone(), wire)).map_err(e)?;
                     }
@@ -52,22 +57,30 @@ impl Drawing for Painted<'_> {
                 Item::Draw(p) => match p {
                     Prim::Line { pts, dashed } => {
                         if *dashed {
-                            root.draw(&DashedPathElement::new(pts.clone(), 5, 3, ink)).map_err(e)?;
+                            root.draw(&DashedPathElement::new(pts.clone(), 5, 3, ink))
+                                .map_err(e)?;
                         } else {
                             root.draw(&PathElement::new(pts.clone(), ink)).map_err(e)?;
                         }
                     }
                     Prim::Polygon { pts, solid } => {
-                        root.draw(&Polygon::new(pts.clone(), if *solid { INK.filled() } else { WHITE.filled() }))
-                            .map_err(e)?;
+                        root.draw(&Polygon::new(
+                            pts.clone(),
+                            if *solid { INK.filled() } else { WHITE.filled() },
+                        ))
+                        .map_err(e)?;
                         let mut closed = pts.clone();
                         closed.extend(pts.first().copied());
                         root.draw(&PathElement::new(closed, ink)).map_err(e)?;
                     }
                     Prim::Circle { c, r, solid } => {
                         let r = (*r).max(1) as u32;
-                        root.draw(&Circle::new(*c, r, if *solid { INK.filled() } else { WHITE.filled() }))
-                            .map_err(e)?;
+                        root.draw(&Circle::new(
+                            *c,
+                            r,
+                            if *solid { INK.filled() } else { WHITE.filled() },
+                        ))
+                        .map_err(e)?;
                         root.draw(&Circle::new(*c, r, ink)).map_err(e)?;
                     }
                     Prim::Frame { rect, dashed } => {
@@ -80,7 +93,8 @@ impl Drawing for Painted<'_> {
                             (rect.x, rect.y),
                         ];
                         if *dashed {
-                            root.draw(&DashedPathElement::new(pts, 6, 4, grey)).map_err(e)?;
+                            root.draw(&DashedPathElement::new(pts, 6, 4, grey))
+                                .map_err(e)?;
                         } else {
                             root.draw(&PathElement::new(pts, grey)).map_err(e)?;
                         }
@@ -98,7 +112,8 @@ impl Drawing for Painted<'_> {
                         };
                         // The baseline of a centred line: about 0.35 em below its middle.
                         let base = (at.0, at.1 + (f64::from(*size) * 0.35).round() as i32);
-                        pen.on_baseline(root, text, base, f64::from(*size), INK, h).map_err(e)?;
+                        pen.on_baseline(root, text, base, f64::from(*size), INK, h)
+                            .map_err(e)?;
                     }
                 },
             }
