@@ -174,13 +174,9 @@ fn each_pot_shows_its_setting_and_each_input_its_gain() {
     let a22 = symbols.iter().find(|s| s.id == "A22").unwrap();
     assert_eq!(a22.texts.iter().filter(|t| *t == "1").count(), 2);
     assert_eq!(a22.texts.iter().filter(|t| *t == "10").count(), 1);
-    // The recorder terminal names its unit.
+    // The recorder terminal names its scale and unit: `record y_in ... scale=0.4 unit=in`.
     let y = symbols.iter().find(|s| s.id == "y_in").unwrap();
-    assert!(
-        y.texts.iter().any(|t| t.ends_with(" in/V")),
-        "{:?}",
-        y.texts
-    );
+    assert!(y.texts.contains(&"0.4 in per V".to_string()), "{:?}", y.texts);
 }
 
 #[test]
