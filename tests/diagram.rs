@@ -176,7 +176,11 @@ fn each_pot_shows_its_setting_and_each_input_its_gain() {
     assert_eq!(a22.texts.iter().filter(|t| *t == "10").count(), 1);
     // The recorder terminal names its scale and unit: `record y_in ... scale=0.4 unit=in`.
     let y = symbols.iter().find(|s| s.id == "y_in").unwrap();
-    assert!(y.texts.contains(&"0.4 in per V".to_string()), "{:?}", y.texts);
+    assert!(
+        y.texts.contains(&"0.4 in per V".to_string()),
+        "{:?}",
+        y.texts
+    );
 }
 
 #[test]
@@ -584,4 +588,76 @@ fn bad_formats_and_outputs_are_refused_before_anything_is_written() {
         "{}",
         stderr(&o)
     );
+}
+
+mod generated {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A random patch: integrators, summers, inverters and pots wired at random (loops,
+    /// self-loops and ±REF included), in random sections, with a few recorder channels.
+    fn patch() -> impl Strategy<Value = String> {
+        let element = (
+            0..4u8,
+            prop::collection::vec(0..40usize, 1..5),
+            any::<bool>(),
+        );
+        (
+            prop::collection::vec(element, 2..30),
+            prop::collection::vec(0..40usize, 0..4),
+        )
+            .prop_map(|(elements, records)| {
+                let n = elements.len();
+                let id = |k: usize| {
+                    if k % n == 0 && k >= n {
+                        "+REF".to_string()
+                    } else {
+                        match elements[k % n].0 {
+                            3 => format!("Q{:02}", k % n + 1),
+                            _ => format!("A{:02}", k % n + 1),
+                        }
+                    }
+                };
+                let mut s = String::new();
+                for (i, (kind, inputs, section)) in elements.iter().enumerate() {
+                    if *section {
+                        s += &format!("# --- part {} ---\n", i / 3);
+                    }
+                    let name = id(i);
+                    let one = id(inputs[0]);
+                    let all: Vec<String> = inputs.iter().map(|&k| id(k)).collect();
+                    s += &match kind {
+                        0 => format!("integrator {name} <- {}\n", all.join(", ")),
+                        1 => format!("summer {name} <- {}\n", all.join(", ")),
+                        2 => format!("inverter {name} <- {one}\n"),
+                        _ => format!("pot {name} 0.5 <- {one}\n"),
+                    };
+                }
+                for (k, &r) in records.iter().enumerate() {
+                    s += &format!("record r{k} <- {} scale=1 unit=V\n", id(r % n));
+                }
+                s
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 512, failure_persistence: None, ..ProptestConfig::default() })]
+
+        /// Every patch that compiles is drawn with every id, its symbols apart and its cords
+        /// in the channels, from output ports to input ports, never along another output's.
+        #[test]
+        fn random_patches_are_drawn_cleanly(text in patch()) {
+            let Ok(c) = compile(&SourceFile::new("gen.patch", text.as_str())) else {
+                return Ok(()); // an unsolvable algebraic loop
+            };
+            for expand in [false, true] {
+                let svg = diagram::svg(&c, Options { expand });
+                check_geometry(&text, &svg);
+                let (symbols, _) = parse(&svg);
+                for id in ids(&c) {
+                    prop_assert!(symbols.iter().any(|s| s.id == id), "{id} missing in\n{text}");
+                }
+            }
+        }
+    }
 }

@@ -164,6 +164,11 @@ fn exercise(text: &str) -> Result<Reached, TestCaseError> {
         Ok(mut compiled) => {
             prop_assert!(parse_diags.is_empty(), "compiled despite parse errors");
             check_diagnostics(&compiled.files, &compiled.warnings)?;
+            // Every compiled patch can be drawn, collapsed and expanded.
+            for expand in [false, true] {
+                let svg = analog::diagram::svg(&compiled, analog::diagram::Options { expand });
+                prop_assert!(svg.ends_with("</svg>\n"));
+            }
             let r = run(&mut compiled, &short());
             let r = match r {
                 Ok(r) => r,

@@ -44,65 +44,6 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
     let n = m.nodes.len();
     let cols = grid.cols;
     let rows = grid.rows;
-    // Abstract plan.
-    struct Plan {
-        trunk: usize,
-        direct: bool,
-        channel: usize,
-        drop: Option<usize>,
-        hseg: Option<usize>,
-    }
-    let mut trunks: BTreeMap<(usize, usize), usize> = BTreeMap::new();
-    let mut tsegs: Vec<(usize, Vseg)> = Vec::new(); // (source node, segment)
-    let mut dsegs: Vec<Vseg> = Vec::new();
-    let mut hsegs: Vec<(usize, isize, isize)> = Vec::new(); // (channel, lo gap, hi gap)
-    let mut plans = Vec::with_capacity(m.edges.len());
-    let key_row = |r: usize| 2 * r + 1;
-    for e in &m.edges {
-        let (s, t) = (e.from.0, e.to.0);
-        let (cs, ct) = (grid.col[s], grid.col[t]);
-        let (rs, rt) = (grid.row[s], grid.row[t]);
-        let id = *trunks.entry(e.from).or_insert_with(|| {
-            tsegs.push((
-                s,
-                Vseg {
-                    gap: cs as isize,
-                    lo: key_row(rs),
-                    hi: key_row(rs),
-                },
-            ));
-            tsegs.len() - 1
-        });
-        let direct = ct == cs + 1;
-        let channel = if rs <= rt { rt } else { rt + 1 };
-        let reach = if direct { key_row(rt) } else { 2 * channel };
-        let seg = &mut tsegs[id].1;
-        seg.lo = seg.lo.min(reach);
-        seg.hi = seg.hi.max(reach);
-        let (drop, hseg) = if direct {
-            (None, None)
-        } else {
-            let (a, b) = (2 * channel, key_row(rt));
-            dsegs.push(Vseg {
-                gap: ct as isize - 1,
-                lo: a.min(b),
-                hi: a.max(b),
-            });
-            let (g0, g1) = (cs as isize, ct as isize - 1);
-            hsegs.push((channel, g0.min(g1), g0.max(g1)));
-            (Some(dsegs.len() - 1), Some(hsegs.len() - 1))
-        };
-        plans.push(Plan {
-            trunk: id,
-            direct,
-            channel,
-            drop,
-            hseg,
-        });
-    }
-    // Tracks. Trunks: in the order of their rows, a trunk whose stub lies at the height of
-    // another trunk's straight cord further left than it (so they never run on top of each
-    // other: see `order_trunks`). Drops: packed, right of the trunks.
     // The symbols of a row line up on their main port (the output, else the first input),
     // so a chain of one-input symbols is one straight cord.
     let main = |v: usize| {
@@ -130,47 +71,138 @@ pub fn route(m: &Model, grid: &Grid, geo: &[Geometry]) -> Routed {
         };
         (grid.row[v], above[grid.row[v]] - main(v) + p.1)
     };
-    // The heights each trunk's straight cords end at, by gap.
+    // One trunk per output, in the channel right of its column.
     let gaps = cols + 1; // gap g at index g + 1
+    let gap_of = |v: usize| grid.col[v] + 1;
+    let mut trunks: BTreeMap<(usize, usize), usize> = BTreeMap::new();
+    let mut owner: Vec<usize> = Vec::new(); // each trunk's source node
+    let mut stub: Vec<(usize, i32)> = Vec::new(); // each trunk's output height
+    let trunk_of: Vec<usize> = m
+        .edges
+        .iter()
+        .map(|e| {
+            *trunks.entry(e.from).or_insert_with(|| {
+                owner.push(e.from.0);
+                stub.push(level(e.from.0, true, e.from.1));
+                owner.len() - 1
+            })
+        })
+        .collect();
+    // Trunk order in each channel: by row, but a trunk whose stub lies at the height of
+    // another trunk's straight cord into the next column goes left of it, so the stub ends
+    // before that cord begins (`order_trunks`). A straight cord whose demand cannot be met
+    // (two trunks each at the other's height) takes the channel and a drop instead.
+    let candidate = |e: &super::model::Edge| grid.col[e.to.0] == grid.col[e.from.0] + 1;
     let mut straight: Vec<BTreeMap<usize, Vec<(usize, i32)>>> = vec![BTreeMap::new(); gaps];
-    let mut stub = vec![(0usize, 0i32); tsegs.len()];
-    for (e, p) in m.edges.iter().zip(&plans) {
-        stub[p.trunk] = level(e.from.0, true, e.from.1);
-        if p.direct {
-            let gi = (tsegs[p.trunk].1.gap + 1) as usize;
-            straight[gi]
-                .entry(p.trunk)
+    for (e, &t) in m.edges.iter().zip(&trunk_of) {
+        if candidate(e) {
+            straight[gap_of(e.from.0)]
+                .entry(t)
                 .or_default()
                 .push(level(e.to.0, false, e.to.1));
         }
     }
+    let mut order: Vec<Vec<usize>> = vec![Vec::new(); gaps];
+    for t in 0..owner.len() {
+        order[gap_of(owner[t])].push(t);
+    }
+    let mut pos = vec![0usize; owner.len()];
+    for (gi, list) in order.iter_mut().enumerate() {
+        list.sort_by_key(|&t| (grid.row[owner[t]], t));
+        let stubs: Vec<(usize, i32)> = list.iter().map(|&t| stub[t]).collect();
+        *list = order_trunks(list, &straight[gi], &stubs);
+        for (k, &t) in list.iter().enumerate() {
+            pos[t] = k;
+        }
+    }
+    let mut stubs_at: Vec<BTreeMap<(usize, i32), Vec<usize>>> = vec![BTreeMap::new(); gaps];
+    for (t, &v) in owner.iter().enumerate() {
+        stubs_at[gap_of(v)].entry(stub[t]).or_default().push(t);
+    }
+    let direct: Vec<bool> = m
+        .edges
+        .iter()
+        .zip(&trunk_of)
+        .map(|(e, &t)| {
+            candidate(e)
+                && stubs_at[gap_of(e.from.0)]
+                    .get(&level(e.to.0, false, e.to.1))
+                    .is_none_or(|xs| xs.iter().all(|&x| x == t || pos[x] < pos[t]))
+        })
+        .collect();
+    // Abstract plan: vertical segments over abstract rows, horizontal ones over gaps.
+    struct Plan {
+        trunk: usize,
+        direct: bool,
+        channel: usize,
+        drop: Option<usize>,
+        hseg: Option<usize>,
+    }
+    let key_row = |r: usize| 2 * r + 1;
+    let mut tsegs: Vec<(usize, Vseg)> = owner
+        .iter()
+        .map(|&v| {
+            (
+                v,
+                Vseg {
+                    gap: grid.col[v] as isize,
+                    lo: key_row(grid.row[v]),
+                    hi: key_row(grid.row[v]),
+                },
+            )
+        })
+        .collect();
+    let mut dsegs: Vec<Vseg> = Vec::new();
+    let mut hsegs: Vec<(usize, isize, isize)> = Vec::new(); // (channel, lo gap, hi gap)
+    let mut plans = Vec::with_capacity(m.edges.len());
+    for ((e, &id), &direct) in m.edges.iter().zip(&trunk_of).zip(&direct) {
+        let (s, t) = (e.from.0, e.to.0);
+        let (cs, ct) = (grid.col[s], grid.col[t]);
+        let (rs, rt) = (grid.row[s], grid.row[t]);
+        let channel = if rs <= rt { rt } else { rt + 1 };
+        let reach = if direct { key_row(rt) } else { 2 * channel };
+        let seg = &mut tsegs[id].1;
+        seg.lo = seg.lo.min(reach);
+        seg.hi = seg.hi.max(reach);
+        let (drop, hseg) = if direct {
+            (None, None)
+        } else {
+            let (a, b) = (2 * channel, key_row(rt));
+            dsegs.push(Vseg {
+                gap: ct as isize - 1,
+                lo: a.min(b),
+                hi: a.max(b),
+            });
+            let (g0, g1) = (cs as isize, ct as isize - 1);
+            hsegs.push((channel, g0.min(g1), g0.max(g1)));
+            (Some(dsegs.len() - 1), Some(hsegs.len() - 1))
+        };
+        plans.push(Plan {
+            trunk: id,
+            direct,
+            channel,
+            drop,
+            hseg,
+        });
+    }
+    // Tracks. Trunks, in their order, each right of every earlier one it overlaps (trunks
+    // apart, in other bands, share tracks); drops packed right of the trunks.
     let mut trunk_track = vec![0usize; tsegs.len()];
     let mut trunk_count = vec![0usize; gaps];
-    {
-        let mut by_gap: Vec<Vec<usize>> = vec![Vec::new(); gaps];
-        for (i, (_, s)) in tsegs.iter().enumerate() {
-            by_gap[(s.gap + 1) as usize].push(i);
+    for (gi, list) in order.iter().enumerate() {
+        let mut count = 0;
+        for (k, &i) in list.iter().enumerate() {
+            let s = &tsegs[i].1;
+            let t = list[..k]
+                .iter()
+                .filter(|&&j| tsegs[j].1.lo <= s.hi && s.lo <= tsegs[j].1.hi)
+                .map(|&j| trunk_track[j] + 1)
+                .max()
+                .unwrap_or(0);
+            trunk_track[i] = t;
+            count = count.max(t + 1);
         }
-        for (gi, list) in by_gap.iter_mut().enumerate() {
-            list.sort_by_key(|&i| (grid.row[tsegs[i].0], i));
-            let stubs: Vec<(usize, i32)> = list.iter().map(|&i| stub[i]).collect();
-            *list = order_trunks(list, &straight[gi], &stubs);
-            // In that order, each trunk takes the track right of every earlier one it
-            // overlaps; trunks apart (in other bands) share tracks.
-            let mut count = 0;
-            for (k, &i) in list.iter().enumerate() {
-                let s = &tsegs[i].1;
-                let t = list[..k]
-                    .iter()
-                    .filter(|&&j| tsegs[j].1.lo <= s.hi && s.lo <= tsegs[j].1.hi)
-                    .map(|&j| trunk_track[j] + 1)
-                    .max()
-                    .unwrap_or(0);
-                trunk_track[i] = t;
-                count = count.max(t + 1);
-            }
-            trunk_count[gi] = count;
-        }
+        trunk_count[gi] = count;
     }
     let mut drop_track = vec![0usize; dsegs.len()];
     let mut drop_count = vec![0usize; gaps];
