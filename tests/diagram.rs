@@ -609,7 +609,7 @@ mod generated {
             .prop_map(|(elements, records)| {
                 let n = elements.len();
                 let id = |k: usize| {
-                    if k % n == 0 && k >= n {
+                    if k.is_multiple_of(n) && k >= n {
                         "+REF".to_string()
                     } else {
                         match elements[k % n].0 {
