@@ -410,6 +410,41 @@ fn section_comments_name_the_groups() {
     }
 }
 
+#[test]
+fn signal_flows_left_to_right_and_feedback_runs_above_or_below_the_row() {
+    let text = "integrator A01 ic=10 <- Q01\ninverter A02 <- A01\ninverter A03 <- A02\n\
+                inverter A04 <- A03\npot Q01 0.5 <- A04\nrecord x <- A04 scale=1 unit=V\n";
+    let c = compile(&SourceFile::new("loop.patch", text)).unwrap();
+    let (symbols, wires) = parse(&diagram::svg(&c, Options::default()));
+    let at = |id: &str| symbols.iter().find(|s| s.id == id).unwrap().bbox;
+    let chain = ["A01", "A02", "A03", "A04", "Q01"];
+    for w in chain.windows(2) {
+        assert!(
+            at(w[0]).0 + at(w[0]).2 <= at(w[1]).0,
+            "{} is left of {}",
+            w[0],
+            w[1]
+        );
+    }
+    // The loop closes from Q01 back to A01 along a run clear of the row's symbols.
+    let back = wires
+        .iter()
+        .find(|w| w.from == "Q01" && w.to == "A01.1")
+        .unwrap();
+    let top = chain.iter().map(|id| at(id).1).min().unwrap();
+    let bottom = chain.iter().map(|id| at(id).1 + at(id).3).max().unwrap();
+    let run = back
+        .pts
+        .windows(2)
+        .find(|s| s[0].1 == s[1].1 && s[1].0 < s[0].0)
+        .expect("a leftward run");
+    assert!(
+        run[0].1 < top || run[0].1 > bottom,
+        "{run:?} within {top}..{bottom}"
+    );
+    assert!(run[1].0 < at("A01").0, "it runs back past A01");
+}
+
 /// Splits text into numbers and the text between them.
 fn tokens(s: &str) -> Vec<Result<f64, String>> {
     let mut out = Vec::new();
