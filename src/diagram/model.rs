@@ -364,12 +364,13 @@ mod tests {
 
     #[test]
     fn section_comments_name_groups() {
+        // Offsets: "a\n" is 2 bytes, the payload line 21, "x\n" 2.
         let s = scan("a\n# --- payload ------\nx\n  # === lead network (eq. 12b) ===\n# plain\n");
         assert_eq!(
             s,
             vec![
                 (2, "payload".to_string()),
-                (24, "lead network (eq. 12b)".to_string())
+                (25, "lead network (eq. 12b)".to_string())
             ]
         );
     }

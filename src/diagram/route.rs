@@ -421,3 +421,41 @@ fn simplify(pts: Vec<Pt>) -> Vec<Pt> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{order_trunks, pack, simplify};
+    use std::collections::BTreeMap;
+
+    #[test]
+    fn packing_reuses_a_track_only_for_disjoint_intervals() {
+        // [0,2] and [3,5] share a track; [2,4] overlaps both (ends are inclusive).
+        let (tracks, count) = pack(&[(0, 2), (2, 4), (3, 5)]);
+        assert_eq!(count, 2);
+        assert_eq!(tracks[0], tracks[2]);
+        assert_ne!(tracks[0], tracks[1]);
+        assert_eq!(pack(&[]), (vec![], 0));
+    }
+
+    #[test]
+    fn straight_runs_and_repeats_are_dropped() {
+        let p = simplify(vec![(0, 0), (5, 0), (5, 0), (9, 0), (9, 4), (9, 8), (2, 8)]);
+        assert_eq!(p, vec![(0, 0), (9, 0), (9, 8), (2, 8)]);
+    }
+
+    #[test]
+    fn a_stub_at_the_height_of_a_straight_cord_goes_left_of_it() {
+        // Trunk 7 (row order first) runs straight into (row 1, y 20), where trunk 9's stub is.
+        let straight = BTreeMap::from([(7, vec![(1, 20)])]);
+        assert_eq!(
+            order_trunks(&[7, 9], &straight, &[(0, 20), (1, 20)]),
+            vec![9, 7]
+        );
+        // Each at the other's height: row order stays (the router gives one cord a drop).
+        let both = BTreeMap::from([(7, vec![(1, 20)]), (9, vec![(0, 20)])]);
+        assert_eq!(
+            order_trunks(&[7, 9], &both, &[(0, 20), (1, 20)]),
+            vec![7, 9]
+        );
+    }
+}
