@@ -4,7 +4,7 @@
 //! the instance it was expanded from).
 
 use crate::compiler::Compiled;
-use crate::elements::{Element, Kind, Signal};
+use crate::elements::{Element, Kind, ParamType, Signal};
 use crate::span::FileId;
 use std::collections::BTreeMap;
 
@@ -277,19 +277,30 @@ fn element_node(c: &Compiled, e: &Element, group: usize) -> Node {
         Kind::Limiter => notes.push(format!("{}…{} V", p("lo"), p("hi"))),
         Kind::Function => {
             let f = e.param("f") as usize;
-            let names = ["sin", "cos", "log", "square"];
-            let name = names.get(f).copied().unwrap_or("f");
+            // The function's name, from the spec's own list of choices.
+            let name = spec
+                .params
+                .iter()
+                .find_map(|p| match p.ty {
+                    ParamType::Choice(names) if p.name == "f" => names.get(f).copied(),
+                    _ => None,
+                })
+                .unwrap_or("f");
             notes.push(name.into());
+            // Its curve over X = −ref…ref in units of ref (docs/elements.md); log over
+            // ref/100…ref, where it is defined.
             curve = (0..=24)
                 .map(|k| {
                     let x = -1.0 + f64::from(k) / 12.0;
-                    let y = match f {
-                        0 => (x * std::f64::consts::PI).sin(),
-                        1 => (x * std::f64::consts::PI).cos(),
-                        2 => (x.abs().max(0.01)).ln().max(-2.0) * x.signum(),
-                        _ => x * x,
-                    };
-                    (x, y)
+                    match name {
+                        "sin" => (x, (x * std::f64::consts::PI).sin()),
+                        "cos" => (x, (x * std::f64::consts::PI).cos()),
+                        "log" => {
+                            let x = 10f64.powf(-2.0 + f64::from(k) / 12.0);
+                            (x, x.log10() / 2.0)
+                        }
+                        _ => (x, x * x),
+                    }
                 })
                 .collect();
         }
