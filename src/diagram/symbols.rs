@@ -96,44 +96,34 @@ fn for_ports(n: usize, least: i32) -> i32 {
 pub fn geometry(n: &Node) -> Geometry {
     let ins = n.inputs.len();
     let outs = n.outputs.len();
-    let (w, h, mid, lead) = match body(n) {
+    let (w, h, mid) = match body(n) {
         Body::Integrator => {
             let bh = for_ports(ins, 48);
-            (
-                LEAD + 10 + 52 + OUT,
-                TOP + 6 + bh + 14,
-                TOP + 6 + bh / 2,
-                LEAD,
-            )
+            (LEAD + 10 + 52 + OUT, TOP + 6 + bh + 14, TOP + 6 + bh / 2)
         }
         Body::Amplifier(tw) => {
             let bh = for_ports(ins, if tw < 40 { 32 } else { 40 });
-            (LEAD + tw + OUT, TOP + bh + 4, TOP + bh / 2, LEAD)
+            let note = n.notes.first().map_or(0, |s| text_width(s, NOTE_PX));
+            (
+                (LEAD + tw + OUT).max(LEAD + note + 4),
+                TOP + bh + 4,
+                TOP + bh / 2,
+            )
         }
         Body::Pot => {
             let note = n.notes.first().map_or(0, |s| text_width(s, NOTE_PX));
-            (
-                (LEAD + 30 + OUT).max(note + 4),
-                TOP + 30 + 4,
-                TOP + 15,
-                LEAD,
-            )
+            ((LEAD + 30 + OUT).max(note + 4), TOP + 30 + 4, TOP + 15)
         }
         Body::Boxed(bw) => {
             let bh = for_ports(ins, 40);
             let note = n.notes.first().map_or(0, |s| text_width(s, NOTE_PX));
-            (
-                (LEAD + bw + OUT).max(note + 4),
-                TOP + bh + 14,
-                TOP + bh / 2,
-                LEAD,
-            )
+            ((LEAD + bw + OUT).max(note + 4), TOP + bh + 14, TOP + bh / 2)
         }
         Body::Source => {
             let note = n.notes.first().map_or(0, |s| text_width(s, NOTE_PX));
-            ((28 + OUT + 4).max(note + 4), TOP + 28 + 14, TOP + 14, 0)
+            ((28 + OUT + 4).max(note + 4), TOP + 28 + 14, TOP + 14)
         }
-        Body::Reference => (46, 18, 9, 0),
+        Body::Reference => (46, 18, 9),
         Body::Recorder => {
             let name = text_width(&n.id, ID_PX);
             let note = n
@@ -142,14 +132,13 @@ pub fn geometry(n: &Node) -> Geometry {
                 .map(|s| text_width(s, NOTE_PX))
                 .max()
                 .unwrap_or(0);
-            (14 + 10 + name.max(note) + 4, 34, 11, 0)
+            (14 + 10 + name.max(note) + 4, 34, 11)
         }
         Body::Instance(bw) => {
             let bh = for_ports(ins.max(outs), 40) + 24;
-            (LEAD + bw + OUT, bh + 4, 2 + 24 + (bh - 24) / 2, LEAD)
+            (LEAD + bw + OUT, bh + 4, 2 + 24 + (bh - 24) / 2)
         }
     };
-    let _ = lead;
     Geometry {
         w,
         h,
