@@ -445,6 +445,43 @@ fn signal_flows_left_to_right_and_feedback_runs_above_or_below_the_row() {
     assert!(run[1].0 < at("A01").0, "it runs back past A01");
 }
 
+#[test]
+fn the_dot_graph_declares_every_node_it_joins_and_shows_every_id() {
+    for path in PATCHES {
+        let c = compiled(path);
+        let dot = diagram::dot(&c, Options { expand: true });
+        assert!(dot.starts_with("digraph patch {\n  rankdir=LR;"));
+        assert_eq!(
+            dot.matches('{').count(),
+            dot.matches('}').count(),
+            "{path}: braces balance"
+        );
+        let declared: BTreeSet<&str> = dot
+            .lines()
+            .filter_map(|l| l.trim().split_once(" [label="))
+            .map(|(n, _)| n)
+            .collect();
+        let mut edges = 0;
+        for l in dot.lines().filter(|l| l.contains(" -> ")) {
+            let (a, rest) = l.trim().split_once(" -> ").unwrap();
+            let b = rest.split([' ', ';']).next().unwrap();
+            assert!(declared.contains(a) && declared.contains(b), "{path}: {l}");
+            edges += 1;
+        }
+        let g = &c.graph;
+        let cords = g
+            .elements
+            .iter()
+            .map(|e| e.inputs.len() + usize::from(e.data.control.is_some()))
+            .sum::<usize>()
+            + g.channels.len();
+        assert_eq!(edges, cords, "{path}");
+        for id in ids(&c) {
+            assert!(dot.contains(&format!("label=\"{id}")), "{path}: {id}");
+        }
+    }
+}
+
 /// Splits text into numbers and the text between them.
 fn tokens(s: &str) -> Vec<Result<f64, String>> {
     let mut out = Vec::new();
@@ -616,6 +653,28 @@ fn bad_formats_and_outputs_are_refused_before_anything_is_written() {
         "{}",
         stderr(&o)
     );
+    // A read-only output is left alone unless --force (then it keeps its mode).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let ro = dir.path().join("ro.svg");
+        std::fs::write(&ro, "old").unwrap();
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o444)).unwrap();
+        let o = analog(&["diagram", "patches/fig12.patch", "-o", ro.to_str().unwrap()]);
+        assert_eq!(code(&o), 4, "{}", stderr(&o));
+        assert_eq!(std::fs::read_to_string(&ro).unwrap(), "old");
+        let o = analog(&[
+            "diagram",
+            "patches/fig12.patch",
+            "-o",
+            ro.to_str().unwrap(),
+            "--force",
+        ]);
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        assert!(std::fs::read_to_string(&ro).unwrap().starts_with("<svg"));
+        let mode = std::fs::metadata(&ro).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o444);
+    }
     let o = analog(&["diagram", "patches/fig12.patch", "--pot", "Q99=0.5"]);
     assert_eq!(code(&o), 2);
     assert!(
