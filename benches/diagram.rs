@@ -1,6 +1,6 @@
 //! Drawing time of `analog diagram` for a 1000-element patch (200 oscillators of five
 //! elements, each in its own section, 200 recorder channels) and a 1000-element lag chain
-//! (one group, 500 columns). The target: under a second.
+//! (one group of 500 columns, folded into bands of 16). The target: under a second.
 //!
 //!     cargo bench --bench diagram -- --warm-up-time 1 --measurement-time 3
 

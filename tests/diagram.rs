@@ -482,6 +482,29 @@ fn the_dot_graph_declares_every_node_it_joins_and_shows_every_id() {
     }
 }
 
+#[test]
+fn a_long_chain_is_folded_into_bands_of_sixteen_columns() {
+    let mut text = String::from("pot P0 0.5 <- +REF\n");
+    for i in 1..=40 {
+        let prev = if i == 1 {
+            "P0".to_string()
+        } else {
+            format!("A{}", i - 1)
+        };
+        text += &format!("integrator A{i} <- {prev}, Q{i}\npot Q{i} 0.5 <- A{i}\n");
+    }
+    let c = compile(&SourceFile::new("chain.patch", text)).unwrap();
+    let svg = diagram::svg(&c, Options::default());
+    check_geometry("chain", &svg);
+    let (symbols, _) = parse(&svg);
+    let columns: BTreeSet<i32> = symbols.iter().map(|s| s.bbox.0).collect();
+    assert!(columns.len() <= 16, "{} columns", columns.len());
+    // P0 and 40 integrator–pot stages span over 40 columns: three folds, one under the other.
+    let at = |id: &str| symbols.iter().find(|s| s.id == id).unwrap().bbox;
+    assert!(at("A20").1 > at("A10").1 + at("A10").3);
+    assert!(at("A35").1 > at("A20").1 + at("A20").3);
+}
+
 /// Splits text into numbers and the text between them.
 fn tokens(s: &str) -> Vec<Result<f64, String>> {
     let mut out = Vec::new();

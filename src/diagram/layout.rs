@@ -13,15 +13,32 @@ pub struct Grid {
     pub row: Vec<usize>,
     pub cols: usize,
     pub rows: usize,
-    /// The first row of each group's band, and one past the last band's rows at the end.
+    /// The first row of each group's bands, and one past the last band's rows at the end.
     pub bands: Vec<usize>,
 }
 
 const SWEEPS: usize = 8;
 
+/// Columns a band may have: a group wider than this is folded like a line of text, column c
+/// going to column c mod FOLD of fold c / FOLD, each fold a band of rows under the last.
+pub const FOLD: usize = 16;
+
 pub fn grid(m: &Model) -> Grid {
     let n = m.nodes.len();
-    let col = columns(m);
+    let mut col = columns(m);
+    // Bands: (group, fold), in group order.
+    let mut keys: Vec<(usize, usize)> = (0..n).map(|v| (m.nodes[v].group, col[v] / FOLD)).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    let band_of: Vec<usize> = (0..n)
+        .map(|v| {
+            keys.binary_search(&(m.nodes[v].group, col[v] / FOLD))
+                .expect("every node's band is listed")
+        })
+        .collect();
+    for c in &mut col {
+        *c %= FOLD;
+    }
     let cols = col.iter().max().map_or(0, |c| c + 1);
     // Neighbours, both directions, each once.
     let mut nb: Vec<Vec<usize>> = vec![Vec::new(); n];
@@ -36,11 +53,10 @@ pub fn grid(m: &Model) -> Grid {
         v.sort_unstable();
         v.dedup();
     }
-    // Cells: group × column, in node order to start with.
-    let groups = m.groups.len().max(1);
-    let mut cells: Vec<Vec<Vec<usize>>> = vec![vec![Vec::new(); cols]; groups];
-    for (v, node) in m.nodes.iter().enumerate() {
-        cells[node.group][col[v]].push(v);
+    // Cells: band × column, in node order to start with.
+    let mut cells: Vec<Vec<Vec<usize>>> = vec![vec![Vec::new(); cols]; keys.len()];
+    for v in 0..n {
+        cells[band_of[v]][col[v]].push(v);
     }
     let height =
         |cells: &Vec<Vec<Vec<usize>>>, g: usize| cells[g].iter().map(Vec::len).max().unwrap_or(0);
@@ -88,10 +104,10 @@ pub fn grid(m: &Model) -> Grid {
     // Rows: each band as tall as its fullest column; a node goes to the row of the median of
     // its neighbours to the left where it can (a straight chain), else keeps its order.
     let mut row = vec![usize::MAX; n];
-    let mut bands = Vec::with_capacity(groups + 1);
+    let mut starts = Vec::with_capacity(keys.len());
     let mut start = 0usize;
     for (g, band) in cells.iter().enumerate() {
-        bands.push(start);
+        starts.push(start);
         let h = height(&cells, g);
         for (c, cell) in band.iter().enumerate() {
             let want: Vec<Option<usize>> = cell
@@ -100,7 +116,7 @@ pub fn grid(m: &Model) -> Grid {
                     median(
                         nb[v]
                             .iter()
-                            .filter(|&&u| col[u] < c && m.nodes[u].group == g)
+                            .filter(|&&u| col[u] < c && band_of[u] == g)
                             .map(|&u| row[u] - start),
                     )
                 })
@@ -113,14 +129,14 @@ pub fn grid(m: &Model) -> Grid {
             let want: Vec<Option<usize>> = cell
                 .iter()
                 .map(|&v| {
-                    let left = nb[v].iter().any(|&u| col[u] < c && m.nodes[u].group == g);
+                    let left = nb[v].iter().any(|&u| col[u] < c && band_of[u] == g);
                     if left {
                         Some(row[v] - start)
                     } else {
                         median(
                             nb[v]
                                 .iter()
-                                .filter(|&&u| col[u] > c && m.nodes[u].group == g)
+                                .filter(|&&u| col[u] > c && band_of[u] == g)
                                 .map(|&u| row[u] - start),
                         )
                         .or(Some(row[v] - start))
@@ -131,7 +147,14 @@ pub fn grid(m: &Model) -> Grid {
         }
         start += h;
     }
-    bands.push(start);
+    // Each group's first row: that of its first band (a group without nodes has none).
+    let bands = (0..=m.groups.len())
+        .map(|g| {
+            keys.iter()
+                .position(|k| k.0 >= g)
+                .map_or(start, |b| starts[b])
+        })
+        .collect();
     Grid {
         col,
         row,
