@@ -10,6 +10,7 @@ pub mod cli;
 pub mod code;
 pub mod compiler;
 pub mod diagnostic;
+pub mod diagram;
 pub mod elements;
 pub mod error;
 pub mod golden;

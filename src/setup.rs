@@ -8,12 +8,12 @@
 //! the patch's own.
 
 use crate::compiler::Compiled;
-use crate::suggest::did_you_mean;
 use crate::diagnostic::Diagnostic;
 use crate::modes::Schedule;
 use crate::number::g;
 use crate::solver::{Method, Overload, RunConfig};
 use crate::span::Span;
+use crate::suggest::did_you_mean;
 use std::fmt;
 
 /// What the user asked for (plain data); `None` keeps the patch's own `run` settings.

@@ -33,10 +33,16 @@ pub(super) trait Drawing {
 /// Renders `figure` in memory in `format` and writes it to `path` atomically.
 pub(super) fn render(path: &Path, format: Format, figure: &impl Drawing) -> Result<(), Error> {
     let shown = path.display().to_string();
-    register_fonts().map_err(|e| Error::output(&shown, OutputProblem::Font(e)))?;
+    let bytes = bytes(format, figure).map_err(|problem| Error::output(&shown, problem))?;
+    write_bytes(path, &bytes)
+}
+
+/// Renders `figure` in memory as PNG or SVG bytes.
+pub(super) fn bytes(format: Format, figure: &impl Drawing) -> Result<Vec<u8>, OutputProblem> {
+    register_fonts().map_err(OutputProblem::Font)?;
     let (w, h) = figure.size();
-    let drawn = |e: String| Error::output(&shown, OutputProblem::Draw(e));
-    let bytes = match format {
+    let drawn = OutputProblem::Draw;
+    Ok(match format {
         Format::Png => {
             let mut rgb = vec![255u8; w as usize * h as usize * 3];
             {
@@ -55,8 +61,7 @@ pub(super) fn render(path: &Path, format: Format, figure: &impl Drawing) -> Resu
             }
             svg.into_bytes()
         }
-    };
-    write_bytes(path, &bytes)
+    })
 }
 
 pub(super) const FONT: &str = "sans-serif";
@@ -536,6 +541,43 @@ impl Pen {
         color: RGBColor,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         self.draw(area, text, at, size, color, (HPos::Center, VPos::Top), true)
+    }
+
+    /// Text standing on the baseline `at.1` (in a bitmap glyph by glyph, as `text` does).
+    pub(super) fn on_baseline<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        text: &str,
+        (x, y): (i32, i32),
+        size: f64,
+        color: RGBColor,
+        h: HPos,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let font = (FONT, size).into_font();
+        let Some(metrics) = self.metrics else {
+            return area.draw(&Text::new(
+                text.to_string(),
+                (x, y),
+                font.color(&color).pos(Pos::new(h, VPos::Bottom)),
+            ));
+        };
+        let width = |s: &str| advance(s, size);
+        let start = match h {
+            HPos::Left => 0,
+            HPos::Center => -width(text) / 2,
+            HPos::Right => -width(text),
+        };
+        // Hung from the top, ab_glyph puts every glyph's baseline half the size below it.
+        let top = y - (size / 2.0).round() as i32;
+        let style = font.color(&color).pos(Pos::new(HPos::Left, VPos::Top));
+        for (i, c) in text.char_indices() {
+            if c.is_whitespace() {
+                continue;
+            }
+            let along = start + width(&text[..i]) + metrics.x_min_px(c, size);
+            area.draw(&Text::new(c.to_string(), (x + along, top), style.clone()))?;
+        }
+        Ok(())
     }
 
     #[allow(clippy::too_many_arguments)]

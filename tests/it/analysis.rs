@@ -1,12 +1,12 @@
 //! Linear models, root loci and transient measures against closed forms.
 
+use crate::common::run;
 use analog::analysis::linear::{linearise, Stability};
 use analog::analysis::measure::measure;
 use analog::analysis::roots::{locus, stability_limit};
 use analog::compiler::{compile, Compiled};
 use analog::setup::{PotRange, PotSlot, Pots, Request, SetupError};
 use analog::source::SourceFile;
-use crate::common::run;
 use std::f64::consts::PI;
 
 fn compiled(src: &str) -> Compiled {

@@ -1,10 +1,10 @@
 //! Order of accuracy: halving dt cuts the error 2ᵖ× on a harmonic oscillator.
 
+use crate::common::run;
 use analog::compiler::compile;
 use analog::setup::Request;
 use analog::solver::Method;
 use analog::source::SourceFile;
-use crate::common::run;
 
 /// Error at t = 10 s of x'' = −x, x(0) = 100 V: the exact answer is 100·cos 10.
 fn error(method: Method, dt: f64) -> f64 {

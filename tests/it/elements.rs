@@ -1,12 +1,11 @@
 //! Each computing element against its closed form, through the compiler and the solver.
 
-
+use crate::common::run;
+use crate::common::{at, close, simulate};
 use analog::compiler::compile;
 use analog::setup::Request;
 use analog::solver::Outcome;
 use analog::source::SourceFile;
-use crate::common::run;
-use crate::common::{at, close, simulate};
 
 #[test]
 fn integrator_ramps_at_minus_the_weighted_input() {

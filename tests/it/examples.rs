@@ -6,12 +6,12 @@
 //!
 //! Run with `cargo test --test it examples:: -- --nocapture` to see the measured errors.
 
+use crate::common::run;
 use analog::compiler::{compile, Compiled};
 use analog::setup::Request;
 use analog::solver::Outcome;
 use analog::source::SourceFile;
 use analog::trace::Trace;
-use crate::common::run;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 

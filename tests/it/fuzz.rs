@@ -9,6 +9,7 @@
 //! The crashes these found are kept as named regression tests at the end of the file.
 //! `PROPTEST_CASES=10000 cargo test --release --test it fuzz::` runs a longer campaign.
 
+use crate::common::run;
 use analog::code::Code;
 use analog::compiler::compile;
 use analog::diagnostic::{render, Diagnostic};
@@ -17,7 +18,6 @@ use analog::parser::parse;
 use analog::setup::{Request, SetupError};
 use analog::solver::Outcome;
 use analog::source::{SourceFile, SourceMap};
-use crate::common::run;
 use proptest::prelude::*;
 use proptest::sample::select;
 use proptest::test_runner::{FileFailurePersistence, TestCaseError};
@@ -166,6 +166,11 @@ fn exercise(text: &str) -> Result<Reached, TestCaseError> {
         Ok(mut compiled) => {
             prop_assert!(parse_diags.is_empty(), "compiled despite parse errors");
             check_diagnostics(&compiled.files, &compiled.warnings)?;
+            // Every compiled patch can be drawn, collapsed and expanded.
+            for expand in [false, true] {
+                let svg = analog::diagram::svg(&compiled, analog::diagram::Options { expand });
+                prop_assert!(svg.ends_with("</svg>\n"));
+            }
             let r = run(&mut compiled, &short());
             let r = match r {
                 Ok(r) => r,

@@ -2,6 +2,7 @@
 //! example, every invalid field with its line and column), the `machine "file"` line and the
 //! `--machine` override, and gain 4 accepted only on a machine that offers it.
 
+use crate::common::*;
 use analog::check::check;
 use analog::code::Code;
 use analog::compiler::{compile, compile_with, Options};
@@ -9,7 +10,6 @@ use analog::elements::Unit;
 use analog::error::Error;
 use analog::machine::{self, Machine, ProfileError};
 use analog::source::SourceFile;
-use crate::common::*;
 
 const GAIN4: &str = "patches/profiles/pace231r-gain4.toml";
 

@@ -12,6 +12,7 @@ mod cli;
 mod cli_analysis;
 mod compiler;
 mod convergence;
+mod diagram;
 mod elements;
 mod examples;
 mod fuzz;

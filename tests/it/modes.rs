@@ -1,14 +1,14 @@
 //! Mode control: IC, OP and HOLD sequences and rep-op, against closed forms.
 #![allow(clippy::needless_range_loop)] // rows are indexed across several columns
 
+use crate::common::run;
+use crate::common::*;
 use analog::compiler::{compile, Compiled};
 use analog::error::Error;
 use analog::modes::{Mode, Schedule};
 use analog::setup::Request;
 use analog::simulate::Run;
 use analog::source::SourceFile;
-use crate::common::run;
-use crate::common::*;
 
 /// dx/dt = +5 V/s from ic = 10 V: −(0.05 · −100 V) at gain 1.
 const RAMP: &str = "run dt=0.01 interval=0.1\n\

@@ -1,14 +1,13 @@
 //! The nonlinear elements against their closed forms, and their located errors.
 
-
+use crate::common::run;
+use crate::common::{at, close, simulate};
 use analog::code::Code;
 use analog::compiler::compile;
 use analog::error::Error;
 use analog::setup::{Origin, PotRange, Request, Setup, SetupError, StepLimit};
 use analog::simulate::Run;
 use analog::source::SourceFile;
-use crate::common::run;
-use crate::common::{at, close, simulate};
 
 /// Constant inputs: +50 V, −30 V, +80 V, +25 V, +10 V, +0.5 V.
 const LEVELS: &str = "run time=0.01 dt=1e-3\n\

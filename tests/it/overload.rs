@@ -1,13 +1,13 @@
 //! Overload policies: warn (lamps only), clip (saturate like a real amplifier), halt (stop at
 //! the located first overload).
 
+use crate::common::run;
 use analog::code::Code;
 use analog::compiler::compile;
 use analog::setup::Request;
 use analog::simulate::Run;
 use analog::solver::{Outcome, Overload};
 use analog::source::SourceFile;
-use crate::common::run;
 
 fn simulate(src: &str, overload: Option<Overload>) -> (Run, analog::compiler::Compiled) {
     let mut c = compile(&SourceFile::new("t.patch", src)).unwrap_or_else(|e| panic!("{e:?}"));

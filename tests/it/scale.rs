@@ -4,6 +4,7 @@
 //! several of them took minutes, or would have needed 80 GB, before the compiler's lookups
 //! were made O(1) and algebraic loops were capped.
 
+use crate::common::run;
 use analog::code::Code;
 use analog::compiler::{compile, Compiled, MAX_LOOP_EQUATIONS};
 use analog::diagnostic::{render, Diagnostic};
@@ -12,7 +13,6 @@ use analog::setup::Request;
 use analog::simulate::Run;
 use analog::solver::{Method, Outcome};
 use analog::source::{SourceFile, SourceMap};
-use crate::common::run;
 use std::fmt::Write;
 
 /// A chain of `stages` first-order lags, 2·stages + 1 elements: pot P0 = 0.5·(+REF) = 50 V

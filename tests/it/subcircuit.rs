@@ -2,13 +2,13 @@
 //! search order, every error with its code and both locations (the definition and the
 //! instance), and the standard library `patches/lib/` against closed forms.
 
+use crate::common::run;
 use analog::compiler::{compile, Compiled};
 use analog::diagnostic::{render, Diagnostic};
 use analog::error::Error;
 use analog::setup::Request;
 use analog::simulate::Run;
 use analog::source::{SourceFile, SourceMap};
-use crate::common::run;
 use std::path::PathBuf;
 
 fn root() -> PathBuf {

@@ -3,13 +3,13 @@
 
 use crate::common;
 
+use crate::common::run;
+use crate::common::{at, close};
 use analog::compiler::compile;
 use analog::setup::Request;
 use analog::simulate::Run;
 use analog::solver::{self, Discard, Method, RunConfig, State};
 use analog::source::SourceFile;
-use crate::common::run;
-use crate::common::{at, close};
 use std::f64::consts::{FRAC_PI_2, TAU};
 
 fn simulate(src: &str, dt: f64, method: Method) -> Run {

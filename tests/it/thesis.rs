@@ -16,12 +16,12 @@
 use crate::common;
 use crate::reference;
 
+use crate::common::run;
 use analog::compiler::{compile, Compiled};
 use analog::setup::Request;
 use analog::simulate::Run;
 use analog::solver::Outcome;
 use analog::source::SourceFile;
-use crate::common::run;
 use reference::*;
 use std::f64::consts::PI;
 use std::path::PathBuf;

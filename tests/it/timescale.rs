@@ -1,6 +1,8 @@
 //! Time scaling: an integrator's k0 and the global time scale, against closed forms.
 #![allow(clippy::needless_range_loop)] // rows are indexed across several columns
 
+use crate::common::run;
+use crate::common::*;
 use analog::code::Code;
 use analog::compiler::{compile, Compiled};
 use analog::error::Error;
@@ -8,8 +10,6 @@ use analog::modes::Schedule;
 use analog::setup::Request;
 use analog::simulate::Run;
 use analog::source::SourceFile;
-use crate::common::run;
-use crate::common::*;
 
 /// ẍ = −(k0·k0)·x from x = 100: x = 100 cos(k0·t), v = 100 sin(k0·t).
 fn oscillator(k0: &str, run_line: &str) -> String {
