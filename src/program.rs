@@ -2,9 +2,11 @@
 //! It holds no names and no spans; `prepare` folds the pot settings in once before a run.
 
 mod noise;
+pub mod piece;
 mod piecewise;
 
-pub use piecewise::{Func, Guarded, Piece};
+pub use piece::Piece;
+pub use piecewise::{Func, Guarded};
 
 use nalgebra::DMatrix;
 use std::collections::HashMap;

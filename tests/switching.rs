@@ -306,3 +306,81 @@ fn track_holds_that_can_track_together_are_an_algebraic_loop() {
         "{err}"
     );
 }
+
+/// x = 50 sin(2πt) sampled on the rising edges of T = 50 sin(6πt − π/2), i.e. at
+/// t_k = (k + 1/4)/3; 7 V until the first.
+const SAMPLE_HOLD: &str = "run time=2 dt=1e-3 interval=1e-3\nsine S <- amplitude=50 freq=1\n\
+    sine T <- amplitude=50 freq=3 phase=-90\ncomparator C01 <- T\n\
+    samplehold A08 control=C01 ic=7 <- S\nrecord h <- A08\n";
+
+/// The sample-and-hold's closed form at `t`: −x at the last rising edge, the IC before it.
+fn sampled(t: f64) -> f64 {
+    let k = (3.0 * t - 0.25).floor();
+    if k < 0.0 {
+        7.0
+    } else {
+        -50.0 * (TAU * (k + 0.25) / 3.0).sin()
+    }
+}
+
+/// Every row of `(t, h)` equals the closed form, except within `skip` of an edge (a sample
+/// point on an edge may show either side).
+fn check_sampled(rows: impl Iterator<Item = (f64, f64)>, tol: f64) -> usize {
+    let mut n = 0;
+    for (t, h) in rows {
+        let phase = 3.0 * t - 0.25;
+        if (phase - phase.round()).abs() < 1e-6 {
+            continue;
+        }
+        close(h, sampled(t), tol);
+        n += 1;
+    }
+    n
+}
+
+#[test]
+fn sample_hold_holds_the_input_at_each_located_rising_edge() {
+    for method in [Method::Rk4, Method::Euler] {
+        let r = simulate(SAMPLE_HOLD, 1e-3, method);
+        let h = r.trace.column("h").unwrap();
+        let n = check_sampled(r.trace.time.iter().copied().zip(h.iter().copied()), 1e-9);
+        assert!(n >= 1990, "{n} rows checked");
+        // The falling edges in between change nothing; six rising edges in 2 s.
+        let mut levels: Vec<f64> = h.to_vec();
+        levels.dedup();
+        assert_eq!(levels.len(), 1 + 6, "{levels:?}");
+    }
+}
+
+#[test]
+fn sample_hold_through_the_binary() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = common::write(dir.path(), "sh.patch", SAMPLE_HOLD);
+    let csv = dir.path().join("sh.csv");
+    let out = common::analog(&["run", p.to_str().unwrap(), "-q", "--csv", csv.to_str().unwrap()]);
+    assert_eq!(common::code(&out), 0, "{}", common::stderr(&out));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,h"));
+    let rows = lines.map(|l| {
+        let (t, h) = l.split_once(',').unwrap();
+        (t.parse().unwrap(), h.parse().unwrap())
+    });
+    // The CSV's shortest round-trip numbers are the run's own values.
+    assert!(check_sampled(rows, 1e-9) >= 1990);
+}
+
+#[test]
+fn a_sample_hold_in_its_own_feedback_loop_counts_edges() {
+    // x = −(A09 + Q01) = A08 − 10 (A09 = −A08): each rising edge of C01 (sin 2πt, at
+    // t = 1, 2, …; it starts low at t = 0) takes the held value 10 V lower. The loop runs
+    // through the sample-and-hold, which never passes its input at once: no algebraic loop.
+    let src = "run time=3.5 dt=1e-3 interval=1e-3\nsine T <- amplitude=50 freq=1 phase=180\n\
+               comparator C01 <- T\npot Q01 0.1000 <- +REF\ninverter A09 <- A08\n\
+               samplehold A08 control=C01 <- A09, Q01\nrecord h <- A08\n";
+    let r = simulate(src, 1e-3, Method::Rk4);
+    // sin(2πt + π) rises through 0 at t = 0.5, 1.5, 2.5.
+    for (t, want) in [(0.4, 0.0), (0.6, -10.0), (1.4, -10.0), (1.6, -20.0), (3.4, -30.0)] {
+        close(at(&r, "h", t), want, 1e-12);
+    }
+}

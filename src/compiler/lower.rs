@@ -44,9 +44,20 @@ struct Cx<'a> {
     param: u32,
     reference: f64,
     overload: f64,
-    /// Mode slot of every element (`NO_SLOT` for those without one).
-    modes: &'a [Slot],
+    /// Mode slot of every element (`NO_SLOT` until it has one).
+    modes: &'a mut [Slot],
     control: Option<usize>,
+}
+
+impl Cx<'_> {
+    /// Element `i`'s mode slot; one its spec did not ask for up front is allocated here, so
+    /// that a piecewise op never reads a missing slot.
+    fn mode_of(&mut self, i: usize) -> Slot {
+        if self.modes[i] == NO_SLOT {
+            self.modes[i] = self.discrete();
+        }
+        self.modes[i]
+    }
 }
 
 impl LowerCx for Cx<'_> {
@@ -96,11 +107,11 @@ impl LowerCx for Cx<'_> {
         self.lowered.discrete.push(s);
         s
     }
-    fn mode(&self) -> Slot {
-        self.modes[self.element]
+    fn mode(&mut self) -> Slot {
+        self.mode_of(self.element)
     }
-    fn control_mode(&self) -> Slot {
-        self.modes[self.control.expect("resolve checked `control=`")]
+    fn control_mode(&mut self) -> Slot {
+        self.mode_of(self.control.expect("resolve checked `control=`"))
     }
     fn clamp(&mut self, state: Slot, lo: f64, hi: f64) {
         let mode = self.discrete();
@@ -171,11 +182,11 @@ pub fn lower(graph: &Graph) -> Lowered {
         });
     }
     // Mode slots up front: a switch may be lowered before the comparator that drives it.
-    let modes: Vec<Slot> = graph
+    let mut modes: Vec<Slot> = graph
         .elements
         .iter()
         .map(|el| {
-            if elements::has_mode(el.kind) {
+            if el.kind.spec().mode {
                 let s = lowered.n_slots as Slot;
                 lowered.n_slots += 1;
                 lowered.discrete.push(s);
@@ -205,7 +216,7 @@ pub fn lower(graph: &Graph) -> Lowered {
             param,
             reference,
             overload: graph.machine.overload,
-            modes: &modes,
+            modes: &mut modes,
             control: el.data.control,
         };
         elements::lower(el, &mut cx);

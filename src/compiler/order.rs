@@ -181,7 +181,8 @@ pub fn switched(
     n_states: usize,
 ) -> Result<Switched, NotSwitched> {
     use crate::ir::Def;
-    use crate::program::Piece;
+    use crate::ir::NO_SLOT;
+    use crate::program::piece::{Comparator, Pass, Piece};
     let member: HashMap<Slot, usize> = members
         .iter()
         .enumerate()
@@ -226,7 +227,7 @@ pub fn switched(
     let mut literal = |mode: Slot| -> Option<Literal> {
         let (x, h) = equations.iter().find_map(|e| match e.def {
             Def::Piece {
-                f: Piece::Comparator { hysteresis, .. },
+                f: Piece::Comparator(Comparator { hysteresis, .. }),
                 x,
                 mode: m,
                 ..
@@ -262,22 +263,22 @@ pub fn switched(
                     }
                 }
             }
-            Def::Piece {
-                f: f @ (Piece::TrackHold | Piece::Switch),
-                x,
-                y,
-                mode,
-            } => {
+            Def::Piece { f, x, y, mode } => {
+                let Some(passes) = f.passes() else {
+                    return Err(NotSwitched::Nonlinear);
+                };
                 let lit = literal(*mode).unwrap_or_else(|| {
                     fresh += 1;
                     (usize::MAX - fresh, true)
                 });
-                if let Some(w) = inside(*x) {
-                    edges.push((w, k, Some(lit)));
-                }
-                if *f == Piece::Switch {
-                    if let Some(w) = (*y != crate::ir::NO_SLOT).then(|| inside(*y)).flatten() {
-                        edges.push((w, k, Some((lit.0, !lit.1))));
+                for (input, pass) in [*x, *y].into_iter().zip(passes) {
+                    let Some(w) = (input != NO_SLOT).then(|| inside(input)).flatten() else {
+                        continue;
+                    };
+                    match pass {
+                        Pass::High => edges.push((w, k, Some(lit))),
+                        Pass::Low => edges.push((w, k, Some((lit.0, !lit.1)))),
+                        Pass::Never => {}
                     }
                 }
             }

@@ -2,28 +2,19 @@
 
 use super::*;
 
-pub const SPEC: Spec = Spec {
-    kind: Kind::Delay,
-    keyword: "delay",
-    id: IdForm::Free,
-    params: &[ParamSpec {
-        name: "time",
-        ty: ParamType::Number {
-            default: None,
-            range: Range::Positive,
-        },
-        doc: "delay in seconds (at least 2·dt)",
-    }],
-    positional: None,
-    min_inputs: 1,
-    max_inputs: 1,
-    input_gains: false,
-    states: 0,
-    output: Output::Signal,
-    amplifier: false,
-    uses: &[Unit::Delay],
-    doc: "transport delay: out(t) = X(t − time); X at the start of the run until it has filled",
-};
+pub const SPEC: Spec = Spec::new(
+    Kind::Delay,
+    "delay",
+    "transport delay: out(t) = X(t − time); X at the start of the run until it has filled",
+    lower,
+)
+.params(&[num(
+    "time",
+    None,
+    Range::Positive,
+    "delay in seconds (at least 2·dt)",
+)])
+.uses(&[Unit::Delay]);
 
 pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
     let out = cx.out();

@@ -3,57 +3,47 @@
 
 use super::*;
 use crate::ir::{Func, Piece, NO_SLOT};
+use crate::program::piece::Dfg;
 
 /// The fixed functions, in the order of `f=`'s index.
 pub const FUNCTIONS: &[&str] = &["sin", "cos", "log", "square"];
 
-pub const FUNCTION: Spec = Spec {
-    kind: Kind::Function,
-    keyword: "function",
-    id: IdForm::Free,
-    params: &[ParamSpec {
-        name: "f",
-        ty: ParamType::Choice(FUNCTIONS),
-        doc: "the function: sin, cos, log or square",
-    }],
-    positional: None,
-    min_inputs: 1,
-    max_inputs: 1,
-    input_gains: false,
-    states: 0,
-    output: Output::Signal,
-    amplifier: true,
-    uses: &[Unit::FunctionGenerator],
-    doc: "fixed function generator: sin ref·sin(πX/ref), cos ref·cos(πX/ref), square X²/ref, \
-          log ref·log10(X/ref)/2 (X floored at ref/100)",
-};
+pub const FUNCTION: Spec = Spec::new(
+    Kind::Function,
+    "function",
+    "fixed function generator: sin ref·sin(πX/ref), cos ref·cos(πX/ref), square X²/ref, \
+     log ref·log10(X/ref)/2 (X floored at ref/100)",
+    lower,
+)
+.params(&[ParamSpec {
+    name: "f",
+    ty: ParamType::Choice(FUNCTIONS),
+    doc: "the function: sin, cos, log or square",
+}])
+.amplifier()
+.uses(&[Unit::FunctionGenerator]);
 
-pub const DFG: Spec = Spec {
-    kind: Kind::Dfg,
-    keyword: "dfg",
-    id: IdForm::Free,
-    params: &[
-        ParamSpec {
-            name: "x",
-            ty: ParamType::Table,
-            doc: "breakpoint inputs in volts, strictly increasing",
-        },
-        ParamSpec {
-            name: "y",
-            ty: ParamType::Table,
-            doc: "breakpoint outputs in volts, one per x",
-        },
-    ],
-    positional: None,
-    min_inputs: 1,
-    max_inputs: 1,
-    input_gains: false,
-    states: 0,
-    output: Output::Signal,
-    amplifier: true,
-    uses: &[Unit::FunctionGenerator],
-    doc: "diode function generator: piecewise-linear through (x, y), end segments extended",
-};
+pub const DFG: Spec = Spec::new(
+    Kind::Dfg,
+    "dfg",
+    "diode function generator: piecewise-linear through (x, y), end segments extended",
+    lower,
+)
+.params(&[
+    ParamSpec {
+        name: "x",
+        ty: ParamType::Table,
+        doc: "breakpoint inputs in volts, strictly increasing",
+    },
+    ParamSpec {
+        name: "y",
+        ty: ParamType::Table,
+        doc: "breakpoint outputs in volts, one per x",
+    },
+])
+.amplifier()
+.mode()
+.uses(&[Unit::FunctionGenerator]);
 
 pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
     let r = cx.reference();
@@ -76,9 +66,9 @@ pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
                 .zip(el.data.tables[1].iter().copied())
                 .collect();
             Def::Piece {
-                f: Piece::Dfg {
+                f: Piece::Dfg(Dfg {
                     table: cx.table(points),
-                },
+                }),
                 x,
                 y: NO_SLOT,
                 mode: cx.mode(),

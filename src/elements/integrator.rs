@@ -3,54 +3,44 @@
 
 use super::*;
 
-pub const SPEC: Spec = Spec {
-    kind: Kind::Integrator,
-    keyword: "integrator",
-    id: IdForm::Amplifier,
-    params: &[
-        ParamSpec {
-            name: "ic",
-            ty: ParamType::Number {
-                default: Some(0.0),
-                range: Range::Volts,
-            },
-            doc: "initial condition: the output voltage in IC mode and at t = 0",
-        },
-        ParamSpec {
-            name: "k0",
-            ty: ParamType::Number {
-                default: Some(1.0),
-                range: Range::TimeScale,
-            },
-            doc: "time-constant factor: the integrator runs k0 times faster (a machine k0 value)",
-        },
-        ParamSpec {
-            name: "lo",
-            ty: ParamType::Number {
-                default: Some(f64::NAN),
-                range: Range::Volts,
-            },
-            doc: "feedback limiting: the output never goes below this (volts)",
-        },
-        ParamSpec {
-            name: "hi",
-            ty: ParamType::Number {
-                default: Some(f64::NAN),
-                range: Range::Volts,
-            },
-            doc: "feedback limiting: the output never goes above this (volts)",
-        },
-    ],
-    positional: None,
-    min_inputs: 1,
-    max_inputs: 16,
-    input_gains: true,
-    states: 1,
-    output: Output::State,
-    amplifier: true,
-    uses: &[Unit::Integrator],
-    doc: "inverting integrator: out(t) = ic − k0·∫ Σ gᵢ·uᵢ dt, held within [lo, hi] when given",
-};
+pub const SPEC: Spec = Spec::new(
+    Kind::Integrator,
+    "integrator",
+    "inverting integrator: out(t) = ic − k0·∫ Σ gᵢ·uᵢ dt, held within [lo, hi] when given",
+    lower,
+)
+.id(IdForm::Amplifier)
+.params(&[
+    num(
+        "ic",
+        Some(0.0),
+        Range::Volts,
+        "initial condition: the output voltage in IC mode and at t = 0",
+    ),
+    num(
+        "k0",
+        Some(1.0),
+        Range::TimeScale,
+        "time-constant factor: the integrator runs k0 times faster (a machine k0 value)",
+    ),
+    num(
+        "lo",
+        Some(f64::NAN),
+        Range::Volts,
+        "feedback limiting: the output never goes below this (volts)",
+    ),
+    num(
+        "hi",
+        Some(f64::NAN),
+        Range::Volts,
+        "feedback limiting: the output never goes above this (volts)",
+    ),
+])
+.inputs(1, 16)
+.gains()
+.states(1, Output::State)
+.amplifier()
+.uses(&[Unit::Integrator]);
 
 pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
     let s = cx.state(0);

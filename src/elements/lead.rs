@@ -5,35 +5,26 @@
 
 use super::*;
 
-pub const SPEC: Spec = Spec {
-    kind: Kind::Lead,
-    keyword: "lead",
-    id: IdForm::Amplifier,
-    params: &[
-        ParamSpec {
-            name: "tau",
-            ty: ParamType::Number {
-                default: None,
-                range: Range::Positive,
-            },
-            doc: "time constant τ in seconds",
-        },
-        ParamSpec {
-            name: "aux",
-            ty: ParamType::Amplifier,
-            doc: "the integrator amplifier the network occupies",
-        },
-    ],
-    positional: None,
-    min_inputs: 1,
-    max_inputs: 16,
-    input_gains: true,
-    states: 1,
-    output: Output::Signal,
-    amplifier: true,
-    uses: &[Unit::Summer, Unit::Integrator],
-    doc: "inverting lead network: out = −τs/(τs+1) · Σ gᵢ·uᵢ; occupies its own amplifier and `aux`",
-};
+pub const SPEC: Spec = Spec::new(
+    Kind::Lead,
+    "lead",
+    "inverting lead network: out = −τs/(τs+1) · Σ gᵢ·uᵢ; occupies its own amplifier and `aux`",
+    lower,
+)
+.id(IdForm::Amplifier)
+.params(&[
+    num("tau", None, Range::Positive, "time constant τ in seconds"),
+    ParamSpec {
+        name: "aux",
+        ty: ParamType::Amplifier,
+        doc: "the integrator amplifier the network occupies",
+    },
+])
+.inputs(1, 16)
+.gains()
+.states(1, Output::Signal)
+.amplifier()
+.uses(&[Unit::Summer, Unit::Integrator]);
 
 pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
     let tau = el.param("tau");

@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::ir::{Piece, NO_SLOT};
+use crate::program::piece::{Abs, Limit};
 
 pub const LIMITER: Spec = summing(
     Kind::Limiter,
@@ -27,7 +28,9 @@ pub const LIMITER: Spec = summing(
     ],
     &[Unit::Summer],
     "summer with feedback limiting: out = clamp(−Σ gᵢ·uᵢ, lo, hi)",
-);
+    lower,
+)
+.mode();
 
 pub const ABS: Spec = summing(
     Kind::Abs,
@@ -35,19 +38,21 @@ pub const ABS: Spec = summing(
     &[],
     &[Unit::Summer, Unit::Summer],
     "precision absolute value: out = |Σ gᵢ·uᵢ| (never negative)",
-);
+    lower,
+)
+.mode();
 
 pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
     let out = cx.out();
     let (f, scale) = match el.kind {
         Kind::Limiter => (
-            Piece::Limit {
+            Piece::Limit(Limit {
                 lo: el.param("lo"),
                 hi: el.param("hi"),
-            },
+            }),
             -1.0,
         ),
-        Kind::Abs => (Piece::Abs, 1.0),
+        Kind::Abs => (Piece::Abs(Abs), 1.0),
         _ => unreachable!("limiter::lower is only called for limiter and abs"),
     };
     let x = summing_junction(el, cx, scale);

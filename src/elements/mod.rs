@@ -1,6 +1,7 @@
 //! The closed set of computing elements: their ID form, parameters, inputs, and the linear
-//! equations each one stands for. Adding an element is a new file here plus one entry in
-//! [`SPECS`]. This module never sees the parser's tokens or the solver's loop.
+//! equations each one stands for. Adding an element is a new file here (its `Spec` and its
+//! `lower`) plus one line in the `elements!` table. This module never sees the parser's tokens
+//! or the solver's loop.
 
 mod delay;
 mod function;
@@ -10,35 +11,12 @@ mod limiter;
 mod multiplier;
 mod noise;
 mod pot;
+mod sample_hold;
 mod sources;
 mod summer;
 mod switching;
 
 use crate::ir::{Def, Slot, Term};
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Kind {
-    Integrator,
-    Summer,
-    Inverter,
-    Lead,
-    Pot,
-    Sine,
-    Step,
-    Ramp,
-    Multiplier,
-    Divider,
-    Sqrt,
-    Function,
-    Dfg,
-    Comparator,
-    Switch,
-    Limiter,
-    Abs,
-    TrackHold,
-    Delay,
-    Noise,
-}
 
 /// What an element's ID must look like.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -116,6 +94,9 @@ pub enum Output {
     Signal,
 }
 
+/// How an element lowers into equations (each family's `lower`).
+pub type Lower = fn(&Element, &mut dyn LowerCx);
+
 #[derive(Debug)]
 pub struct Spec {
     pub kind: Kind,
@@ -132,66 +113,153 @@ pub struct Spec {
     pub output: Output,
     /// Whether the output is an amplifier (watched for overload).
     pub amplifier: bool,
+    /// Whether the element switches a mode of its own (a piecewise op with a guard, or a
+    /// comparator that others follow): its mode slot is allocated before any element lowers.
+    pub mode: bool,
     /// The machine units one such element occupies (sources are external: none).
     pub uses: &'static [Unit],
     pub doc: &'static str,
+    pub lower: Lower,
+}
+
+/// The builder every spec starts from: a free ID, one plain input, a computed signal that is
+/// no amplifier, no settings, no units; the `const fn` setters change the rest.
+impl Spec {
+    pub const fn new(kind: Kind, keyword: &'static str, doc: &'static str, lower: Lower) -> Spec {
+        Spec {
+            kind,
+            keyword,
+            id: IdForm::Free,
+            params: &[],
+            positional: None,
+            min_inputs: 1,
+            max_inputs: 1,
+            input_gains: false,
+            states: 0,
+            output: Output::Signal,
+            amplifier: false,
+            mode: false,
+            uses: &[],
+            doc,
+            lower,
+        }
+    }
+    pub const fn id(mut self, id: IdForm) -> Spec {
+        self.id = id;
+        self
+    }
+    pub const fn params(mut self, params: &'static [ParamSpec]) -> Spec {
+        self.params = params;
+        self
+    }
+    pub const fn positional(mut self, name: &'static str) -> Spec {
+        self.positional = Some(name);
+        self
+    }
+    pub const fn inputs(mut self, min: usize, max: usize) -> Spec {
+        self.min_inputs = min;
+        self.max_inputs = max;
+        self
+    }
+    /// Inputs may carry gains.
+    pub const fn gains(mut self) -> Spec {
+        self.input_gains = true;
+        self
+    }
+    pub const fn states(mut self, n: usize, output: Output) -> Spec {
+        self.states = n;
+        self.output = output;
+        self
+    }
+    /// The output is a watched amplifier.
+    pub const fn amplifier(mut self) -> Spec {
+        self.amplifier = true;
+        self
+    }
+    /// The element has a mode slot of its own.
+    pub const fn mode(mut self) -> Spec {
+        self.mode = true;
+        self
+    }
+    pub const fn uses(mut self, units: &'static [Unit]) -> Spec {
+        self.uses = units;
+        self
+    }
+}
+
+/// A numeric parameter.
+pub(crate) const fn num(
+    name: &'static str,
+    default: Option<f64>,
+    range: Range,
+    doc: &'static str,
+) -> ParamSpec {
+    ParamSpec {
+        name,
+        ty: ParamType::Number { default, range },
+        doc,
+    }
 }
 
 /// A summing amplifier (`A..`, 1–16 weighted inputs, one watched output): the summer and the
-/// elements built on one — limiter, absolute value, track/hold.
+/// elements built on one — limiter, absolute value, track/hold, sample-and-hold.
 pub(crate) const fn summing(
     kind: Kind,
     keyword: &'static str,
     params: &'static [ParamSpec],
     uses: &'static [Unit],
     doc: &'static str,
+    lower: Lower,
 ) -> Spec {
-    Spec {
-        kind,
-        keyword,
-        id: IdForm::Amplifier,
-        params,
-        positional: None,
-        min_inputs: 1,
-        max_inputs: 16,
-        input_gains: true,
-        states: 0,
-        output: Output::Signal,
-        amplifier: true,
-        uses,
-        doc,
-    }
+    Spec::new(kind, keyword, doc, lower)
+        .id(IdForm::Amplifier)
+        .params(params)
+        .inputs(1, 16)
+        .gains()
+        .amplifier()
+        .uses(uses)
 }
 
-pub const SPECS: &[&Spec] = &[
-    &integrator::SPEC,
-    &summer::SUMMER,
-    &summer::INVERTER,
-    &lead::SPEC,
-    &pot::SPEC,
-    &sources::SINE,
-    &sources::STEP,
-    &sources::RAMP,
-    &multiplier::MULTIPLIER,
-    &multiplier::DIVIDER,
-    &multiplier::SQRT,
-    &function::FUNCTION,
-    &function::DFG,
-    &switching::COMPARATOR,
-    &switching::SWITCH,
-    &switching::TRACKHOLD,
-    &limiter::LIMITER,
-    &limiter::ABS,
-    &delay::SPEC,
-    &noise::SPEC,
-];
+/// The table of element kinds: `Kind` and [`SPECS`] are generated from it, in this order.
+macro_rules! elements {
+    ($($kind:ident => $file:ident::$spec:ident,)*) => {
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum Kind {
+            $($kind,)*
+        }
+
+        pub const SPECS: &[&Spec] = &[$(&$file::$spec,)*];
+    };
+}
+
+elements! {
+    Integrator => integrator::SPEC,
+    Summer => summer::SUMMER,
+    Inverter => summer::INVERTER,
+    Lead => lead::SPEC,
+    Pot => pot::SPEC,
+    Sine => sources::SINE,
+    Step => sources::STEP,
+    Ramp => sources::RAMP,
+    Multiplier => multiplier::MULTIPLIER,
+    Divider => multiplier::DIVIDER,
+    Sqrt => multiplier::SQRT,
+    Function => function::FUNCTION,
+    Dfg => function::DFG,
+    Comparator => switching::COMPARATOR,
+    Switch => switching::SWITCH,
+    TrackHold => switching::TRACKHOLD,
+    SampleHold => sample_hold::SPEC,
+    Limiter => limiter::LIMITER,
+    Abs => limiter::ABS,
+    Delay => delay::SPEC,
+    Noise => noise::SPEC,
+}
 
 impl Kind {
+    /// The table lists the specs in the order of the kinds.
     pub fn spec(self) -> &'static Spec {
-        SPECS
-            .iter()
-            .find(|s| s.kind == self)
-            .expect("every kind has a spec")
+        SPECS[self as usize]
     }
 
     pub fn from_keyword(word: &str) -> Option<Kind> {
@@ -272,24 +340,17 @@ pub trait LowerCx {
     fn overload(&self) -> f64;
     /// A new slot written only by the solver (a held value).
     fn discrete(&mut self) -> Slot;
-    /// This element's mode slot (written only by the solver).
-    fn mode(&self) -> Slot;
+    /// This element's mode slot (written only by the solver; allocated up front when the
+    /// spec has `mode`, here otherwise).
+    fn mode(&mut self) -> Slot;
     /// The mode slot of the comparator named by this element's `control=`.
-    fn control_mode(&self) -> Slot;
+    fn control_mode(&mut self) -> Slot;
     /// Holds `state` within `[lo, hi]` (integrator feedback limiting).
     fn clamp(&mut self, state: Slot, lo: f64, hi: f64);
     /// `out` is `x` delayed by `time` seconds (written by the solver from its history).
     fn delay(&mut self, out: Slot, x: Slot, time: f64);
     /// Registers a dfg breakpoint table; returns its index.
     fn table(&mut self, points: Vec<(f64, f64)>) -> u32;
-}
-
-/// Whether an element of this kind has a mode slot of its own (a piecewise op).
-pub fn has_mode(kind: Kind) -> bool {
-    matches!(
-        kind,
-        Kind::Divider | Kind::Sqrt | Kind::Dfg | Kind::Comparator | Kind::Limiter | Kind::Abs
-    )
 }
 
 /// `Σ gᵢ·uᵢ · scale` of `el`'s inputs into a new slot (the summing junction ahead of a
@@ -311,17 +372,17 @@ pub fn weighted_inputs(el: &Element, cx: &dyn LowerCx, scale: f64) -> Vec<Term> 
 }
 
 pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
-    match el.kind {
-        Kind::Integrator => integrator::lower(el, cx),
-        Kind::Summer | Kind::Inverter => summer::lower(el, cx),
-        Kind::Lead => lead::lower(el, cx),
-        Kind::Pot => pot::lower(el, cx),
-        Kind::Sine | Kind::Step | Kind::Ramp => sources::lower(el, cx),
-        Kind::Multiplier | Kind::Divider | Kind::Sqrt => multiplier::lower(el, cx),
-        Kind::Function | Kind::Dfg => function::lower(el, cx),
-        Kind::Comparator | Kind::Switch | Kind::TrackHold => switching::lower(el, cx),
-        Kind::Limiter | Kind::Abs => limiter::lower(el, cx),
-        Kind::Delay => delay::lower(el, cx),
-        Kind::Noise => noise::lower(el, cx),
+    (el.kind.spec().lower)(el, cx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_lists_each_kind_at_its_own_index() {
+        for (i, spec) in SPECS.iter().enumerate() {
+            assert_eq!(spec.kind as usize, i, "{}", spec.keyword);
+        }
     }
 }

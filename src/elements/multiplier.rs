@@ -3,56 +3,40 @@
 
 use super::*;
 use crate::ir::{Func, Piece, NO_SLOT};
+use crate::program::piece::{Divide, Sqrt};
 
-pub const MULTIPLIER: Spec = Spec {
-    kind: Kind::Multiplier,
-    keyword: "multiplier",
-    id: IdForm::Free,
-    params: &[],
-    positional: None,
-    min_inputs: 2,
-    max_inputs: 2,
-    input_gains: false,
-    states: 0,
-    output: Output::Signal,
-    amplifier: true,
-    uses: &[Unit::Multiplier],
-    doc: "quarter-square multiplier, non-inverting: out = X·Y/ref",
-};
+pub const MULTIPLIER: Spec = Spec::new(
+    Kind::Multiplier,
+    "multiplier",
+    "quarter-square multiplier, non-inverting: out = X·Y/ref",
+    lower,
+)
+.inputs(2, 2)
+.amplifier()
+.uses(&[Unit::Multiplier]);
 
-pub const DIVIDER: Spec = Spec {
-    kind: Kind::Divider,
-    keyword: "divider",
-    id: IdForm::Free,
-    params: &[],
-    positional: None,
-    min_inputs: 2,
-    max_inputs: 2,
-    input_gains: false,
-    states: 0,
-    output: Output::Signal,
-    amplifier: true,
-    uses: &[Unit::Multiplier, Unit::Summer],
-    doc: "divider (multiplier in a summer's feedback): out = −ref·X/Y for Y > 0; latched at \
-          ±overload (sign of −X) while Y ≤ 0",
-};
+pub const DIVIDER: Spec = Spec::new(
+    Kind::Divider,
+    "divider",
+    "divider (multiplier in a summer's feedback): out = −ref·X/Y for Y > 0; latched at \
+     ±overload (sign of −X) while Y ≤ 0",
+    lower,
+)
+.inputs(2, 2)
+.amplifier()
+.mode()
+.uses(&[Unit::Multiplier, Unit::Summer]);
 
-pub const SQRT: Spec = Spec {
-    kind: Kind::Sqrt,
-    keyword: "sqrt",
-    id: IdForm::Free,
-    params: &[],
-    positional: None,
-    min_inputs: 1,
-    max_inputs: 1,
-    input_gains: false,
-    states: 0,
-    output: Output::Signal,
-    amplifier: true,
-    uses: &[Unit::Multiplier, Unit::Summer],
-    doc: "square-rooter (squarer in a summer's feedback): out = √(ref·X) for X ≥ 0; latched at 0 \
-          while X < 0",
-};
+pub const SQRT: Spec = Spec::new(
+    Kind::Sqrt,
+    "sqrt",
+    "square-rooter (squarer in a summer's feedback): out = √(ref·X) for X ≥ 0; latched at 0 \
+     while X < 0",
+    lower,
+)
+.amplifier()
+.mode()
+.uses(&[Unit::Multiplier, Unit::Summer]);
 
 pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
     let r = cx.reference();
@@ -65,16 +49,16 @@ pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
             y: cx.input_slot(1),
         },
         Kind::Divider => Def::Piece {
-            f: Piece::Divide {
+            f: Piece::Divide(Divide {
                 r,
                 latch: cx.overload(),
-            },
+            }),
             x,
             y: cx.input_slot(1),
             mode: cx.mode(),
         },
         Kind::Sqrt => Def::Piece {
-            f: Piece::Sqrt { r },
+            f: Piece::Sqrt(Sqrt { r }),
             x,
             y: NO_SLOT,
             mode: cx.mode(),

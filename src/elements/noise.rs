@@ -3,46 +3,28 @@
 
 use super::*;
 
-pub const SPEC: Spec = Spec {
-    kind: Kind::Noise,
-    keyword: "noise",
-    id: IdForm::Free,
-    params: &[
-        ParamSpec {
-            name: "amplitude",
-            ty: ParamType::Number {
-                default: None,
-                range: Range::Volts,
-            },
-            doc: "rms volts",
-        },
-        ParamSpec {
-            name: "bandwidth",
-            ty: ParamType::Number {
-                default: None,
-                range: Range::Positive,
-            },
-            doc: "Hz; samples are drawn at twice this rate",
-        },
-        ParamSpec {
-            name: "seed",
-            ty: ParamType::Number {
-                default: Some(0.0),
-                range: Range::NonNegative,
-            },
-            doc: "whole number choosing the noise sequence",
-        },
-    ],
-    positional: None,
-    min_inputs: 0,
-    max_inputs: 0,
-    input_gains: false,
-    states: 0,
-    output: Output::Signal,
-    amplifier: false,
-    uses: &[],
-    doc: "noise source: Gaussian, rms amplitude, samples at 2·bandwidth linearly interpolated",
-};
+pub const SPEC: Spec = Spec::new(
+    Kind::Noise,
+    "noise",
+    "noise source: Gaussian, rms amplitude, samples at 2·bandwidth linearly interpolated",
+    lower,
+)
+.params(&[
+    num("amplitude", None, Range::Volts, "rms volts"),
+    num(
+        "bandwidth",
+        None,
+        Range::Positive,
+        "Hz; samples are drawn at twice this rate",
+    ),
+    num(
+        "seed",
+        Some(0.0),
+        Range::NonNegative,
+        "whole number choosing the noise sequence",
+    ),
+])
+.inputs(0, 0);
 
 pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
     let out = cx.out();

@@ -2,28 +2,21 @@
 
 use super::*;
 
-pub const SPEC: Spec = Spec {
-    kind: Kind::Pot,
-    keyword: "pot",
-    id: IdForm::Pot,
-    params: &[ParamSpec {
-        name: "setting",
-        ty: ParamType::Number {
-            default: None,
-            range: Range::Unit,
-        },
-        doc: "dial setting, 0.0000 to 1.0000 (four digits on the machine)",
-    }],
-    positional: Some("setting"),
-    min_inputs: 1,
-    max_inputs: 1,
-    input_gains: false,
-    states: 0,
-    output: Output::Signal,
-    amplifier: false,
-    uses: &[Unit::Pot],
-    doc: "coefficient potentiometer: out = setting · u",
-};
+pub const SPEC: Spec = Spec::new(
+    Kind::Pot,
+    "pot",
+    "coefficient potentiometer: out = setting · u",
+    lower,
+)
+.id(IdForm::Pot)
+.params(&[num(
+    "setting",
+    None,
+    Range::Unit,
+    "dial setting, 0.0000 to 1.0000 (four digits on the machine)",
+)])
+.positional("setting")
+.uses(&[Unit::Pot]);
 
 pub fn lower(_el: &Element, cx: &mut dyn LowerCx) {
     let out = cx.out();

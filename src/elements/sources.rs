@@ -2,40 +2,16 @@
 
 use super::*;
 
-const fn num(
-    name: &'static str,
-    default: Option<f64>,
-    range: Range,
-    doc: &'static str,
-) -> ParamSpec {
-    ParamSpec {
-        name,
-        ty: ParamType::Number { default, range },
-        doc,
-    }
-}
-
+/// A source: no inputs, no units (external to the machine).
 const fn source(
     kind: Kind,
     keyword: &'static str,
     params: &'static [ParamSpec],
     doc: &'static str,
 ) -> Spec {
-    Spec {
-        kind,
-        keyword,
-        id: IdForm::Free,
-        params,
-        positional: None,
-        min_inputs: 0,
-        max_inputs: 0,
-        input_gains: false,
-        states: 0,
-        output: Output::Signal,
-        amplifier: false,
-        uses: &[],
-        doc,
-    }
+    Spec::new(kind, keyword, doc, lower)
+        .params(params)
+        .inputs(0, 0)
 }
 
 pub const SINE: Spec = source(

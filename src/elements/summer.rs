@@ -8,23 +8,13 @@ pub const SUMMER: Spec = summing(
     &[],
     &[Unit::Summer],
     "inverting summer: out = −Σ gᵢ·uᵢ",
+    lower,
 );
 
-pub const INVERTER: Spec = Spec {
-    kind: Kind::Inverter,
-    keyword: "inverter",
-    id: IdForm::Amplifier,
-    params: &[],
-    positional: None,
-    min_inputs: 1,
-    max_inputs: 1,
-    input_gains: false,
-    states: 0,
-    output: Output::Signal,
-    amplifier: true,
-    uses: &[Unit::Inverter],
-    doc: "sign changer: out = −u",
-};
+pub const INVERTER: Spec = Spec::new(Kind::Inverter, "inverter", "sign changer: out = −u", lower)
+    .id(IdForm::Amplifier)
+    .amplifier()
+    .uses(&[Unit::Inverter]);
 
 pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
     let terms = weighted_inputs(el, cx, -1.0);

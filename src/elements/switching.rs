@@ -2,67 +2,52 @@
 
 use super::*;
 use crate::ir::{Piece, NO_SLOT};
+use crate::program::piece::{Comparator, Switch, TrackHold};
 
-pub const COMPARATOR: Spec = Spec {
-    kind: Kind::Comparator,
-    keyword: "comparator",
-    id: IdForm::Free,
-    params: &[
-        ParamSpec {
-            name: "high",
-            ty: ParamType::Number {
-                default: Some(f64::NAN),
-                range: Range::Volts,
-            },
-            doc: "output while high, volts (default +ref)",
-        },
-        ParamSpec {
-            name: "low",
-            ty: ParamType::Number {
-                default: Some(f64::NAN),
-                range: Range::Volts,
-            },
-            doc: "output while low, volts (default −ref)",
-        },
-        ParamSpec {
-            name: "hysteresis",
-            ty: ParamType::Number {
-                default: Some(0.0),
-                range: Range::NonNegative,
-            },
-            doc: "width of the dead band around 0, volts",
-        },
-    ],
-    positional: None,
-    min_inputs: 1,
-    max_inputs: 2,
-    input_gains: true,
-    states: 0,
-    output: Output::Signal,
-    amplifier: false,
-    uses: &[Unit::Comparator],
-    doc: "comparator: high while Σ gᵢ·uᵢ > 0 (up above +h/2, down below −h/2); out = high or low",
-};
+pub const COMPARATOR: Spec = Spec::new(
+    Kind::Comparator,
+    "comparator",
+    "comparator: high while Σ gᵢ·uᵢ > 0 (up above +h/2, down below −h/2); out = high or low",
+    lower,
+)
+.params(&[
+    num(
+        "high",
+        Some(f64::NAN),
+        Range::Volts,
+        "output while high, volts (default +ref)",
+    ),
+    num(
+        "low",
+        Some(f64::NAN),
+        Range::Volts,
+        "output while low, volts (default −ref)",
+    ),
+    num(
+        "hysteresis",
+        Some(0.0),
+        Range::NonNegative,
+        "width of the dead band around 0, volts",
+    ),
+])
+.inputs(1, 2)
+.gains()
+.mode()
+.uses(&[Unit::Comparator]);
 
-pub const SWITCH: Spec = Spec {
-    kind: Kind::Switch,
-    keyword: "switch",
-    id: IdForm::Free,
-    params: &[ParamSpec {
-        name: "control",
-        ty: ParamType::Control,
-        doc: "the comparator that drives the switch",
-    }],
-    positional: None,
-    min_inputs: 1,
-    max_inputs: 2,
-    input_gains: false,
-    states: 0,
-    output: Output::Signal,
-    amplifier: false,
-    uses: &[Unit::Switch],
-    doc: "electronic switch: out = A while the comparator is high, B (or 0) while low",
-};
+pub const SWITCH: Spec = Spec::new(
+    Kind::Switch,
+    "switch",
+    "electronic switch: out = A while the comparator is high, B (or 0) while low",
+    lower,
+)
+.params(&[ParamSpec {
+    name: "control",
+    ty: ParamType::Control,
+    doc: "the comparator that drives the switch",
+}])
+.inputs(1, 2)
+.uses(&[Unit::Switch]);
 
 pub const TRACKHOLD: Spec = summing(
     Kind::TrackHold,
@@ -75,6 +60,7 @@ pub const TRACKHOLD: Spec = summing(
     &[Unit::TrackHold],
     "track/hold: out = −Σ gᵢ·uᵢ while the comparator is high, the value at the switching \
      instant while low",
+    lower,
 );
 
 pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
@@ -84,11 +70,11 @@ pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
             let x = summing_junction(el, cx, 1.0);
             let r = cx.reference();
             let level = |v: f64, d: f64| if v.is_nan() { d } else { v };
-            let f = Piece::Comparator {
+            let f = Piece::Comparator(Comparator {
                 high: level(el.param("high"), r),
                 low: level(el.param("low"), -r),
                 hysteresis: el.param("hysteresis"),
-            };
+            });
             let mode = cx.mode();
             cx.equation(
                 out,
@@ -111,7 +97,7 @@ pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
             cx.equation(
                 out,
                 Def::Piece {
-                    f: Piece::Switch,
+                    f: Piece::Switch(Switch),
                     x,
                     y,
                     mode,
@@ -125,7 +111,7 @@ pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
             cx.equation(
                 out,
                 Def::Piece {
-                    f: Piece::TrackHold,
+                    f: Piece::TrackHold(TrackHold),
                     x,
                     y: held,
                     mode,

@@ -3,6 +3,7 @@
 //! is frozen during a step, so every stage sees a smooth function, and each op states a *guard*
 //! — positive while its mode holds — whose zero the solver locates before switching.
 
+use super::piece::{At, Limit, Piece};
 use super::{Clamp, Op, Program};
 use crate::ir::NO_SLOT;
 
@@ -32,31 +33,6 @@ impl Func {
     }
 }
 
-/// A piecewise function; its branch is `slots[mode]`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Piece {
-    /// Mode 1 (high) or 0 (low) of `Σ gᵢ·uᵢ` in `x`; out is the logic level.
-    Comparator {
-        high: f64,
-        low: f64,
-        hysteresis: f64,
-    },
-    /// out = clamp(x, lo, hi); mode −1 below, 0 inside, +1 above.
-    Limit { lo: f64, hi: f64 },
-    /// out = |x|; mode 0 while x ≥ 0, 1 while x < 0.
-    Abs,
-    /// Piecewise-linear through `tables[table]`; mode = segment index.
-    Dfg { table: u32 },
-    /// out = x while the comparator whose mode slot is `mode` is high, else y (0 if none).
-    Switch,
-    /// out = x while the comparator is high (track), else the held value in slot y.
-    TrackHold,
-    /// out = −r·x/y; mode 0 while y > 0, ±1 latched at ±latch once y ≤ 0.
-    Divide { r: f64, latch: f64 },
-    /// out = √(r·x); mode 0 while x ≥ 0, 1 latched at 0 once x < 0.
-    Sqrt { r: f64 },
-}
-
 /// Something whose guard the solver watches: a piecewise op, a clamped integrator, or (under
 /// `--overload halt`) a monitored amplifier.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,152 +42,44 @@ pub enum Guarded {
     Watch { slot: u32, level: f64 },
 }
 
-/// A dfg segment's index for input `x`: segment k runs from point k to k+1, the end segments
-/// extend to ±∞.
-fn segment(table: &[(f64, f64)], x: f64) -> usize {
-    let n = table.len() - 1;
-    table[1..n].partition_point(|p| p.0 <= x)
-}
-
 impl Program {
-    /// The value of a piecewise op on its current branch. Never NaN: a branch evaluated outside
-    /// its domain (a stage overshooting a guard) returns the value it is about to switch to.
-    #[inline]
+    /// The value of a piecewise op on its current branch (see [`Piece::value`]).
+    #[inline(always)]
     pub(super) fn piece(&self, f: &Piece, slots: &[f64], x: u32, y: u32, mode: u32) -> f64 {
-        let m = slots[mode as usize];
-        let u = slots[x as usize];
-        match *f {
-            Piece::Comparator { high, low, .. } => {
-                if m > 0.0 {
-                    high
-                } else {
-                    low
-                }
-            }
-            Piece::Limit { lo, hi } => {
-                if m < 0.0 {
-                    lo
-                } else if m > 0.0 {
-                    hi
-                } else {
-                    u
-                }
-            }
-            Piece::Abs => {
-                if m == 0.0 {
-                    u
-                } else {
-                    -u
-                }
-            }
-            Piece::Dfg { table } => {
-                let t = &self.tables[table as usize];
-                let k = (m.max(0.0) as usize).min(t.len() - 2);
-                let ((x0, y0), (x1, y1)) = (t[k], t[k + 1]);
-                y0 + (y1 - y0) / (x1 - x0) * (u - x0)
-            }
-            Piece::Switch => {
-                if m > 0.0 {
-                    u
-                } else if y == NO_SLOT {
-                    0.0
-                } else {
-                    slots[y as usize]
-                }
-            }
-            Piece::TrackHold => {
-                if m > 0.0 {
-                    u
-                } else {
-                    slots[y as usize]
-                }
-            }
-            Piece::Divide { r, latch } => {
-                let d = slots[y as usize];
-                if m != 0.0 {
-                    m * latch
-                } else if d > 0.0 {
-                    -r * u / d
-                } else {
-                    latch_sign(u) * latch
-                }
-            }
-            Piece::Sqrt { r } => {
-                if m == 0.0 {
-                    (r * u.max(0.0)).sqrt()
-                } else {
-                    0.0
-                }
-            }
-        }
+        f.value(&At {
+            slots,
+            x,
+            y,
+            mode,
+            tables: &self.tables,
+        })
+    }
+
+    /// The piece of op `i` and the slots it reads, if it is a piecewise op.
+    fn piece_at<'a>(&'a self, i: u32, slots: &'a [f64]) -> Option<(&'a Piece, At<'a>)> {
+        let Op::Piece {
+            piece, x, y, mode, ..
+        } = self.ops[i as usize]
+        else {
+            return None;
+        };
+        let at = At {
+            slots,
+            x,
+            y,
+            mode,
+            tables: &self.tables,
+        };
+        Some((&self.pieces[piece as usize], at))
     }
 
     /// Positive while the guarded thing's mode holds; its zero is the switching instant.
     pub fn guard(&self, g: Guarded, slots: &[f64]) -> f64 {
         match g {
-            Guarded::Op(i) => {
-                let Op::Piece {
-                    piece, x, y, mode, ..
-                } = self.ops[i as usize]
-                else {
-                    return f64::INFINITY;
-                };
-                let f = self.pieces[piece as usize];
-                let m = slots[mode as usize];
-                let u = slots[x as usize];
-                match f {
-                    Piece::Comparator { hysteresis, .. } => {
-                        if m > 0.0 {
-                            u + hysteresis / 2.0
-                        } else {
-                            hysteresis / 2.0 - u
-                        }
-                    }
-                    Piece::Limit { lo, hi } => {
-                        if m < 0.0 {
-                            lo - u
-                        } else if m > 0.0 {
-                            u - hi
-                        } else {
-                            (u - lo).min(hi - u)
-                        }
-                    }
-                    Piece::Abs => {
-                        if m == 0.0 {
-                            u
-                        } else {
-                            -u
-                        }
-                    }
-                    Piece::Dfg { table } => {
-                        let t = &self.tables[table as usize];
-                        let k = (m.max(0.0) as usize).min(t.len() - 2);
-                        let below = if k > 0 { u - t[k].0 } else { f64::INFINITY };
-                        let above = if k + 2 < t.len() {
-                            t[k + 1].0 - u
-                        } else {
-                            f64::INFINITY
-                        };
-                        below.min(above)
-                    }
-                    Piece::Switch | Piece::TrackHold => f64::INFINITY,
-                    Piece::Divide { .. } => {
-                        let d = slots[y as usize];
-                        if m == 0.0 {
-                            d
-                        } else {
-                            -d
-                        }
-                    }
-                    Piece::Sqrt { .. } => {
-                        if m == 0.0 {
-                            u
-                        } else {
-                            -u
-                        }
-                    }
-                }
-            }
+            Guarded::Op(i) => match self.piece_at(i, slots) {
+                Some((f, at)) => f.guard(&at),
+                None => f64::INFINITY,
+            },
             Guarded::Clamp(c) => {
                 let c = self.clamps[c as usize];
                 let m = slots[c.mode as usize];
@@ -235,47 +103,10 @@ impl Program {
     pub fn next_mode(&self, g: Guarded, slots: &mut [f64], fresh: bool) {
         match g {
             Guarded::Op(i) => {
-                let Op::Piece {
-                    piece, x, y, mode, ..
-                } = self.ops[i as usize]
-                else {
+                let Some((f, at)) = self.piece_at(i, slots) else {
                     return;
                 };
-                let f = self.pieces[piece as usize];
-                let m = slots[mode as usize];
-                let u = slots[x as usize];
-                let new = match f {
-                    Piece::Comparator { .. } if fresh => f64::from(u8::from(u > 0.0)),
-                    Piece::Comparator { .. } => {
-                        if self.guard(g, slots) < 0.0 {
-                            1.0 - m
-                        } else {
-                            m
-                        }
-                    }
-                    Piece::Limit { lo, hi } => {
-                        if u < lo {
-                            -1.0
-                        } else if u > hi {
-                            1.0
-                        } else {
-                            0.0
-                        }
-                    }
-                    Piece::Abs => f64::from(u8::from(u < 0.0)),
-                    Piece::Dfg { table } => segment(&self.tables[table as usize], u) as f64,
-                    Piece::Switch | Piece::TrackHold => return,
-                    Piece::Divide { .. } => {
-                        if slots[y as usize] > 0.0 {
-                            0.0
-                        } else if m != 0.0 {
-                            m
-                        } else {
-                            latch_sign(u)
-                        }
-                    }
-                    Piece::Sqrt { .. } => f64::from(u8::from(u < 0.0)),
-                };
+                let (new, mode) = (f.next_mode(&at, fresh), at.mode);
                 slots[mode as usize] = new;
             }
             Guarded::Clamp(c) => {
@@ -311,7 +142,7 @@ impl Program {
     }
 
     /// Sets every mode from the inputs at `t` (the state in `slots[..n_states]`), as a run
-    /// starting there would, and holds each track/hold that starts low at its input. For
+    /// starting there would, and lets every follower take its starting held value. For
     /// analyses that evaluate the program outside the solver.
     pub fn settle_modes(&self, t: f64, slots: &mut [f64], deriv: &mut [f64]) {
         let guarded = self.guarded();
@@ -321,22 +152,15 @@ impl Program {
                 self.next_mode(g, slots, true);
             }
         }
-        for (x, held, mode) in self.track_holds() {
-            if slots[mode as usize] <= 0.0 {
-                slots[held as usize] = slots[x as usize];
-            }
+        for &i in &self.followers() {
+            self.on_switch(i, f64::NAN, slots, true);
         }
     }
 
     /// Everything with a guard, in op order, then the clamps.
     pub fn guarded(&self) -> Vec<Guarded> {
         let ops = self.ops.iter().enumerate().filter_map(|(i, op)| match op {
-            Op::Piece { piece, .. }
-                if !matches!(
-                    self.pieces[*piece as usize],
-                    Piece::Switch | Piece::TrackHold
-                ) =>
-            {
+            Op::Piece { piece, .. } if self.pieces[*piece as usize].own_mode() => {
                 Some(Guarded::Op(i as u32))
             }
             _ => None,
@@ -345,21 +169,37 @@ impl Program {
             .collect()
     }
 
-    /// The track/holds: (input slot, held slot, comparator mode slot), each once (a loop
-    /// swept several times holds its track/holds' ops once per sweep).
-    pub fn track_holds(&self) -> Vec<(u32, u32, u32)> {
-        let mut out: Vec<(u32, u32, u32)> = Vec::new();
-        for op in &self.ops {
-            if let Op::Piece {
-                piece, x, y, mode, ..
-            } = *op
-            {
-                if self.pieces[piece as usize] == Piece::TrackHold && out.iter().all(|h| h.1 != y) {
-                    out.push((x, y, mode));
+    /// The piecewise ops that act when the mode they follow switches (track/holds,
+    /// sample-and-holds), each once (a loop swept several times holds its ops once per sweep).
+    pub fn followers(&self) -> Vec<u32> {
+        let mut out: Vec<u32> = Vec::new();
+        for (i, op) in self.ops.iter().enumerate() {
+            if let Op::Piece { piece, out: o, .. } = *op {
+                let seen = out.iter().any(|&j| self.writes(&self.ops[j as usize], o));
+                if self.pieces[piece as usize].reacts() && !seen {
+                    out.push(i as u32);
                 }
             }
         }
         out
+    }
+
+    /// The mode slot follower op `i` reads.
+    pub fn follower_mode(&self, i: u32) -> u32 {
+        match self.ops[i as usize] {
+            Op::Piece { mode, .. } => mode,
+            _ => NO_SLOT,
+        }
+    }
+
+    /// Lets follower op `i` act on a switching round; `before` is its mode before the round.
+    pub fn on_switch(&self, i: u32, before: f64, slots: &mut [f64], fresh: bool) {
+        if let Op::Piece {
+            piece, x, y, mode, ..
+        } = self.ops[i as usize]
+        {
+            self.pieces[piece as usize].on_switch(before, slots, x, y, mode, fresh);
+        }
     }
 
     /// This program with every monitored amplifier saturating at ±`level` like a real one
@@ -395,10 +235,10 @@ impl Program {
             let raw = p.n_slots as u32;
             p.n_slots += 1;
             let mode = p.new_discrete();
-            p.pieces.push(Piece::Limit {
+            p.pieces.push(Piece::Limit(Limit {
                 lo: -level,
                 hi: level,
-            });
+            }));
             let piece = (p.pieces.len() - 1) as u32;
             for &i in at.iter().rev() {
                 p.redirect(i, m, raw);
@@ -462,14 +302,5 @@ impl Program {
                 }
             }
         }
-    }
-}
-
-/// The latch of a divider whose denominator reached 0: the sign of −x (x = 0 latches high).
-fn latch_sign(x: f64) -> f64 {
-    if x > 0.0 {
-        -1.0
-    } else {
-        1.0
     }
 }

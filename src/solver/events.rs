@@ -24,7 +24,9 @@ const MAX_CASCADE: usize = 8;
 struct Machine<'a> {
     p: &'a Program,
     guards: Vec<Guarded>,
-    holds: Vec<(u32, u32, u32)>,
+    /// The ops that act when the mode they follow switches, and that mode before a round.
+    followers: Vec<u32>,
+    before: Vec<f64>,
     /// Per delay line: (time, x) at accepted points, and x at the start of the run.
     history: Vec<VecDeque<(f64, f64)>>,
     start: Vec<f64>,
@@ -114,11 +116,9 @@ impl Machine<'_> {
     fn switch(&mut self, t: f64, fresh: bool) -> Option<usize> {
         for _ in 0..MAX_CASCADE {
             let mut any = false;
-            let before: Vec<f64> = self
-                .holds
-                .iter()
-                .map(|h| self.slots[h.2 as usize])
-                .collect();
+            for (b, &i) in self.before.iter_mut().zip(&self.followers) {
+                *b = self.slots[self.p.follower_mode(i) as usize];
+            }
             for gi in 0..self.guards.len() {
                 let g = self.guards[gi];
                 if fresh || self.p.guard(g, &self.slots) < 0.0 {
@@ -132,12 +132,9 @@ impl Machine<'_> {
                     any = true;
                 }
             }
-            // A track/hold whose comparator went low holds its input as it was.
-            for (j, &(x, held, mode)) in self.holds.iter().enumerate() {
-                let now = self.slots[mode as usize];
-                if now <= 0.0 && (fresh || before[j] > 0.0) {
-                    self.slots[held as usize] = self.slots[x as usize];
-                }
+            // A track/hold whose comparator went low holds its input as it was, ...
+            for (&i, &b) in self.followers.iter().zip(&self.before) {
+                self.p.on_switch(i, b, &mut self.slots, fresh);
             }
             self.eval(t, t, 0);
             if !any || (!fresh && self.min_guard() >= 0.0) {
@@ -204,10 +201,12 @@ pub fn run(
                 .map(|&slot| Guarded::Watch { slot, level: limit }),
         );
     }
+    let followers = p.followers();
     let mut m = Machine {
         p,
         guards,
-        holds: p.track_holds(),
+        before: vec![0.0; followers.len()],
+        followers,
         history: vec![VecDeque::new(); p.delays.len()],
         start: vec![0.0; p.delays.len()],
         slots: p.initial_slots(),
