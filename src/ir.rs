@@ -34,25 +34,8 @@ impl Term {
 pub enum Def {
     Linear(Vec<Term>),
     Const(f64),
-    Sine {
-        amplitude: f64,
-        omega: f64,
-        phase: f64,
-    },
-    Step {
-        time: f64,
-        level: f64,
-    },
-    Ramp {
-        time: f64,
-        slope: f64,
-    },
-    /// Seeded band-limited noise, a function of time only (see `program::noise`).
-    Noise {
-        amplitude: f64,
-        rate: f64,
-        seed: u64,
-    },
+    /// A function of time only.
+    Source(Source),
     /// A smooth nonlinear function of `x` (and `y`).
     Func {
         f: Func,
@@ -69,7 +52,7 @@ pub enum Def {
     },
 }
 
-pub use crate::program::{Func, Piece};
+pub use crate::program::{Func, Piece, Source};
 
 /// A slot that is no input (a switch with no B contact).
 pub const NO_SLOT: Slot = u32::MAX;

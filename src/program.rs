@@ -4,9 +4,11 @@
 mod noise;
 pub mod piece;
 mod piecewise;
+mod source;
 
 pub use piece::Piece;
 pub use piecewise::{Func, Guarded};
+pub use source::Source;
 
 use nalgebra::DMatrix;
 use std::collections::HashMap;
@@ -24,34 +26,15 @@ pub enum Op {
         out: u32,
         value: f64,
     },
-    Sine {
+    /// `slots[out] = sources[source](t)`. (The source's settings live in `sources`, so that
+    /// no op is larger than the largest of them.)
+    Source {
         out: u32,
-        amplitude: f64,
-        omega: f64,
-        phase: f64,
-    },
-    /// On from `time`: the whole step interval decides, so the jump never smears.
-    Step {
-        out: u32,
-        time: f64,
-        level: f64,
-    },
-    Ramp {
-        out: u32,
-        time: f64,
-        slope: f64,
+        source: u32,
     },
     /// An algebraic loop solved exactly: `outs = K · ins`.
     Loop {
         block: u32,
-    },
-    /// Seeded Gaussian noise, linearly interpolated between samples at `rate` per second: a
-    /// function of (seed, t) only.
-    Noise {
-        out: u32,
-        amplitude: f64,
-        rate: f64,
-        seed: u64,
     },
     /// `slots[out] = f(slots[x], slots[y])`, smooth.
     Func {
@@ -92,31 +75,6 @@ pub struct DelayLine {
     pub out: u32,
     pub x: u32,
     pub time: f64,
-}
-
-impl Op {
-    /// The output of a source op at time `t` in a step interval starting at `t_left`.
-    #[inline(always)]
-    pub fn source_value(&self, t: f64, t_left: f64) -> f64 {
-        match *self {
-            Op::Sine {
-                amplitude,
-                omega,
-                phase,
-                ..
-            } => amplitude * (omega * t + phase).sin(),
-            // The whole interval decides, so the jump never smears.
-            Op::Step { time, level, .. } if t_left >= time => level,
-            Op::Ramp { time, slope, .. } if t_left >= time => slope * (t - time),
-            Op::Noise {
-                amplitude,
-                rate,
-                seed,
-                ..
-            } => amplitude * noise::at(seed, rate * t),
-            _ => 0.0,
-        }
-    }
 }
 
 /// A strongly connected set of linear equations `y = M y + N x`, solved as `y = (I − M)⁻¹ N x`.
@@ -163,6 +121,8 @@ pub struct Program {
     pub delays: Vec<DelayLine>,
     /// The piecewise functions of the `Op::Piece` ops.
     pub pieces: Vec<Piece>,
+    /// The sources of the `Op::Source` ops.
+    pub sources: Vec<Source>,
     /// Breakpoint tables of the diode function generators: `(x, y)` pairs, x increasing.
     pub tables: Vec<Vec<(f64, f64)>>,
     /// The slots only the solver writes (modes of piecewise ops and clamps, held values of
@@ -174,7 +134,8 @@ pub struct Program {
 /// slots and the source slots: `row_i = konst_i + Σ val · slots[col]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Kernel {
-    /// Op index and output slot of each source (written before the rows are evaluated).
+    /// Index into `Program::sources` and output slot of each source (written before the rows
+    /// are evaluated).
     pub sources: Vec<(u32, u32)>,
     pub derivs: SparseRows,
     pub watched: SparseRows,
@@ -332,10 +293,17 @@ impl Program {
             return None;
         }
         let n = self.n_states;
-        let sources: Vec<u32> = self.source_ops().into_iter().map(|i| i as u32).collect();
+        let sources: Vec<(u32, u32)> = self
+            .ops
+            .iter()
+            .filter_map(|op| match *op {
+                Op::Source { out, source } => Some((source, out)),
+                _ => None,
+            })
+            .collect();
         let cols = n + sources.len() + 1;
         if cols > KERNEL_MAX + 1 || self.n_slots > 4096 {
-            return self.build_sparse_kernel(&sources);
+            return self.build_sparse_kernel(sources);
         }
         let mut rows = vec![0.0; self.n_slots * cols];
         for j in 0..n {
@@ -353,7 +321,7 @@ impl Program {
             };
         let terms =
             |s: u32, e: u32| (s as usize..e as usize).map(|k| (self.src[k] as usize, self.coef[k]));
-        for (i, op) in self.ops.iter().enumerate() {
+        for op in &self.ops {
             match *op {
                 Op::Linear { out, start, end } => {
                     combine(&mut rows, out as usize, &mut terms(start, end))
@@ -364,11 +332,8 @@ impl Program {
                     rows[r + cols - 1] = value;
                 }
                 Op::Func { .. } | Op::Piece { .. } => return None,
-                Op::Sine { out, .. }
-                | Op::Step { out, .. }
-                | Op::Ramp { out, .. }
-                | Op::Noise { out, .. } => {
-                    let k = sources.iter().position(|&s| s as usize == i)?;
+                Op::Source { out, source } => {
+                    let k = sources.iter().position(|&s| s.0 == source)?;
                     let r = out as usize * cols;
                     rows[r..r + cols].fill(0.0);
                     rows[r + n + k] = 1.0;
@@ -389,13 +354,7 @@ impl Program {
         }
         // Column j < n is state slot j; column n + k is the output slot of source k.
         let col_slots: Vec<u32> = (0..n as u32)
-            .chain(sources.iter().map(|&op| match self.ops[op as usize] {
-                Op::Sine { out, .. }
-                | Op::Step { out, .. }
-                | Op::Ramp { out, .. }
-                | Op::Noise { out, .. } => out,
-                _ => unreachable!("source ops"),
-            }))
+            .chain(sources.iter().map(|s| s.1))
             .collect();
         let mut derivs = SparseRows::default();
         let mut dense = DenseMaps {
@@ -421,11 +380,6 @@ impl Program {
         for &(p, _) in &self.probes {
             dense.probes.extend_from_slice(row(p));
         }
-        let sources = sources
-            .iter()
-            .zip(&col_slots[n..])
-            .map(|(&op, &out)| (op, out))
-            .collect();
         if !(derivs.valid(self.n_slots) && watched.valid(self.n_slots)) {
             return None;
         }
@@ -441,7 +395,7 @@ impl Program {
     /// slots: the states and the sources' outputs), so that a stage costs one CSR product over
     /// the derivatives' nonzeros instead of the whole op list. `None` when composing fills the
     /// rows in beyond a few times the program's own terms (a dense coupling).
-    fn build_sparse_kernel(&self, sources: &[u32]) -> Option<Kernel> {
+    fn build_sparse_kernel(&self, sources: Vec<(u32, u32)>) -> Option<Kernel> {
         let n = self.n_states;
         let budget = 4 * (self.src.len() + self.n_slots);
         let mut nnz = 0usize;
@@ -483,7 +437,7 @@ impl Program {
         };
         let terms =
             |s: u32, e: u32| (s as usize..e as usize).map(|k| (self.src[k] as usize, self.coef[k]));
-        for (i, op) in self.ops.iter().enumerate() {
+        for op in &self.ops {
             let (out, row, k) = match *op {
                 Op::Linear { out, start, end } => {
                     let (row, k) = combine(&rows, &konst, &mut terms(start, end));
@@ -491,11 +445,8 @@ impl Program {
                 }
                 Op::Const { out, value } => (out, Vec::new(), value),
                 Op::Func { .. } | Op::Piece { .. } => return None,
-                Op::Sine { out, .. }
-                | Op::Step { out, .. }
-                | Op::Ramp { out, .. }
-                | Op::Noise { out, .. } => {
-                    sources.iter().position(|&s| s as usize == i)?;
+                Op::Source { out, source } => {
+                    sources.iter().position(|&s| s.0 == source)?;
                     (out, vec![(out, 1.0)], 0.0)
                 }
                 Op::Loop { block } => {
@@ -545,16 +496,6 @@ impl Program {
         for &m in &self.monitors {
             push(&mut watched, &rows[m as usize], konst[m as usize]);
         }
-        let sources = sources
-            .iter()
-            .map(|&op| match self.ops[op as usize] {
-                Op::Sine { out, .. }
-                | Op::Step { out, .. }
-                | Op::Ramp { out, .. }
-                | Op::Noise { out, .. } => (op, out),
-                _ => unreachable!("source ops"),
-            })
-            .collect();
         if derivs.col.len() > u32::MAX as usize / 2
             || !(derivs.valid(self.n_slots) && watched.valid(self.n_slots))
         {
@@ -570,8 +511,8 @@ impl Program {
 
     #[inline(always)]
     fn kernel_sources(&self, k: &Kernel, t: f64, t_left: f64, slots: &mut [f64]) {
-        for &(op, out) in &k.sources {
-            slots[out as usize] = self.ops[op as usize].source_value(t, t_left);
+        for &(source, out) in &k.sources {
+            slots[out as usize] = self.sources[source as usize].value(t, t_left);
         }
     }
 
@@ -611,7 +552,7 @@ impl Program {
     /// derivatives. `t_left` is the start of the current step interval.
     #[inline]
     pub fn eval(&self, t: f64, t_left: f64, slots: &mut [f64], deriv: &mut [f64]) {
-        self.eval_with(slots, deriv, |_, op| op.source_value(t, t_left));
+        self.eval_with(slots, deriv, |_, source| source.value(t, t_left));
     }
 
     /// As `eval`, with every source op's output taken from `inputs[op index]` instead of time:
@@ -621,7 +562,12 @@ impl Program {
     }
 
     #[inline(always)]
-    fn eval_with(&self, slots: &mut [f64], deriv: &mut [f64], source: impl Fn(usize, &Op) -> f64) {
+    fn eval_with(
+        &self,
+        slots: &mut [f64],
+        deriv: &mut [f64],
+        value: impl Fn(usize, &Source) -> f64,
+    ) {
         for (i, op) in self.ops.iter().enumerate() {
             match *op {
                 Op::Linear { out, start, end } => {
@@ -629,10 +575,9 @@ impl Program {
                 }
                 Op::Const { out, value } => slots[out as usize] = value,
                 Op::Loop { block } => self.solve_loop(&self.loops[block as usize], slots),
-                Op::Sine { out, .. }
-                | Op::Step { out, .. }
-                | Op::Ramp { out, .. }
-                | Op::Noise { out, .. } => slots[out as usize] = source(i, op),
+                Op::Source { out, source } => {
+                    slots[out as usize] = value(i, &self.sources[source as usize])
+                }
                 Op::Func { out, f, x, y } => slots[out as usize] = f.eval(slots, x, y),
                 Op::Piece {
                     out,
@@ -676,25 +621,28 @@ impl Program {
                 .all(|op| !matches!(op, Op::Func { .. } | Op::Piece { .. }))
     }
 
-    /// Indices of the source ops (the inputs of the linear model), in op order.
-    pub fn source_ops(&self) -> Vec<usize> {
-        (0..self.ops.len())
-            .filter(|&i| {
-                matches!(
-                    self.ops[i],
-                    Op::Sine { .. } | Op::Step { .. } | Op::Ramp { .. } | Op::Noise { .. }
-                )
-            })
-            .collect()
+    /// The source of op `op`, if it is a source op.
+    pub fn source(&self, op: usize) -> Option<&Source> {
+        match self.ops.get(op) {
+            Some(&Op::Source { source, .. }) => self.sources.get(source as usize),
+            _ => None,
+        }
+    }
+
+    pub fn source_mut(&mut self, op: usize) -> Option<&mut Source> {
+        match self.ops.get(op) {
+            Some(&Op::Source { source, .. }) => self.sources.get_mut(source as usize),
+            _ => None,
+        }
     }
 
     /// Retunes a sine generator (the sweeps drive the patch's function generator).
     pub fn set_sine(&mut self, op: usize, amplitude: f64, freq_hz: f64) {
-        if let Op::Sine {
+        if let Some(Source::Sine {
             amplitude: a,
             omega,
             ..
-        } = &mut self.ops[op]
+        }) = self.source_mut(op)
         {
             *a = amplitude;
             *omega = 2.0 * std::f64::consts::PI * freq_hz;

@@ -111,7 +111,7 @@ pub fn linearise(compiled: &Compiled) -> Result<LinearModel, Error> {
     let y0 = p.initial.clone();
     let mut u0 = vec![0.0; p.ops.len()];
     for &op in &source_ops {
-        u0[op] = p.ops[op].source_value(0.0, 0.0);
+        u0[op] = p.source(op).map_or(0.0, |s| s.value(0.0, 0.0));
     }
     let mut slots = p.initial_slots();
     let mut deriv = vec![0.0; n];

@@ -33,7 +33,7 @@ use super::linear::{linearise, LinearModel};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::number::g;
-use crate::program::{Op, Program};
+use crate::program::{Program, Source};
 use crate::solver::{self, Method, Outcome, RunConfig, Sink};
 use nalgebra::Complex;
 use rayon::prelude::*;
@@ -170,7 +170,7 @@ impl Plan {
         let model = linearise(compiled)?;
         let in_ch = model.output_index(input, "--input")?;
         let out_ch = model.output_index(output, "--output")?;
-        let is_sine = |op: usize| matches!(compiled.program.ops[op], Op::Sine { .. });
+        let is_sine = |op: usize| matches!(compiled.program.source(op), Some(Source::Sine { .. }));
         let sines: Vec<&str> = compiled
             .sources
             .iter()
@@ -197,13 +197,10 @@ impl Plan {
             },
         };
         let (source_id, op) = compiled.sources[model_input].clone();
-        let Op::Sine { amplitude, .. } = compiled.program.ops[op] else {
+        let Some(&Source::Sine { amplitude, .. }) = compiled.program.source(op) else {
             return Err(Error::Input(format!(
                 "--source {source_id}: `{source_id}` is a {}, not a sine generator; the patch's sine generators are: {}",
-                match compiled.program.ops[op] {
-                    Op::Step { .. } => "step",
-                    _ => "ramp",
-                },
+                compiled.program.source(op).map_or("source", |s| s.name()),
                 if sines.is_empty() { "(none)".to_string() } else { sines.join(", ") }
             )));
         };
@@ -234,13 +231,9 @@ impl Plan {
             if *i == op {
                 continue;
             }
-            match &mut program.ops[*i] {
-                Op::Sine { amplitude, .. } if *amplitude != 0.0 => *amplitude = 0.0,
-                Op::Step { level, .. } if *level != 0.0 => *level = 0.0,
-                Op::Ramp { slope, .. } if *slope != 0.0 => *slope = 0.0,
-                _ => continue,
+            if program.source_mut(*i).is_some_and(|s| s.silence()) {
+                off.push(id.as_str());
             }
-            off.push(id.as_str());
         }
         if !off.is_empty() {
             notes.push(format!(

@@ -7,7 +7,7 @@ use super::{describe_path, Compiled, LoopInfo, PotInfo, MAX_LOOP_EQUATIONS};
 use crate::diagnostic::Diagnostic;
 use crate::elements::Kind;
 use crate::ir::{Def, Term};
-use crate::program::{LoopBlock, Op, Piece, Program, NO_PARAM};
+use crate::program::{LoopBlock, Op, Piece, Program, Source, NO_PARAM};
 use std::collections::HashSet;
 
 #[derive(Default)]
@@ -29,8 +29,15 @@ impl Terms {
     }
 }
 
+/// The side tables of the ops: piecewise functions and sources.
+#[derive(Default)]
+struct SideTables {
+    pieces: Vec<Piece>,
+    sources: Vec<Source>,
+}
+
 /// The op of one equation (its terms and piecewise function appended to the program's).
-fn single_op(eq: &Equation, terms: &mut Terms, pieces: &mut Vec<Piece>) -> Op {
+fn single_op(eq: &Equation, terms: &mut Terms, side: &mut SideTables) -> Op {
     let out = eq.out;
     match &eq.def {
         Def::Linear(t) => {
@@ -38,35 +45,12 @@ fn single_op(eq: &Equation, terms: &mut Terms, pieces: &mut Vec<Piece>) -> Op {
             Op::Linear { out, start, end }
         }
         Def::Const(value) => Op::Const { out, value: *value },
-        Def::Sine {
-            amplitude,
-            omega,
-            phase,
-        } => Op::Sine {
+        Def::Source(source) => Op::Source {
             out,
-            amplitude: *amplitude,
-            omega: *omega,
-            phase: *phase,
-        },
-        Def::Step { time, level } => Op::Step {
-            out,
-            time: *time,
-            level: *level,
-        },
-        Def::Ramp { time, slope } => Op::Ramp {
-            out,
-            time: *time,
-            slope: *slope,
-        },
-        Def::Noise {
-            amplitude,
-            rate,
-            seed,
-        } => Op::Noise {
-            out,
-            amplitude: *amplitude,
-            rate: *rate,
-            seed: *seed,
+            source: {
+                side.sources.push(*source);
+                (side.sources.len() - 1) as u32
+            },
         },
         Def::Func { f, x, y } => Op::Func {
             out,
@@ -77,8 +61,8 @@ fn single_op(eq: &Equation, terms: &mut Terms, pieces: &mut Vec<Piece>) -> Op {
         Def::Piece { f, x, y, mode } => Op::Piece {
             out,
             piece: {
-                pieces.push(*f);
-                (pieces.len() - 1) as u32
+                side.pieces.push(*f);
+                (side.pieces.len() - 1) as u32
             },
             x: *x,
             y: *y,
@@ -99,16 +83,13 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
     let mut loops = Vec::new();
     let mut loop_infos = Vec::new();
     let mut sources = Vec::new();
-    let mut pieces = Vec::new();
+    let mut side = SideTables::default();
     for block in &blocks {
         match block {
             Block::Single(i) => {
                 let eq = &lowered.equations[*i];
-                let op = single_op(eq, &mut terms, &mut pieces);
-                if let (
-                    Some(owner),
-                    Def::Sine { .. } | Def::Step { .. } | Def::Ramp { .. } | Def::Noise { .. },
-                ) = (eq.owner, &eq.def)
+                let op = single_op(eq, &mut terms, &mut side);
+                if let (Some(owner), Def::Source(_)) = (eq.owner, &eq.def)
                 {
                     sources.push((graph.elements[owner].id.clone(), ops.len()));
                 }
@@ -137,7 +118,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                                     ops.push(single_op(
                                         &lowered.equations[m],
                                         &mut terms,
-                                        &mut pieces,
+                                        &mut side,
                                     ));
                                 }
                             }
@@ -253,7 +234,8 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
         kernel: None,
         clamps,
         delays,
-        pieces,
+        pieces: side.pieces,
+        sources: side.sources,
         tables,
         discrete,
     };

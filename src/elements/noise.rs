@@ -2,6 +2,7 @@
 //! (seed, t) only (see `program::noise`).
 
 use super::*;
+use crate::ir::Source;
 
 pub const SPEC: Spec = Spec::new(
     Kind::Noise,
@@ -30,10 +31,10 @@ pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
     let out = cx.out();
     cx.equation(
         out,
-        Def::Noise {
+        Def::Source(Source::Noise {
             amplitude: el.param("amplitude"),
             rate: 2.0 * el.param("bandwidth"),
             seed: el.param("seed") as u64,
-        },
+        }),
     );
 }

@@ -1,6 +1,7 @@
 //! Signal sources: sine function generator, step and ramp. Levels are in volts.
 
 use super::*;
+use crate::ir::Source;
 
 /// A source: no inputs, no units (external to the machine).
 const fn source(
@@ -66,28 +67,25 @@ pub const RAMP: Spec = source(
 );
 
 pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
-    let def = match el.kind {
-        Kind::Sine => Def::Sine {
+    let source = match el.kind {
+        Kind::Sine => Source::Sine {
             amplitude: el.param("amplitude"),
             omega: 2.0 * std::f64::consts::PI * el.param("freq"),
             phase: el.param("phase").to_radians(),
         },
-        Kind::Step => {
-            cx.breakpoint(el.param("time"));
-            Def::Step {
-                time: el.param("time"),
-                level: el.param("level"),
-            }
-        }
-        Kind::Ramp => {
-            cx.breakpoint(el.param("time"));
-            Def::Ramp {
-                time: el.param("time"),
-                slope: el.param("slope"),
-            }
-        }
+        Kind::Step => Source::Step {
+            time: el.param("time"),
+            level: el.param("level"),
+        },
+        Kind::Ramp => Source::Ramp {
+            time: el.param("time"),
+            slope: el.param("slope"),
+        },
         _ => unreachable!("sources::lower is only called for sources"),
     };
+    if let Some(t) = source.breakpoint() {
+        cx.breakpoint(t);
+    }
     let out = cx.out();
-    cx.equation(out, def);
+    cx.equation(out, Def::Source(source));
 }

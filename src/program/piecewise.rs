@@ -267,10 +267,7 @@ impl Program {
         match *op {
             Op::Linear { out, .. }
             | Op::Const { out, .. }
-            | Op::Sine { out, .. }
-            | Op::Step { out, .. }
-            | Op::Ramp { out, .. }
-            | Op::Noise { out, .. }
+            | Op::Source { out, .. }
             | Op::Func { out, .. }
             | Op::Piece { out, .. } => out == slot,
             Op::Loop { block } => self.loops[block as usize].outs.contains(&slot),
@@ -281,10 +278,7 @@ impl Program {
         match &mut self.ops[at] {
             Op::Linear { out, .. }
             | Op::Const { out, .. }
-            | Op::Sine { out, .. }
-            | Op::Step { out, .. }
-            | Op::Ramp { out, .. }
-            | Op::Noise { out, .. }
+            | Op::Source { out, .. }
             | Op::Func { out, .. }
             | Op::Piece { out, .. } => *out = to,
             Op::Loop { block } => {

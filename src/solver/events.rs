@@ -41,10 +41,8 @@ impl Machine<'_> {
     /// All signals and the derivatives at `t` (in a step starting at `t_left`) from the states
     /// in `slots`; delay outputs come from the history.
     fn eval(&mut self, t: f64, t_left: f64, stage: usize) {
-        for (d, line) in self.p.delays.iter().enumerate() {
-            self.slots[line.out as usize] = delayed(&self.history[d], self.start[d], t - line.time);
-        }
-        self.p.eval(t, t_left, &mut self.slots, &mut self.k[stage]);
+        let (p, history, start) = (self.p, &self.history, &self.start);
+        eval_at(p, history, start, t, t_left, &mut self.slots, &mut self.k[stage]);
     }
 
     fn record(&mut self, t: f64) {
@@ -75,37 +73,20 @@ impl Machine<'_> {
     /// slot evaluated at the end point and its derivatives in `k[4]`.
     fn trial(&mut self, method: Method, t: f64, h: f64) {
         let n = self.p.n_states;
-        let stage = |slots: &mut [f64], y: &[f64], k: &[f64], c: f64| {
-            for ((s, y), k) in slots.iter_mut().zip(y).zip(k) {
-                *s = y + c * k;
-            }
-        };
-        match method {
-            Method::Euler => {
-                for i in 0..n {
-                    self.scratch[i] = self.y0[i] + h * self.k[0][i];
-                }
-            }
-            Method::Heun => {
-                stage(&mut self.slots, &self.y0, &self.k[0], h);
-                self.eval(t + h, t, 1);
-                for i in 0..n {
-                    self.scratch[i] = self.y0[i] + 0.5 * h * (self.k[0][i] + self.k[1][i]);
-                }
-            }
-            Method::Rk4 => {
-                stage(&mut self.slots, &self.y0, &self.k[0], 0.5 * h);
-                self.eval(t + 0.5 * h, t, 1);
-                stage(&mut self.slots, &self.y0, &self.k[1], 0.5 * h);
-                self.eval(t + 0.5 * h, t, 2);
-                stage(&mut self.slots, &self.y0, &self.k[2], h);
-                self.eval(t + h, t, 3);
-                for i in 0..n {
-                    let [a, b, c, d] = [0, 1, 2, 3].map(|s| self.k[s][i]);
-                    self.scratch[i] = self.y0[i] + h / 6.0 * (a + 2.0 * (b + c) + d);
-                }
-            }
-        }
+        let Machine {
+            p,
+            history,
+            start,
+            slots,
+            k,
+            y0,
+            scratch,
+            ..
+        } = self;
+        scratch.copy_from_slice(y0);
+        method.advance(t, h, scratch, slots, &mut k[..4], |at, slots, k| {
+            eval_at(p, history, start, at, t, slots, k)
+        });
         self.slots[..n].copy_from_slice(&self.scratch[..n]);
         self.eval(t + h, t, 4);
     }
@@ -143,6 +124,23 @@ impl Machine<'_> {
         }
         None
     }
+}
+
+/// All signals and the derivatives at `t` (in a step starting at `t_left`) from the states in
+/// `slots`; delay outputs come from the history.
+fn eval_at(
+    p: &Program,
+    history: &[VecDeque<(f64, f64)>],
+    start: &[f64],
+    t: f64,
+    t_left: f64,
+    slots: &mut [f64],
+    deriv: &mut [f64],
+) {
+    for (d, line) in p.delays.iter().enumerate() {
+        slots[line.out as usize] = delayed(&history[d], start[d], t - line.time);
+    }
+    p.eval(t, t_left, slots, deriv);
 }
 
 /// `x(tq)` by cubic Lagrange interpolation through the history points around `tq`; `start`

@@ -6,9 +6,9 @@
 
 use super::grid::Grid;
 use super::{
-    observe, step, AmpStats, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED,
+    observe, AmpStats, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED,
 };
-use crate::program::{Kernel, Op, Program};
+use crate::program::{Kernel, Program, Source};
 
 /// Which of the monitor values come for free: a monitor whose row is ±(a state) or ±(another
 /// monitor's row) has the same |value| as that one at every point, so only the distinct rows
@@ -71,8 +71,10 @@ impl<'a> Folded<'a> {
         let x0: Vec<f64> = (0..n * w)
             .map(|k| if k % w == k / w { 1.0 } else { 0.0 })
             .collect();
-        let f = |x: &[f64], stage: usize| -> Vec<f64> {
-            let mut k = vec![0.0; n * w];
+        // The derivative forms at the state forms `x`, sources at `stage` (0: t, 1: t + h/2,
+        // 2: t + h), into `k`.
+        let f = |x: &[f64], stage: usize, k: &mut [f64]| {
+            k.fill(0.0);
             for i in 0..n {
                 let a = &d.derivs[i * d.width..(i + 1) * d.width];
                 let out = &mut k[i * w..(i + 1) * w];
@@ -88,30 +90,15 @@ impl<'a> Folded<'a> {
                 }
                 out[w - 1] += a[n + s];
             }
-            k
         };
-        let comb = |x: &[f64], k: &[f64], c: f64| -> Vec<f64> {
-            x.iter().zip(k).map(|(x, k)| x + c * k).collect()
-        };
-        let x1: Vec<f64> = match method {
-            Method::Euler => comb(&x0, &f(&x0, 0), h),
-            Method::Heun => {
-                let k1 = f(&x0, 0);
-                let k2 = f(&comb(&x0, &k1, h), 2);
-                let sum: Vec<f64> = k1.iter().zip(&k2).map(|(a, b)| a + b).collect();
-                comb(&x0, &sum, 0.5 * h)
-            }
-            Method::Rk4 => {
-                let k1 = f(&x0, 0);
-                let k2 = f(&comb(&x0, &k1, 0.5 * h), 1);
-                let k3 = f(&comb(&x0, &k2, 0.5 * h), 1);
-                let k4 = f(&comb(&x0, &k3, h), 2);
-                let sum: Vec<f64> = (0..n * w)
-                    .map(|i| k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
-                    .collect();
-                comb(&x0, &sum, h / 6.0)
-            }
-        };
+        let mut x1 = x0.clone();
+        let mut stage_point = vec![0.0; n * w];
+        let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n * w]);
+        f(&x0, 0, &mut k[0]);
+        // Time 0 stands for t: a stage at h is the step's end.
+        method.advance(0.0, h, &mut x1, &mut stage_point, &mut k, |at, x, k| {
+            f(x, if at == h { 2 } else { 1 }, k)
+        });
         let step = Blocks::new(&x1, w);
 
         let dw = d.width;
@@ -163,18 +150,17 @@ impl<'a> Folded<'a> {
         let smooth = kernel
             .sources
             .iter()
-            .map(|&(op, _)| matches!(program.ops[op as usize], Op::Sine { .. } | Op::Noise { .. }))
+            .map(|&(source, _)| program.sources[source as usize].smooth())
             .collect();
         let mut sines = Vec::new();
         let sine_of = kernel
             .sources
             .iter()
-            .map(|&(op, _)| match program.ops[op as usize] {
-                Op::Sine {
+            .map(|&(source, _)| match program.sources[source as usize] {
+                Source::Sine {
                     amplitude,
                     omega,
                     phase,
-                    ..
                 } => {
                     sines.push(Sine {
                         amplitude,
@@ -220,9 +206,9 @@ impl<'a> Folded<'a> {
     /// value when `cached` says `u` already holds this very time.
     #[inline(always)]
     pub fn sources(&self, t: f64, t_left: f64, cached: bool, u: &mut [f64]) {
-        for ((u, &(op, _)), &smooth) in u.iter_mut().zip(&self.kernel.sources).zip(&self.smooth) {
+        for ((u, &(source, _)), &smooth) in u.iter_mut().zip(&self.kernel.sources).zip(&self.smooth) {
             if !(cached && smooth) {
-                *u = self.program.ops[op as usize].source_value(t, t_left);
+                *u = self.program.sources[source as usize].value(t, t_left);
             }
         }
     }
@@ -240,7 +226,7 @@ impl<'a> Folded<'a> {
         uh: &mut [f64],
         u1: &mut [f64],
     ) {
-        for (k, &(op, _)) in self.kernel.sources.iter().enumerate() {
+        for (k, &(source, _)) in self.kernel.sources.iter().enumerate() {
             match self.sine_of[k] {
                 Some(j) if rotate => {
                     let sn = &self.sines[j];
@@ -254,16 +240,16 @@ impl<'a> Folded<'a> {
                 }
                 Some(j) => {
                     let sn = &self.sines[j];
-                    let op = &self.program.ops[op as usize];
-                    uh[k] = op.source_value(t + 0.5 * h, t);
+                    let source = &self.program.sources[source as usize];
+                    uh[k] = source.value(t + 0.5 * h, t);
                     let (s1, c1) = (sn.omega * (t + h) + sn.phase).sin_cos();
                     u1[k] = sn.amplitude * s1;
                     phases[j] = (s1, c1);
                 }
                 None => {
-                    let op = &self.program.ops[op as usize];
-                    uh[k] = op.source_value(t + 0.5 * h, t);
-                    u1[k] = op.source_value(t + h, t);
+                    let source = &self.program.sources[source as usize];
+                    uh[k] = source.value(t + 0.5 * h, t);
+                    u1[k] = source.value(t + h, t);
                 }
             }
         }
@@ -406,9 +392,11 @@ pub(super) fn run(
                 cached_t = t + h;
             } else {
                 slots[..n].copy_from_slice(&z[..n]);
-                let (k1, rest) = k.split_first_mut().expect("four stages");
-                p.eval_derivs(t, t, &mut slots, k1);
-                step(p, cfg.method, t, h, &mut z[..n], &mut slots, k1, rest);
+                p.eval_derivs(t, t, &mut slots, &mut k[0]);
+                cfg.method
+                    .advance(t, h, &mut z[..n], &mut slots, &mut k, |at, slots, k| {
+                        p.eval_derivs(at, t, slots, k)
+                    });
                 cached_t = f64::NAN;
             }
             steps += 1;

@@ -39,6 +39,67 @@ impl Method {
     }
 }
 
+impl Method {
+    /// Advances `y` in place by one step of `h` from `t`. `k[0]` already holds f(t, y);
+    /// `k[1..]` (three more for RK4, one for Heun) take the later stages, each evaluated by
+    /// `f(time, slots, k)` from the stage point written into `slots[..y.len()]`. The one
+    /// definition of the three methods: the plain and the event solver both step through it.
+    #[inline(always)]
+    pub fn advance(
+        self,
+        t: f64,
+        h: f64,
+        y: &mut [f64],
+        slots: &mut [f64],
+        k: &mut [Vec<f64>],
+        mut f: impl FnMut(f64, &mut [f64], &mut [f64]),
+    ) {
+        // Zipped slices: one length check per loop instead of one per element.
+        let stage = |slots: &mut [f64], y: &[f64], k: &[f64], c: f64| {
+            for ((s, y), k) in slots.iter_mut().zip(y).zip(k) {
+                *s = y + c * k;
+            }
+        };
+        match self {
+            Method::Euler => {
+                for (y, k) in y.iter_mut().zip(k[0].iter()) {
+                    *y += h * k;
+                }
+            }
+            Method::Heun => {
+                let [k1, k2, ..] = k else {
+                    unreachable!("two stages")
+                };
+                stage(slots, y, k1, h);
+                f(t + h, slots, k2);
+                for ((y, a), b) in y.iter_mut().zip(k1.iter()).zip(k2.iter()) {
+                    *y += 0.5 * h * (a + b);
+                }
+            }
+            Method::Rk4 => {
+                let [k1, k2, k3, k4, ..] = k else {
+                    unreachable!("four stages")
+                };
+                stage(slots, y, k1, 0.5 * h);
+                f(t + 0.5 * h, slots, k2);
+                stage(slots, y, k2, 0.5 * h);
+                f(t + 0.5 * h, slots, k3);
+                stage(slots, y, k3, h);
+                f(t + h, slots, k4);
+                for ((((y, a), b), c), d) in y
+                    .iter_mut()
+                    .zip(k1.iter())
+                    .zip(k2.iter())
+                    .zip(k3.iter())
+                    .zip(k4.iter())
+                {
+                    *y += h / 6.0 * (a + 2.0 * (b + c) + d);
+                }
+            }
+        }
+    }
+}
+
 impl std::fmt::Display for Method {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())

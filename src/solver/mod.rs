@@ -175,7 +175,7 @@ pub fn run_with(
             w.slots[..n].copy_from_slice(&w.y);
             let (target, last) = grid.target(i, t);
             let h = target - t;
-            let (k1, rest) = w.k.split_first_mut().expect("four stages");
+            let k1 = &mut w.k[0];
             let sampling = grid.sampling(i, t);
             // Signal values are needed at output times; in between the amplifier outputs come
             // from the kernel's dense rows when there is one.
@@ -201,7 +201,10 @@ pub fn run_with(
             if i == steps_total {
                 break 'grid;
             }
-            step(program, cfg.method, t, h, &mut w.y, &mut w.slots, k1, rest);
+            cfg.method
+                .advance(t, h, &mut w.y, &mut w.slots, &mut w.k, |at, slots, k| {
+                    program.eval_derivs(at, t, slots, k)
+                });
             steps += 1;
             t = target;
             grid.reached(t);
@@ -247,60 +250,4 @@ fn observe(
         return Some(0);
     }
     None
-}
-
-/// Advances `y` by one step of `h` from `t`; `k1` already holds f(t, y).
-#[allow(clippy::too_many_arguments)]
-#[inline]
-fn step(
-    p: &Program,
-    method: Method,
-    t: f64,
-    h: f64,
-    y: &mut [f64],
-    slots: &mut [f64],
-    k1: &mut [f64],
-    rest: &mut [Vec<f64>],
-) {
-    // Zipped slices: one length check per loop instead of one per element.
-    let stage = |slots: &mut [f64], y: &[f64], k: &[f64], c: f64| {
-        for ((s, y), k) in slots.iter_mut().zip(y).zip(k) {
-            *s = y + c * k;
-        }
-    };
-    match method {
-        Method::Euler => {
-            for (y, k) in y.iter_mut().zip(k1.iter()) {
-                *y += h * k;
-            }
-        }
-        Method::Heun => {
-            let k2 = &mut rest[0];
-            stage(slots, y, k1, h);
-            p.eval_derivs(t + h, t, slots, k2);
-            for ((y, a), b) in y.iter_mut().zip(k1.iter()).zip(k2.iter()) {
-                *y += 0.5 * h * (a + b);
-            }
-        }
-        Method::Rk4 => {
-            let [k2, k3, k4] = rest else {
-                unreachable!("three more stages")
-            };
-            stage(slots, y, k1, 0.5 * h);
-            p.eval_derivs(t + 0.5 * h, t, slots, k2);
-            stage(slots, y, k2, 0.5 * h);
-            p.eval_derivs(t + 0.5 * h, t, slots, k3);
-            stage(slots, y, k3, h);
-            p.eval_derivs(t + h, t, slots, k4);
-            for ((((y, a), b), c), d) in y
-                .iter_mut()
-                .zip(k1.iter())
-                .zip(k2.iter())
-                .zip(k3.iter())
-                .zip(k4.iter())
-            {
-                *y += h / 6.0 * (a + 2.0 * (b + c) + d);
-            }
-        }
-    }
 }
