@@ -353,9 +353,7 @@ impl Program {
             }
         }
         // Column j < n is state slot j; column n + k is the output slot of source k.
-        let col_slots: Vec<u32> = (0..n as u32)
-            .chain(sources.iter().map(|s| s.1))
-            .collect();
+        let col_slots: Vec<u32> = (0..n as u32).chain(sources.iter().map(|s| s.1)).collect();
         let mut derivs = SparseRows::default();
         let mut dense = DenseMaps {
             width: cols,

@@ -20,7 +20,8 @@ use proptest::prelude::*;
 use proptest::sample::select;
 use proptest::test_runner::{FileFailurePersistence, TestCaseError};
 
-/// A realistic patch: directives, every element kind, labels, comments, two algebraic loops,
+/// A realistic patch: directives, the linear elements, sine, step and ramp, a comparator and a
+/// sample-and-hold, labels, comments, two algebraic loops,
 /// a subcircuit defined here and one included from the standard library.
 const BASE: &str = r#"# Mass-spring-damper with a lead network, driven by a step, a sine and a ramp
 title "Fuzz base: isolator, 1 g step"
@@ -40,6 +41,9 @@ step       S01 "1 g at 0.1 s" time=0.1 level=-50
 sine       F01 amplitude=50 freq=4.775 phase=0
 ramp       R01 time=0 slope=1
 summer     A30 <- F01, R01, -REF
+comparator C01 "trigger" <- F01
+samplehold A31 "sampled displacement" control=C01 ic=1 <- A07
+record     s <- A31
 record     xdd_g "payload acceleration" <- A22 scale=-0.02 unit=g
 record     x "displacement" <- A07 scale=0.5 unit=in
 record     f <- A30
@@ -612,6 +616,8 @@ const KINDS: &[&str] = &[
     "sine",
     "step",
     "ramp",
+    "comparator",
+    "samplehold",
     "record",
     "integrater",
     "lag",

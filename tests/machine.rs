@@ -70,6 +70,22 @@ fn the_gain4_profile_is_a_231r_with_gain_4() {
 const MINIMAL: &str = "name = \"m\"\nreference = 10\ngains = [1]\n[capacity]\n";
 
 #[test]
+fn every_unit_key_of_the_table_reaches_its_capacity() {
+    for (i, info) in analog::elements::UNIT_INFO.iter().enumerate() {
+        let text = format!(
+            "name = \"m\"\nreference = 10\ngains = [1]\n[capacity]\n{} = {}\n",
+            info.key,
+            i + 2
+        );
+        let m = parse(&text).unwrap_or_else(|e| panic!("{}: {e}", info.key));
+        assert_eq!(m.capacity(info.unit), Some(i + 2), "{}", info.key);
+        assert_eq!(machine::unit_name(info.unit, 1), format!("1 {}", info.one));
+    }
+    assert_eq!(machine::unit_name(Unit::Switch, 3), "3 switches");
+    assert_eq!(machine::unit_name(Unit::Delay, 2), "2 delay units");
+}
+
+#[test]
 fn defaults_of_a_minimal_profile() {
     let m = parse(MINIMAL).unwrap();
     assert_eq!(m.overload, 10.0, "overload defaults to the reference");

@@ -357,7 +357,13 @@ fn sample_hold_through_the_binary() {
     let dir = tempfile::tempdir().unwrap();
     let p = common::write(dir.path(), "sh.patch", SAMPLE_HOLD);
     let csv = dir.path().join("sh.csv");
-    let out = common::analog(&["run", p.to_str().unwrap(), "-q", "--csv", csv.to_str().unwrap()]);
+    let out = common::analog(&[
+        "run",
+        p.to_str().unwrap(),
+        "-q",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
     assert_eq!(common::code(&out), 0, "{}", common::stderr(&out));
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
@@ -380,7 +386,13 @@ fn a_sample_hold_in_its_own_feedback_loop_counts_edges() {
                samplehold A08 control=C01 <- A09, Q01\nrecord h <- A08\n";
     let r = simulate(src, 1e-3, Method::Rk4);
     // sin(2πt + π) rises through 0 at t = 0.5, 1.5, 2.5.
-    for (t, want) in [(0.4, 0.0), (0.6, -10.0), (1.4, -10.0), (1.6, -20.0), (3.4, -30.0)] {
+    for (t, want) in [
+        (0.4, 0.0),
+        (0.6, -10.0),
+        (1.4, -10.0),
+        (1.6, -20.0),
+        (3.4, -30.0),
+    ] {
         close(at(&r, "h", t), want, 1e-12);
     }
 }

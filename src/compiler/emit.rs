@@ -89,8 +89,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
             Block::Single(i) => {
                 let eq = &lowered.equations[*i];
                 let op = single_op(eq, &mut terms, &mut side);
-                if let (Some(owner), Def::Source(_)) = (eq.owner, &eq.def)
-                {
+                if let (Some(owner), Def::Source(_)) = (eq.owner, &eq.def) {
                     sources.push((graph.elements[owner].id.clone(), ops.len()));
                 }
                 ops.push(op);

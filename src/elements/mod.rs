@@ -69,22 +69,61 @@ pub struct ParamSpec {
     pub doc: &'static str,
 }
 
-/// A unit of machine equipment an element occupies, counted against the machine's capacity.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
-pub enum Unit {
-    Integrator,
-    Summer,
-    Inverter,
-    Pot,
-    Multiplier,
-    Comparator,
+/// What the machine tables and messages say about a unit.
+#[derive(Clone, Copy, Debug)]
+pub struct UnitInfo {
+    pub unit: Unit,
+    /// The key in a profile file's `[capacity]` table (plural, snake case).
+    pub key: &'static str,
+    /// Its name in messages: `1 integrator`, `6 integrators`.
+    pub one: &'static str,
+    pub many: &'static str,
+    /// Patched from the amplifier pool (integrator, summer, inverter) where the machine has one.
+    pub amplifier: bool,
+}
+
+/// The table of machine units: `Unit` and [`UNIT_INFO`] are generated from it, in the order
+/// reports list them.
+macro_rules! units {
+    ($($(#[$doc:meta])* $unit:ident => $key:literal, $one:literal, $many:literal, $amp:literal;)*) => {
+        /// A unit of machine equipment an element occupies, counted against the machine's
+        /// capacity.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+        pub enum Unit {
+            $($(#[$doc])* $unit,)*
+        }
+
+        pub const UNIT_INFO: &[UnitInfo] = &[$(UnitInfo {
+            unit: Unit::$unit,
+            key: $key,
+            one: $one,
+            many: $many,
+            amplifier: $amp,
+        },)*];
+    };
+}
+
+units! {
+    Integrator => "integrators", "integrator", "integrators", true;
+    Summer => "summers", "summer", "summers", true;
+    Inverter => "inverters", "inverter", "inverters", true;
+    Pot => "pots", "pot", "pots", false;
+    Multiplier => "multipliers", "multiplier", "multipliers", false;
+    Comparator => "comparators", "comparator", "comparators", false;
     /// An electronic switch or relay contact set driven by a comparator.
-    Switch,
+    Switch => "switches", "switch", "switches", false;
     /// A diode (variable) or fixed function generator.
-    FunctionGenerator,
-    TrackHold,
+    FunctionGenerator => "function_generators", "function generator", "function generators", false;
+    /// A track/hold (memory) unit; the sample-and-hold is one with edge-triggered logic.
+    TrackHold => "track_holds", "track/hold", "track/holds", false;
     /// A transport-delay unit.
-    Delay,
+    Delay => "delays", "delay unit", "delay units", false;
+}
+
+impl Unit {
+    pub fn info(self) -> &'static UnitInfo {
+        &UNIT_INFO[self as usize]
+    }
 }
 
 /// The output of an element: one of its states, or a computed signal.
@@ -378,6 +417,13 @@ pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_unit_table_lists_each_unit_at_its_own_index() {
+        for (i, info) in UNIT_INFO.iter().enumerate() {
+            assert_eq!(info.unit as usize, i, "{}", info.key);
+        }
+    }
 
     #[test]
     fn the_table_lists_each_kind_at_its_own_index() {

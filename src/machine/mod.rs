@@ -6,7 +6,7 @@ mod profile;
 
 pub use profile::{load, parse, ProfileError};
 
-use crate::elements::Unit;
+use crate::elements::{Unit, UNIT_INFO};
 use serde::Serialize;
 use std::borrow::Cow;
 use std::path::Path;
@@ -95,19 +95,16 @@ pub const THE_ANALOG_THING: Machine = Machine {
 
 pub const MACHINES: &[&Machine] = &[&PACE_231R, &THE_ANALOG_THING];
 
-/// Every unit, in the order reports list them.
-pub const UNITS: [Unit; 10] = [
-    Unit::Integrator,
-    Unit::Summer,
-    Unit::Inverter,
-    Unit::Pot,
-    Unit::Multiplier,
-    Unit::Comparator,
-    Unit::Switch,
-    Unit::FunctionGenerator,
-    Unit::TrackHold,
-    Unit::Delay,
-];
+/// Every unit, in the order reports list them (that of the unit table).
+pub const UNITS: [Unit; UNIT_INFO.len()] = {
+    let mut out = [Unit::Integrator; UNIT_INFO.len()];
+    let mut i = 0;
+    while i < out.len() {
+        out[i] = UNIT_INFO[i].unit;
+        i += 1;
+    }
+    out
+};
 
 pub fn lookup(name: &str) -> Option<&'static Machine> {
     MACHINES.iter().copied().find(|m| m.name == name)
@@ -140,45 +137,22 @@ pub fn select(value: &str) -> Result<Machine, String> {
 
 /// The key of a unit in a profile file's `[capacity]` table (plural, snake case).
 pub fn unit_key(u: Unit) -> &'static str {
-    match u {
-        Unit::Integrator => "integrators",
-        Unit::Summer => "summers",
-        Unit::Inverter => "inverters",
-        Unit::Pot => "pots",
-        Unit::Multiplier => "multipliers",
-        Unit::Comparator => "comparators",
-        Unit::Switch => "switches",
-        Unit::FunctionGenerator => "function_generators",
-        Unit::TrackHold => "track_holds",
-        Unit::Delay => "delays",
-    }
+    u.info().key
 }
 
 /// A unit's name in messages: `1 integrator`, `6 integrators`.
 pub fn unit_name(u: Unit, n: usize) -> String {
-    let one = match u {
-        Unit::Integrator => "integrator",
-        Unit::Summer => "summer",
-        Unit::Inverter => "inverter",
-        Unit::Pot => "pot",
-        Unit::Multiplier => "multiplier",
-        Unit::Comparator => "comparator",
-        Unit::Switch => "switch",
-        Unit::FunctionGenerator => "function generator",
-        Unit::TrackHold => "track/hold",
-        Unit::Delay => "delay unit",
-    };
-    match (n, u) {
-        (1, _) => format!("1 {one}"),
-        (_, Unit::Switch) => format!("{n} switches"),
-        _ => format!("{n} {one}s"),
+    let info = u.info();
+    match n {
+        1 => format!("1 {}", info.one),
+        _ => format!("{n} {}", info.many),
     }
 }
 
 /// Whether a unit is an amplifier patched as integrator, summer or inverter (drawn from the
 /// amplifier pool where the machine has one).
 pub fn is_amplifier_unit(u: Unit) -> bool {
-    matches!(u, Unit::Integrator | Unit::Summer | Unit::Inverter)
+    u.info().amplifier
 }
 
 impl Machine {

@@ -62,6 +62,8 @@ struct RawCapacity {
 }
 
 impl RawCapacity {
+    /// The field of `u`, named by its `UnitInfo::key` (serde needs the fields spelled out to
+    /// name the expected keys in its errors; a test checks each key reaches its field).
     fn get(&self, u: Unit) -> &Option<Spanned<i64>> {
         match u {
             Unit::Integrator => &self.integrators,

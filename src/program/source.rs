@@ -18,7 +18,11 @@ pub enum Source {
     Ramp { time: f64, slope: f64 },
     /// Seeded Gaussian noise, linearly interpolated between samples at `rate` per second: a
     /// function of (seed, t) only.
-    Noise { amplitude: f64, rate: f64, seed: u64 },
+    Noise {
+        amplitude: f64,
+        rate: f64,
+        seed: u64,
+    },
 }
 
 impl Source {

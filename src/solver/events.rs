@@ -42,7 +42,15 @@ impl Machine<'_> {
     /// in `slots`; delay outputs come from the history.
     fn eval(&mut self, t: f64, t_left: f64, stage: usize) {
         let (p, history, start) = (self.p, &self.history, &self.start);
-        eval_at(p, history, start, t, t_left, &mut self.slots, &mut self.k[stage]);
+        eval_at(
+            p,
+            history,
+            start,
+            t,
+            t_left,
+            &mut self.slots,
+            &mut self.k[stage],
+        );
     }
 
     fn record(&mut self, t: f64) {

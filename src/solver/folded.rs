@@ -5,9 +5,7 @@
 //! order: it agrees with the stage-by-stage step to rounding.
 
 use super::grid::Grid;
-use super::{
-    observe, AmpStats, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED,
-};
+use super::{observe, AmpStats, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED};
 use crate::program::{Kernel, Program, Source};
 
 /// Which of the monitor values come for free: a monitor whose row is ±(a state) or ±(another
@@ -206,7 +204,8 @@ impl<'a> Folded<'a> {
     /// value when `cached` says `u` already holds this very time.
     #[inline(always)]
     pub fn sources(&self, t: f64, t_left: f64, cached: bool, u: &mut [f64]) {
-        for ((u, &(source, _)), &smooth) in u.iter_mut().zip(&self.kernel.sources).zip(&self.smooth) {
+        for ((u, &(source, _)), &smooth) in u.iter_mut().zip(&self.kernel.sources).zip(&self.smooth)
+        {
             if !(cached && smooth) {
                 *u = self.program.sources[source as usize].value(t, t_left);
             }

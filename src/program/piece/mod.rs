@@ -68,7 +68,16 @@ pub trait Behaviour {
 
     /// Called after every switching round with the mode as it was before the round (`fresh`:
     /// at the start of a run, when there is no before); may write the op's held slot `y`.
-    fn on_switch(&self, _before: f64, _slots: &mut [f64], _x: u32, _y: u32, _mode: u32, _fresh: bool) {}
+    fn on_switch(
+        &self,
+        _before: f64,
+        _slots: &mut [f64],
+        _x: u32,
+        _y: u32,
+        _mode: u32,
+        _fresh: bool,
+    ) {
+    }
 
     /// Whether `on_switch` does anything (the solver calls it only for these).
     const REACTS: bool = false;
