@@ -3,19 +3,6 @@
 //! `lower`) plus one line in the `elements!` table. This module never sees the parser's tokens
 //! or the solver's loop.
 
-mod delay;
-mod function;
-mod integrator;
-mod lead;
-mod limiter;
-mod multiplier;
-mod noise;
-mod pot;
-mod sample_hold;
-mod sources;
-mod summer;
-mod switching;
-
 use crate::ir::{Def, Slot, Term};
 
 /// What an element's ID must look like.
@@ -259,40 +246,34 @@ pub(crate) const fn summing(
         .uses(uses)
 }
 
-/// The table of element kinds: `Kind` and [`SPECS`] are generated from it, in this order.
+/// The table of element kinds, by the file (family) that holds each one's spec and lowering:
+/// the modules, `Kind` and [`SPECS`] are generated from it, in this order.
 macro_rules! elements {
-    ($($kind:ident => $file:ident::$spec:ident,)*) => {
+    ($($file:ident { $($kind:ident => $spec:ident),* $(,)? })*) => {
+        $(mod $file;)*
+
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
         pub enum Kind {
-            $($kind,)*
+            $($($kind,)*)*
         }
 
-        pub const SPECS: &[&Spec] = &[$(&$file::$spec,)*];
+        pub const SPECS: &[&Spec] = &[$($(&$file::$spec,)*)*];
     };
 }
 
 elements! {
-    Integrator => integrator::SPEC,
-    Summer => summer::SUMMER,
-    Inverter => summer::INVERTER,
-    Lead => lead::SPEC,
-    Pot => pot::SPEC,
-    Sine => sources::SINE,
-    Step => sources::STEP,
-    Ramp => sources::RAMP,
-    Multiplier => multiplier::MULTIPLIER,
-    Divider => multiplier::DIVIDER,
-    Sqrt => multiplier::SQRT,
-    Function => function::FUNCTION,
-    Dfg => function::DFG,
-    Comparator => switching::COMPARATOR,
-    Switch => switching::SWITCH,
-    TrackHold => switching::TRACKHOLD,
-    SampleHold => sample_hold::SPEC,
-    Limiter => limiter::LIMITER,
-    Abs => limiter::ABS,
-    Delay => delay::SPEC,
-    Noise => noise::SPEC,
+    integrator { Integrator => SPEC }
+    summer { Summer => SUMMER, Inverter => INVERTER }
+    lead { Lead => SPEC }
+    pot { Pot => SPEC }
+    sources { Sine => SINE, Step => STEP, Ramp => RAMP }
+    multiplier { Multiplier => MULTIPLIER, Divider => DIVIDER, Sqrt => SQRT }
+    function { Function => FUNCTION, Dfg => DFG }
+    switching { Comparator => COMPARATOR, Switch => SWITCH, TrackHold => TRACKHOLD }
+    sample_hold { SampleHold => SPEC }
+    limiter { Limiter => LIMITER, Abs => ABS }
+    delay { Delay => SPEC }
+    noise { Noise => SPEC }
 }
 
 impl Kind {
