@@ -396,3 +396,35 @@ fn a_sample_hold_in_its_own_feedback_loop_counts_edges() {
         close(at(&r, "h", t), want, 1e-12);
     }
 }
+
+/// Rows of a run, as (t, first channel).
+struct Rows(Vec<(f64, f64)>);
+
+impl solver::Sink for Rows {
+    fn sample(&mut self, t: f64, values: &[f64]) {
+        self.0.push((t, values[0]));
+    }
+}
+
+#[test]
+fn a_later_run_keeps_the_sampled_value_and_samples_on() {
+    // The sample-and-hold's run split into pieces of 0.3 s: the held value is part of the
+    // state carried from one to the next (the IC is not applied again), and every row still
+    // equals the closed form.
+    let mut c = compile(&SourceFile::new("t.patch", SAMPLE_HOLD)).unwrap();
+    c.program.prepare().unwrap();
+    let p = &c.program;
+    let cfg = RunConfig {
+        time: 0.3,
+        dt: 1e-3,
+        every: 1,
+        method: Method::Rk4,
+    };
+    let mut state = State::initial(p);
+    let mut rows = Rows(Vec::new());
+    for _ in 0..6 {
+        solver::run_from(p, &cfg, &mut state, &mut rows);
+    }
+    assert!((state.t - 1.8).abs() < 1e-12);
+    assert!(check_sampled(rows.0.into_iter(), 1e-9) >= 1790);
+}
