@@ -13,8 +13,11 @@ pub use source::Source;
 use nalgebra::DMatrix;
 use std::collections::HashMap;
 
-/// One step of evaluation, in dependency order.
+/// One step of evaluation, in dependency order. `repr(u32)`: a plain tag that the evaluation
+/// loop dispatches on directly (without it the tag moves into `Func`'s niche, and every op
+/// pays a subtraction and a conditional move before the jump).
 #[derive(Clone, Debug, PartialEq)]
+#[repr(u32)]
 pub enum Op {
     /// `slots[out] = Σ coef[k] · slots[src[k]]` for `k` in `start..end`.
     Linear {

@@ -46,16 +46,11 @@ impl Program {
     /// The value of a piecewise op on its current branch (see [`Piece::value`]).
     #[inline(always)]
     pub(super) fn piece(&self, f: &Piece, slots: &[f64], x: u32, y: u32, mode: u32) -> f64 {
-        f.value(&At {
-            slots,
-            x,
-            y,
-            mode,
-            tables: &self.tables,
-        })
+        f.value(&At::new(slots, x, y, mode, &self.tables))
     }
 
     /// The piece of op `i` and the slots it reads, if it is a piecewise op.
+    #[inline]
     fn piece_at<'a>(&'a self, i: u32, slots: &'a [f64]) -> Option<(&'a Piece, At<'a>)> {
         let Op::Piece {
             piece, x, y, mode, ..
@@ -63,13 +58,7 @@ impl Program {
         else {
             return None;
         };
-        let at = At {
-            slots,
-            x,
-            y,
-            mode,
-            tables: &self.tables,
-        };
+        let at = At::new(slots, x, y, mode, &self.tables);
         Some((&self.pieces[piece as usize], at))
     }
 

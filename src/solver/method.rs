@@ -44,7 +44,9 @@ impl Method {
     /// `k[1..]` (three more for RK4, one for Heun) take the later stages, each evaluated by
     /// `f(time, slots, k)` from the stage point written into `slots[..y.len()]`. The one
     /// definition of the three methods: the plain and the event solver both step through it.
-    #[inline(always)]
+    // Out of line, as a step of its own: inlined into a solver's loop it made the plain
+    // solver ~20% slower (measured on vanderpol.patch).
+    #[inline(never)]
     pub fn advance(
         self,
         t: f64,

@@ -17,10 +17,12 @@ impl Behaviour for Abs {
         }
     }
 
+    #[inline]
     fn guard(&self, at: &At) -> f64 {
         self.value(at)
     }
 
+    #[inline]
     fn next_mode(&self, at: &At, _fresh: bool) -> f64 {
         f64::from(u8::from(at.u() < 0.0))
     }

@@ -23,6 +23,7 @@ impl Behaviour for Comparator {
         }
     }
 
+    #[inline]
     fn guard(&self, at: &At) -> f64 {
         if at.m() > 0.0 {
             at.u() + self.hysteresis / 2.0
@@ -31,6 +32,7 @@ impl Behaviour for Comparator {
         }
     }
 
+    #[inline]
     fn next_mode(&self, at: &At, fresh: bool) -> f64 {
         if fresh {
             f64::from(u8::from(at.u() > 0.0))

@@ -27,6 +27,7 @@ impl Behaviour for Dfg {
         y0 + (y1 - y0) / (x1 - x0) * (at.u() - x0)
     }
 
+    #[inline]
     fn guard(&self, at: &At) -> f64 {
         let (t, k) = self.segment(at);
         let u = at.u();
@@ -40,6 +41,7 @@ impl Behaviour for Dfg {
     }
 
     /// The segment of `x`; the end segments extend to ±∞.
+    #[inline]
     fn next_mode(&self, at: &At, _fresh: bool) -> f64 {
         let t = &at.tables[self.table as usize];
         let n = t.len() - 1;

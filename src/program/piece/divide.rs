@@ -34,6 +34,7 @@ impl Behaviour for Divide {
         }
     }
 
+    #[inline]
     fn guard(&self, at: &At) -> f64 {
         if at.m() == 0.0 {
             at.v()
@@ -42,6 +43,7 @@ impl Behaviour for Divide {
         }
     }
 
+    #[inline]
     fn next_mode(&self, at: &At, _fresh: bool) -> f64 {
         let m = at.m();
         if at.v() > 0.0 {

@@ -23,6 +23,7 @@ impl Behaviour for Limit {
         }
     }
 
+    #[inline]
     fn guard(&self, at: &At) -> f64 {
         let (m, u) = (at.m(), at.u());
         if m < 0.0 {
@@ -34,6 +35,7 @@ impl Behaviour for Limit {
         }
     }
 
+    #[inline]
     fn next_mode(&self, at: &At, _fresh: bool) -> f64 {
         let u = at.u();
         if u < self.lo {

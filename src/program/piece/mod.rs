@@ -3,7 +3,8 @@
 //! follows switches. [`Piece`] is the one table of kinds; it dispatches statically (a match
 //! per method, no trait objects), and adding a kind is its file plus one line in `pieces!`.
 
-/// The slots a piecewise op reads when it is evaluated.
+/// The slots a piecewise op reads when it is evaluated; its input `x` and its mode are read
+/// once, up front.
 pub struct At<'a> {
     pub slots: &'a [f64],
     pub x: u32,
@@ -11,13 +12,34 @@ pub struct At<'a> {
     pub mode: u32,
     /// The program's dfg breakpoint tables.
     pub tables: &'a [Vec<(f64, f64)>],
+    u: f64,
+    m: f64,
 }
 
-impl At<'_> {
+impl<'a> At<'a> {
+    #[inline(always)]
+    pub fn new(
+        slots: &'a [f64],
+        x: u32,
+        y: u32,
+        mode: u32,
+        tables: &'a [Vec<(f64, f64)>],
+    ) -> At<'a> {
+        At {
+            slots,
+            x,
+            y,
+            mode,
+            tables,
+            u: slots[x as usize],
+            m: slots[mode as usize],
+        }
+    }
+
     /// The input `x`.
     #[inline(always)]
     pub fn u(&self) -> f64 {
-        self.slots[self.x as usize]
+        self.u
     }
 
     /// The second input `y` (a divisor, a B contact, a held value).
@@ -29,7 +51,7 @@ impl At<'_> {
     /// The mode: the op's own, or that of the comparator it follows.
     #[inline(always)]
     pub fn m(&self) -> f64 {
-        self.slots[self.mode as usize]
+        self.m
     }
 }
 
@@ -107,17 +129,21 @@ macro_rules! pieces {
             pub fn guard(&self, at: &At) -> f64 {
                 match self { $(Piece::$name(p) => p.guard(at),)* }
             }
+            #[inline]
             pub fn next_mode(&self, at: &At, fresh: bool) -> f64 {
                 match self { $(Piece::$name(p) => p.next_mode(at, fresh),)* }
             }
+            #[inline]
             pub fn on_switch(&self, before: f64, slots: &mut [f64], x: u32, y: u32, mode: u32, fresh: bool) {
                 match self { $(Piece::$name(p) => p.on_switch(before, slots, x, y, mode, fresh),)* }
             }
             /// Whether the op has a guard of its own (see [`Behaviour::OWN_MODE`]).
+            #[inline]
             pub fn own_mode(&self) -> bool {
                 match self { $(Piece::$name(_) => <$ty as Behaviour>::OWN_MODE,)* }
             }
             /// Whether the op acts when the mode it follows switches.
+            #[inline]
             pub fn reacts(&self) -> bool {
                 match self { $(Piece::$name(_) => <$ty as Behaviour>::REACTS,)* }
             }

@@ -18,6 +18,7 @@ impl Behaviour for SampleHold {
         at.v()
     }
 
+    #[inline]
     fn on_switch(&self, before: f64, slots: &mut [f64], x: u32, y: u32, mode: u32, fresh: bool) {
         if fresh {
             slots[y as usize] = self.ic;

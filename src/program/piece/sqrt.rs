@@ -20,6 +20,7 @@ impl Behaviour for Sqrt {
         }
     }
 
+    #[inline]
     fn guard(&self, at: &At) -> f64 {
         if at.m() == 0.0 {
             at.u()
@@ -28,6 +29,7 @@ impl Behaviour for Sqrt {
         }
     }
 
+    #[inline]
     fn next_mode(&self, at: &At, _fresh: bool) -> f64 {
         f64::from(u8::from(at.u() < 0.0))
     }

@@ -20,6 +20,7 @@ impl Behaviour for TrackHold {
     }
 
     /// Holds the input as it was on a falling edge (or, at the start, if it starts low).
+    #[inline]
     fn on_switch(&self, before: f64, slots: &mut [f64], x: u32, y: u32, mode: u32, fresh: bool) {
         if slots[mode as usize] <= 0.0 && (fresh || before > 0.0) {
             slots[y as usize] = slots[x as usize];
