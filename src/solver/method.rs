@@ -44,8 +44,8 @@ impl Method {
     /// `k[1..]` (three more for RK4, one for Heun) take the later stages, each evaluated by
     /// `f(time, slots, k)` from the stage point written into `slots[..y.len()]`. The one
     /// definition of the three methods: the plain and the event solver both step through it.
-    // Out of line, as a step of its own: inlined into a solver's loop it made the plain
-    // solver ~20% slower (measured on vanderpol.patch).
+    // Out of line, as the plain solver's own step function was, so that each solver's loop
+    // compiles as it did before (instruction counts under callgrind within 2% of it).
     #[inline(never)]
     pub fn advance(
         self,
