@@ -43,7 +43,8 @@ impl Method {
     /// Advances `y` in place by one step of `h` from `t`. `k[0]` already holds f(t, y);
     /// `k[1..]` (three more for RK4, one for Heun) take the later stages, each evaluated by
     /// `f(time, slots, k)` from the stage point written into `slots[..y.len()]`. The one
-    /// definition of the three methods: the plain and the event solver both step through it.
+    /// definition of the three methods: the plain solver, the event solver's trial steps and the
+    /// folded step's composition all step through it.
     // Out of line, as the plain solver's own step function was, so that each solver's loop
     // compiles as it did before (instruction counts under callgrind within 2% of it).
     #[inline(never)]
