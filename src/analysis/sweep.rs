@@ -33,7 +33,7 @@ use super::{gain_phase, Arg, ArgError, Shorten};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::number::g;
-use crate::program::{Op, Program};
+use crate::program::{Program, Source};
 use crate::setup::Setup;
 use crate::solver::{self, Method, Outcome, RunConfig, Sink};
 use nalgebra::Complex;
@@ -176,7 +176,7 @@ impl Plan {
         let model = linearise(compiled)?;
         let in_ch = model.output_index(input, Arg::Input)?;
         let out_ch = model.output_index(output, Arg::Output)?;
-        let is_sine = |op: usize| matches!(compiled.program.ops[op], Op::Sine { .. });
+        let is_sine = |op: usize| matches!(compiled.program.source(op), Some(Source::Sine { .. }));
         let sines: Vec<&str> = compiled
             .sources
             .iter()
@@ -207,11 +207,8 @@ impl Plan {
             },
         };
         let (source_id, op) = compiled.sources[model_input].clone();
-        let Op::Sine { amplitude, .. } = compiled.program.ops[op] else {
-            let kind = match compiled.program.ops[op] {
-                Op::Step { .. } => "step",
-                _ => "ramp",
-            };
+        let Some(&Source::Sine { amplitude, .. }) = compiled.program.source(op) else {
+            let kind = compiled.program.source(op).map_or("source", |s| s.name());
             let sines = if sines.is_empty() {
                 "(none)".to_string()
             } else {
@@ -243,13 +240,9 @@ impl Plan {
             if *i == op {
                 continue;
             }
-            match &mut program.ops[*i] {
-                Op::Sine { amplitude, .. } if *amplitude != 0.0 => *amplitude = 0.0,
-                Op::Step { level, .. } if *level != 0.0 => *level = 0.0,
-                Op::Ramp { slope, .. } if *slope != 0.0 => *slope = 0.0,
-                _ => continue,
+            if program.source_mut(*i).is_some_and(|s| s.silence()) {
+                off.push(id.as_str());
             }
-            off.push(id.as_str());
         }
         if !off.is_empty() {
             notes.push(format!(

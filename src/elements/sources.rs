@@ -1,41 +1,18 @@
 //! Signal sources: sine function generator, step and ramp. Levels are in volts.
 
 use super::*;
+use crate::ir::Source;
 
-const fn num(
-    name: &'static str,
-    default: Option<f64>,
-    range: Range,
-    doc: &'static str,
-) -> ParamSpec {
-    ParamSpec {
-        name,
-        ty: ParamType::Number { default, range },
-        doc,
-    }
-}
-
+/// A source: no inputs, no units (external to the machine).
 const fn source(
     kind: Kind,
     keyword: &'static str,
     params: &'static [ParamSpec],
     doc: &'static str,
 ) -> Spec {
-    Spec {
-        kind,
-        keyword,
-        id: IdForm::Free,
-        params,
-        positional: None,
-        min_inputs: 0,
-        max_inputs: 0,
-        input_gains: false,
-        states: 0,
-        output: Output::Signal,
-        amplifier: false,
-        uses: &[],
-        doc,
-    }
+    Spec::new(kind, keyword, doc, lower)
+        .params(params)
+        .inputs(0, 0)
 }
 
 pub const SINE: Spec = source(
@@ -90,28 +67,25 @@ pub const RAMP: Spec = source(
 );
 
 pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
-    let def = match el.kind {
-        Kind::Sine => Def::Sine {
+    let source = match el.kind {
+        Kind::Sine => Source::Sine {
             amplitude: el.param("amplitude"),
             omega: 2.0 * std::f64::consts::PI * el.param("freq"),
             phase: el.param("phase").to_radians(),
         },
-        Kind::Step => {
-            cx.breakpoint(el.param("time"));
-            Def::Step {
-                time: el.param("time"),
-                level: el.param("level"),
-            }
-        }
-        Kind::Ramp => {
-            cx.breakpoint(el.param("time"));
-            Def::Ramp {
-                time: el.param("time"),
-                slope: el.param("slope"),
-            }
-        }
+        Kind::Step => Source::Step {
+            time: el.param("time"),
+            level: el.param("level"),
+        },
+        Kind::Ramp => Source::Ramp {
+            time: el.param("time"),
+            slope: el.param("slope"),
+        },
         _ => unreachable!("sources::lower is only called for sources"),
     };
+    if let Some(t) = source.breakpoint() {
+        cx.breakpoint(t);
+    }
     let out = cx.out();
-    cx.equation(out, def);
+    cx.equation(out, Def::Source(source));
 }

@@ -26,7 +26,9 @@ const MAX_CASCADE: usize = 8;
 struct EventState<'a> {
     p: &'a Program,
     guards: Vec<Guarded>,
-    holds: Vec<(u32, u32, u32)>,
+    /// The ops that act when the mode they follow switches, and that mode before a round.
+    followers: Vec<u32>,
+    before: Vec<f64>,
     /// Per delay line: (time, x) at accepted points, and x at the start of the run.
     history: Vec<VecDeque<(f64, f64)>>,
     start: Vec<f64>,
@@ -41,10 +43,16 @@ impl EventState<'_> {
     /// All signals and the derivatives at `t` (in a step starting at `t_left`) from the states
     /// in `slots`; delay outputs come from the history.
     fn eval(&mut self, t: f64, t_left: f64, stage: usize) {
-        for (d, line) in self.p.delays.iter().enumerate() {
-            self.slots[line.out as usize] = delayed(&self.history[d], self.start[d], t - line.time);
-        }
-        self.p.eval(t, t_left, &mut self.slots, &mut self.k[stage]);
+        let (p, history, start) = (self.p, &self.history, &self.start);
+        eval_at(
+            p,
+            history,
+            start,
+            t,
+            t_left,
+            &mut self.slots,
+            &mut self.k[stage],
+        );
     }
 
     fn record(&mut self, t: f64) {
@@ -75,37 +83,20 @@ impl EventState<'_> {
     /// slot evaluated at the end point and its derivatives in `k[4]`.
     fn trial(&mut self, method: Method, t: f64, h: f64) {
         let n = self.p.n_states;
-        let stage = |slots: &mut [f64], y: &[f64], k: &[f64], c: f64| {
-            for ((s, y), k) in slots.iter_mut().zip(y).zip(k) {
-                *s = y + c * k;
-            }
-        };
-        match method {
-            Method::Euler => {
-                for i in 0..n {
-                    self.scratch[i] = self.y0[i] + h * self.k[0][i];
-                }
-            }
-            Method::Heun => {
-                stage(&mut self.slots, &self.y0, &self.k[0], h);
-                self.eval(t + h, t, 1);
-                for i in 0..n {
-                    self.scratch[i] = self.y0[i] + 0.5 * h * (self.k[0][i] + self.k[1][i]);
-                }
-            }
-            Method::Rk4 => {
-                stage(&mut self.slots, &self.y0, &self.k[0], 0.5 * h);
-                self.eval(t + 0.5 * h, t, 1);
-                stage(&mut self.slots, &self.y0, &self.k[1], 0.5 * h);
-                self.eval(t + 0.5 * h, t, 2);
-                stage(&mut self.slots, &self.y0, &self.k[2], h);
-                self.eval(t + h, t, 3);
-                for i in 0..n {
-                    let [a, b, c, d] = [0, 1, 2, 3].map(|s| self.k[s][i]);
-                    self.scratch[i] = self.y0[i] + h / 6.0 * (a + 2.0 * (b + c) + d);
-                }
-            }
-        }
+        let EventState {
+            p,
+            history,
+            start,
+            slots,
+            k,
+            y0,
+            scratch,
+            ..
+        } = self;
+        scratch.copy_from_slice(y0);
+        method.advance(t, h, scratch, slots, &mut k[..4], |at, slots, k| {
+            eval_at(p, history, start, at, t, slots, k)
+        });
         self.slots[..n].copy_from_slice(&self.scratch[..n]);
         self.eval(t + h, t, 4);
     }
@@ -116,11 +107,9 @@ impl EventState<'_> {
     fn switch(&mut self, t: f64, fresh: bool) -> Option<usize> {
         for _ in 0..MAX_CASCADE {
             let mut any = false;
-            let before: Vec<f64> = self
-                .holds
-                .iter()
-                .map(|h| self.slots[h.2 as usize])
-                .collect();
+            for (b, &i) in self.before.iter_mut().zip(&self.followers) {
+                *b = self.slots[self.p.follower_mode(i) as usize];
+            }
             for gi in 0..self.guards.len() {
                 let g = self.guards[gi];
                 if fresh || self.p.guard(g, &self.slots) < 0.0 {
@@ -134,12 +123,9 @@ impl EventState<'_> {
                     any = true;
                 }
             }
-            // A track/hold whose comparator went low holds its input as it was.
-            for (j, &(x, held, mode)) in self.holds.iter().enumerate() {
-                let now = self.slots[mode as usize];
-                if now <= 0.0 && (fresh || before[j] > 0.0) {
-                    self.slots[held as usize] = self.slots[x as usize];
-                }
+            // A track/hold whose comparator went low holds its input as it was, ...
+            for (&i, &b) in self.followers.iter().zip(&self.before) {
+                self.p.on_switch(i, b, &mut self.slots, fresh);
             }
             self.eval(t, t, 0);
             if !any || (!fresh && self.min_guard() >= 0.0) {
@@ -148,6 +134,23 @@ impl EventState<'_> {
         }
         None
     }
+}
+
+/// All signals and the derivatives at `t` (in a step starting at `t_left`) from the states in
+/// `slots`; delay outputs come from the history.
+fn eval_at(
+    p: &Program,
+    history: &[VecDeque<(f64, f64)>],
+    start: &[f64],
+    t: f64,
+    t_left: f64,
+    slots: &mut [f64],
+    deriv: &mut [f64],
+) {
+    for (d, line) in p.delays.iter().enumerate() {
+        slots[line.out as usize] = delayed(&history[d], start[d], t - line.time);
+    }
+    p.eval(t, t_left, slots, deriv);
 }
 
 /// `x(tq)` by cubic Lagrange interpolation through the history points around `tq`; `start`
@@ -206,10 +209,12 @@ pub fn run(
                 .map(|&slot| Guarded::Watch { slot, level: limit }),
         );
     }
+    let followers = p.followers();
     let mut m = EventState {
         p,
         guards,
-        holds: p.track_holds(),
+        before: vec![0.0; followers.len()],
+        followers,
         history: vec![VecDeque::new(); p.delays.len()],
         start: vec![0.0; p.delays.len()],
         slots: p.initial_slots(),
