@@ -2,15 +2,9 @@
 //! measures against a pot setting. PNG or SVG, rendered in memory and then written whole,
 //! on the same chart paper as the strip charts (see `figure`).
 
-use super::figure::{
-    self, caption, frame, guide, markers, paper, pen_line, x_axis_text, y_axis_text, Drawing,
-    Format, Legend, Pen, Scale, Swatch, BOTTOM_MARGIN, CAPTION_H, FRAME, LEFT_MARGIN, RIGHT_MARGIN,
-    TITLE_H, WIDTH, X_AXIS_H, Y_LABEL_W, ZERO_LINE,
-};
+use super::figure::{self, stretches, Format, Layer, Legend, Panel, Panels, Scale, Swatch};
 use crate::analysis::roots::LocusPoint;
 use crate::error::Error;
-use plotters::coord::Shift;
-use plotters::prelude::*;
 use std::path::Path;
 
 /// Writes the s-plane of a root locus: every finite eigenvalue of every setting of `pot` as a
@@ -72,7 +66,7 @@ type Series = (String, Vec<(f64, f64, f64)>);
 /// A pot setting with its overshoot and normalised damping time.
 type Measures = (f64, Option<f64>, Option<f64>);
 
-fn response_chart(title: &str, series: &[Series], log: bool) -> Result<Chart, String> {
+fn response_chart(title: &str, series: &[Series], log: bool) -> Result<Panels, String> {
     if series.iter().all(|(_, rows)| rows.is_empty()) {
         return Err("the frequency response has no points".into());
     }
@@ -104,7 +98,11 @@ fn response_chart(title: &str, series: &[Series], log: bool) -> Result<Chart, St
         for (layers, segs) in [(&mut gain_layers, g), (&mut phase_layers, p)] {
             let count: usize = segs.iter().map(Vec::len).sum();
             let dots = (k == 0 && count <= MAX_MARKED).then(|| segs.concat());
-            layers.push(Layer::Line(segs, colour));
+            layers.push(Layer::Line {
+                runs: segs,
+                colour,
+                thinned: false,
+            });
             if let Some(dots) = dots {
                 layers.push(Layer::Dots(dots, colour));
             }
@@ -129,7 +127,7 @@ fn response_chart(title: &str, series: &[Series], log: bool) -> Result<Chart, St
         Panel::new(300, gain, "gain", gain_layers),
         Panel::new(240, phase, "phase (deg)", phase_layers),
     ];
-    Ok(Chart {
+    Ok(Panels {
         title: title.to_string(),
         legend,
         x,
@@ -147,28 +145,7 @@ fn axis(values: impl Iterator<Item = f64>, log: bool) -> Option<Scale> {
     }
 }
 
-/// Runs of consecutive points that both axes admit (anything else breaks the line).
-fn stretches(
-    points: impl Iterator<Item = (f64, f64)>,
-    x: &Scale,
-    y: &Scale,
-) -> Vec<Vec<(f64, f64)>> {
-    let mut out = Vec::new();
-    let mut cur = Vec::new();
-    for (a, b) in points {
-        if x.admits(a) && y.admits(b) {
-            cur.push((a, b));
-        } else if !cur.is_empty() {
-            out.push(std::mem::take(&mut cur));
-        }
-    }
-    if !cur.is_empty() {
-        out.push(cur);
-    }
-    out
-}
-
-fn measures_chart(title: &str, pot: &str, points: &[Measures]) -> Result<Chart, String> {
+fn measures_chart(title: &str, pot: &str, points: &[Measures]) -> Result<Panels, String> {
     let mut rows: Vec<Measures> = points
         .iter()
         .filter(|r| r.0.is_finite())
@@ -195,7 +172,12 @@ fn measures_chart(title: &str, pot: &str, points: &[Measures]) -> Result<Chart, 
         );
         let empty = segs.is_empty();
         let dots = Layer::Dots(segs.concat(), colour);
-        let mut p = Panel::new(height, y, desc, vec![Layer::Line(segs, colour), dots]);
+        let line = Layer::Line {
+            runs: segs,
+            colour,
+            thinned: false,
+        };
+        let mut p = Panel::new(height, y, desc, vec![line, dots]);
         if empty {
             p.caption = Some("no values".into());
         }
@@ -205,7 +187,7 @@ fn measures_chart(title: &str, pot: &str, points: &[Measures]) -> Result<Chart, 
         panel(240, "overshoot λ", |r| r.1),
         panel(240, "normalised damping time Δ", |r| r.2),
     ];
-    Ok(Chart {
+    Ok(Panels {
         title: title.to_string(),
         legend: Legend::none(),
         x,
@@ -214,7 +196,7 @@ fn measures_chart(title: &str, pot: &str, points: &[Measures]) -> Result<Chart, 
     })
 }
 
-fn locus_chart(title: &str, pot: &str, points: &[LocusPoint]) -> Result<Chart, String> {
+fn locus_chart(title: &str, pot: &str, points: &[LocusPoint]) -> Result<Panels, String> {
     // Settings evenly chosen when there are very many; first and last always kept.
     let picked: Vec<&LocusPoint> = if points.len() > MAX_SETTINGS {
         let last = points.len() - 1;
@@ -292,7 +274,7 @@ fn locus_chart(title: &str, pot: &str, points: &[LocusPoint]) -> Result<Chart, S
     let mut panel = Panel::new(560, y, "Im s (1/s)", layers);
     panel.y_labels = 10;
     panel.imaginary_axis = true;
-    Ok(Chart {
+    Ok(Panels {
         title: title.to_string(),
         legend: Legend::new(vec![(text, swatch)]),
         x,
@@ -327,146 +309,6 @@ fn track(prev: &[(f64, f64)], next: &[(f64, f64)], sx: f64, sy: f64) -> Vec<(usi
     out
 }
 
-/// What a panel draws, in order.
-enum Layer {
-    /// Pen lines through runs of points.
-    Line(Vec<Vec<(f64, f64)>>, RGBColor),
-    /// A thin straight line.
-    Thin(Vec<(f64, f64)>, RGBColor),
-    /// Markers.
-    Dots(Vec<(f64, f64)>, RGBColor),
-}
-
-/// Panels stacked over a shared x axis, under a title and an optional legend.
-struct Chart {
-    title: String,
-    legend: Legend,
-    x: Scale,
-    x_desc: String,
-    panels: Vec<Panel>,
-}
-
-struct Panel {
-    height: u32,
-    y: Scale,
-    y_desc: String,
-    y_labels: usize,
-    caption: Option<String>,
-    /// Draw the line Re s = 0 (the s-plane's imaginary axis).
-    imaginary_axis: bool,
-    layers: Vec<Layer>,
-}
-
-impl Panel {
-    fn new(height: u32, y: Scale, y_desc: &str, layers: Vec<Layer>) -> Self {
-        Panel {
-            height,
-            y,
-            y_desc: y_desc.to_string(),
-            y_labels: 6,
-            caption: None,
-            imaginary_axis: false,
-            layers,
-        }
-    }
-}
-
-impl Chart {
-    fn draw_panel<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        pen: &Pen,
-        panel: &Panel,
-        band: &DrawingArea<DB, Shift>,
-        bottom: bool,
-    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-        let (x, y) = (&self.x, &panel.y);
-        let mut chart = ChartBuilder::on(band)
-            .margin_left(LEFT_MARGIN)
-            .margin_right(RIGHT_MARGIN)
-            .margin_top(CAPTION_H)
-            .x_label_area_size(if bottom { X_AXIS_H } else { 0 })
-            .y_label_area_size(Y_LABEL_W)
-            .build_cartesian_2d(x.clone(), y.clone())?;
-
-        let (x_ticks, y_ticks) = paper(&mut chart, 12, panel.y_labels)?;
-        if !y.is_log() && y.inside(0.0) {
-            guide(&mut chart, (x.lo(), 0.0), (x.hi(), 0.0), ZERO_LINE)?;
-        }
-        if panel.imaginary_axis && x.inside(0.0) {
-            guide(&mut chart, (0.0, y.lo()), (0.0, y.hi()), FRAME)?;
-        }
-        for layer in &panel.layers {
-            match layer {
-                Layer::Line(segs, colour) => {
-                    for seg in segs {
-                        pen_line(root, &mut chart, pen, seg, *colour, None)?;
-                    }
-                }
-                Layer::Thin(points, colour) => {
-                    chart.draw_series(std::iter::once(PathElement::new(
-                        points.clone(),
-                        colour.stroke_width(1),
-                    )))?;
-                }
-                Layer::Dots(points, colour) => markers(&mut chart, points, *colour)?,
-            }
-        }
-        frame(&mut chart)?;
-
-        let desc_x = band.get_base_pixel().0 + LEFT_MARGIN as i32;
-        let labels = y.labels(&y_ticks);
-        y_axis_text(root, pen, &chart, &y_ticks, &labels, &panel.y_desc, desc_x)?;
-        if bottom {
-            let labels = x.labels(&x_ticks);
-            x_axis_text(root, pen, &chart, &x_ticks, &labels, &self.x_desc)?;
-        }
-        if let Some(text) = &panel.caption {
-            caption(root, pen, &chart, band, text)?;
-        }
-        Ok(())
-    }
-}
-
-impl Drawing for Chart {
-    fn size(&self) -> (u32, u32) {
-        let panels: u32 = self.panels.iter().map(|p| p.height).sum();
-        let h = TITLE_H + self.legend.height() + panels + X_AXIS_H + BOTTOM_MARGIN;
-        (WIDTH, h)
-    }
-
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        pen: &Pen,
-    ) -> Result<(), String> {
-        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        figure::page(root, pen, &self.title, &self.legend).map_err(e)?;
-
-        // Band 0 is the title and legend, then one band per panel; the last panel's band runs
-        // to the bottom of the figure and so also holds the x axis.
-        let mut breaks = Vec::with_capacity(self.panels.len());
-        let mut top = TITLE_H + self.legend.height();
-        for p in &self.panels {
-            breaks.push(top);
-            top += p.height;
-        }
-        let bands = root.split_by_breakpoints::<u32, u32, _, _>([], &breaks);
-        let n = self.panels.len();
-        for (i, (panel, band)) in self.panels.iter().zip(bands.iter().skip(1)).enumerate() {
-            let bottom = i + 1 == n;
-            let band = if bottom {
-                band.margin(0, BOTTOM_MARGIN, 0, 0)
-            } else {
-                band.clone()
-            };
-            self.draw_panel(root, pen, panel, &band, bottom)
-                .map_err(e)?;
-        }
-        Ok(())
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -481,27 +323,5 @@ mod tests {
         // A jump across the plane is not a move.
         assert!(track(&[(-9.0, 0.0)], &[(0.0, 0.0)], 10.0, 4.0).is_empty());
         assert!(track(&[], &next, 10.0, 4.0).is_empty());
-    }
-
-    #[test]
-    fn unusable_points_break_the_line() {
-        let x = Scale::log([1.0, 10.0].into_iter()).unwrap();
-        let y = Scale::linear([0.0, 1.0].into_iter());
-        let pts = [
-            (1.0, 0.5),
-            (2.0, f64::NAN),
-            (3.0, 0.1),
-            (0.0, 0.2),
-            (5.0, 0.3),
-            (6.0, 0.4),
-        ];
-        assert_eq!(
-            stretches(pts.into_iter(), &x, &y),
-            vec![
-                vec![(1.0, 0.5)],
-                vec![(3.0, 0.1)],
-                vec![(5.0, 0.3), (6.0, 0.4)]
-            ]
-        );
     }
 }

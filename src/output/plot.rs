@@ -3,15 +3,9 @@
 //!
 //! The look, the font and the rendering are shared with the X–Y charts (see `figure`).
 
-use super::figure::{
-    self, caption, frame, paper, pen_line, tick_labels, tight, x_axis_text, y_axis_text, Drawing,
-    Format, Legend, Pen, Swatch, BOTTOM_MARGIN, CAPTION_H, LEFT_MARGIN, RIGHT_MARGIN, TITLE_H,
-    WIDTH, X_AXIS_H, Y_LABEL_W, ZERO_LINE,
-};
+use super::figure::{self, stretches, tight, Format, Layer, Legend, Panel, Panels, Scale, Swatch};
 use crate::error::Error;
 use crate::trace::{ChannelMeta, Layout, Record, Row, Trace};
-use plotters::coord::Shift;
-use plotters::prelude::*;
 use std::path::Path;
 
 /// One run to draw; several runs are overlaid in every panel (e.g. one per pot setting), each with its legend text.
@@ -38,8 +32,8 @@ pub fn write(path: &Path, title: &str, runs: &[Run]) -> Result<(), Error> {
 /// As [`write`], from runs recorded as [`Strips`] (legend, strips).
 pub fn write_strips(path: &Path, title: &str, runs: &[(String, &Strips)]) -> Result<(), Error> {
     let format = Format::of(path)?;
-    let figure = Figure::prepare(title, runs)
-        .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+    let figure =
+        prepare(title, runs).map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
     figure::render(path, format, &figure)
 }
 
@@ -268,188 +262,94 @@ impl Record for Strips {
 
 const PANEL_H: u32 = 220;
 
-/// Everything needed to draw, checked and measured before any backend exists.
-struct Figure {
-    title: String,
-    x_desc: &'static str,
-    legend: Legend,
-    x_range: (f64, f64),
-    panels: Vec<Panel>,
-}
-
-struct Panel {
-    y_desc: String,
-    caption: Option<String>,
-    y_range: (f64, f64),
-    /// Per run: runs of consecutive finite points (non-finite samples break the line).
-    series: Vec<Vec<Vec<(f64, f64)>>>,
-}
-
-impl Figure {
-    fn prepare(title: &str, runs: &[(String, &Strips)]) -> Result<Self, String> {
-        let (_, first) = runs.first().ok_or("nothing to plot: no runs were given")?;
-        if first.channels.is_empty() {
-            return Err("nothing to plot: the trace has no recorder channels".to_string());
+/// The strip chart of `runs`: a panel per channel of the first, each overlaying that channel
+/// of every run; checked before any backend exists.
+fn prepare(title: &str, runs: &[(String, &Strips)]) -> Result<Panels, String> {
+    let (_, first) = runs.first().ok_or("nothing to plot: no runs were given")?;
+    if first.channels.is_empty() {
+        return Err("nothing to plot: the trace has no recorder channels".to_string());
+    }
+    for (k, (_, run)) in runs.iter().enumerate() {
+        if run.rows == 0 {
+            return Err(format!(
+                "nothing to plot: {} has no samples",
+                run_name(runs, k)
+            ));
         }
+    }
+
+    let times = runs
+        .iter()
+        .filter_map(|(_, r)| r.times)
+        .flat_map(|(lo, hi)| [lo, hi]);
+    let (t0, t1) = tight(times);
+    let x = Scale::between(t0, t1);
+    let mut panels = Vec::with_capacity(first.channels.len());
+    for (i, meta) in first.channels.iter().enumerate() {
+        let mut lines = Vec::with_capacity(runs.len());
         for (k, (_, run)) in runs.iter().enumerate() {
-            if run.rows == 0 {
-                return Err(format!(
-                    "nothing to plot: {} has no samples",
-                    run_name(runs, k)
-                ));
-            }
-        }
-
-        let mut panels = Vec::with_capacity(first.channels.len());
-        for (i, meta) in first.channels.iter().enumerate() {
-            let mut series = Vec::with_capacity(runs.len());
-            for (k, (_, run)) in runs.iter().enumerate() {
-                let j = if k == 0 {
-                    i
-                } else {
-                    run.channels
-                        .iter()
-                        .position(|c| c.name == meta.name)
-                        .ok_or_else(|| {
-                            format!(
-                                "{} has no channel `{}`, so it cannot be overlaid on {}",
-                                run_name(runs, k),
-                                meta.name,
-                                run_name(runs, 0)
-                            )
-                        })?
-                };
-                let points = run.lanes.get(j).map(Lane::points).unwrap_or_default();
-                series.push(segments(&points));
-            }
-            let ys = series.iter().flatten().flatten().map(|&(_, y)| y);
-            let y_range = figure::padded(ys);
-            let y_desc = if meta.unit.trim().is_empty() {
-                meta.name.clone()
+            let j = if k == 0 {
+                i
             } else {
-                format!("{} ({})", meta.name, meta.unit)
+                run.channels
+                    .iter()
+                    .position(|c| c.name == meta.name)
+                    .ok_or_else(|| {
+                        format!(
+                            "{} has no channel `{}`, so it cannot be overlaid on {}",
+                            run_name(runs, k),
+                            meta.name,
+                            run_name(runs, 0)
+                        )
+                    })?
             };
-            let caption = meta.label.clone().filter(|l| !l.trim().is_empty());
-            panels.push(Panel {
-                y_desc,
-                caption,
-                y_range,
-                series,
-            });
+            lines.push(run.lanes.get(j).map(Lane::points).unwrap_or_default());
         }
-
-        let times = runs
-            .iter()
-            .filter_map(|(_, r)| r.times)
-            .flat_map(|(lo, hi)| [lo, hi]);
-        let x_range = tight(times);
-        let legend = if runs.len() > 1 {
-            let entries = runs.iter().enumerate();
-            Legend::new(
-                entries
-                    .map(|(k, (legend, _))| (legend.clone(), Swatch::Line(figure::colour(k))))
-                    .collect(),
-            )
+        // Padded around the finite samples (a break is a non-finite point).
+        let y = Scale::linear(lines.iter().flatten().map(|&(_, y)| y));
+        let layers = lines
+            .into_iter()
+            .enumerate()
+            .map(|(k, points)| Layer::Line {
+                runs: stretches(points.into_iter(), &x, &y),
+                colour: figure::colour(k),
+                thinned: true,
+            })
+            .collect();
+        let y_desc = if meta.unit.trim().is_empty() {
+            meta.name.clone()
         } else {
-            Legend::none()
+            format!("{} ({})", meta.name, meta.unit)
         };
-        // Plain runs at time scale 1 have one time; otherwise the axis is the machine's.
-        let machine = first.layout.problem_time || !first.layout.segment_modes.is_empty();
-        let x_desc = match (machine, first.layout.rep) {
-            (_, true) => "machine time from the start of each OP (s)",
-            (true, false) => "machine time (s)",
-            (false, false) => "time (s)",
-        };
-        Ok(Figure {
-            title: title.to_string(),
-            x_desc,
-            legend,
-            x_range,
-            panels,
-        })
+        let mut panel = Panel::new(PANEL_H, y, &y_desc, layers);
+        panel.caption = meta.label.clone().filter(|l| !l.trim().is_empty());
+        panels.push(panel);
     }
 
-    fn draw_panel<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        pen: &Pen,
-        panel: &Panel,
-        band: &DrawingArea<DB, Shift>,
-        bottom: bool,
-    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-        let (x0, x1) = self.x_range;
-        let (y0, y1) = panel.y_range;
-        let mut chart = ChartBuilder::on(band)
-            .margin_left(LEFT_MARGIN)
-            .margin_right(RIGHT_MARGIN)
-            .margin_top(CAPTION_H)
-            .x_label_area_size(if bottom { X_AXIS_H } else { 0 })
-            .y_label_area_size(Y_LABEL_W)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-
-        let (x_ticks, y_ticks) = paper(&mut chart, 12, 6)?;
-        if y0 < 0.0 && 0.0 < y1 {
-            figure::guide(&mut chart, (x0, 0.0), (x1, 0.0), ZERO_LINE)?;
-        }
-        let plot_w = chart.plotting_area().dim_in_pixel().0 as usize;
-        for (k, run) in panel.series.iter().enumerate() {
-            let total: usize = run.iter().map(Vec::len).sum();
-            for seg in run {
-                // Each stretch gets its share of the plot's width in points.
-                let share = (plot_w.max(1) * seg.len()).div_ceil(total.max(1));
-                pen_line(root, &mut chart, pen, seg, figure::colour(k), Some(share))?;
-            }
-        }
-        frame(&mut chart)?;
-
-        // Text, in the figure's pixel coordinates.
-        let desc_x = band.get_base_pixel().0 + LEFT_MARGIN as i32;
-        let labels = tick_labels(&y_ticks);
-        y_axis_text(root, pen, &chart, &y_ticks, &labels, &panel.y_desc, desc_x)?;
-        if bottom {
-            let labels = tick_labels(&x_ticks);
-            x_axis_text(root, pen, &chart, &x_ticks, &labels, self.x_desc)?;
-        }
-        if let Some(text) = &panel.caption {
-            caption(root, pen, &chart, band, text)?;
-        }
-        Ok(())
-    }
-}
-
-impl Drawing for Figure {
-    fn size(&self) -> (u32, u32) {
-        let n = self.panels.len() as u32;
-        let h = TITLE_H + self.legend.height() + n * PANEL_H + X_AXIS_H + BOTTOM_MARGIN;
-        (WIDTH, h)
-    }
-
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        pen: &Pen,
-    ) -> Result<(), String> {
-        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        figure::page(root, pen, &self.title, &self.legend).map_err(e)?;
-
-        let top = TITLE_H + self.legend.height();
-        let n = self.panels.len();
-        // Band 0 is the title and legend, then one band per panel; the last panel's band runs
-        // to the bottom of the figure and so also holds the time axis.
-        let breaks: Vec<u32> = (0..n).map(|i| top + i as u32 * PANEL_H).collect();
-        let bands = root.split_by_breakpoints::<u32, u32, _, _>([], &breaks);
-        for (i, (panel, band)) in self.panels.iter().zip(bands.iter().skip(1)).enumerate() {
-            let bottom = i + 1 == n;
-            let band = if bottom {
-                band.margin(0, BOTTOM_MARGIN, 0, 0)
-            } else {
-                band.clone()
-            };
-            self.draw_panel(root, pen, panel, &band, bottom)
-                .map_err(e)?;
-        }
-        Ok(())
-    }
+    let legend = if runs.len() > 1 {
+        let entries = runs.iter().enumerate();
+        Legend::new(
+            entries
+                .map(|(k, (legend, _))| (legend.clone(), Swatch::Line(figure::colour(k))))
+                .collect(),
+        )
+    } else {
+        Legend::none()
+    };
+    // Plain runs at time scale 1 have one time; otherwise the axis is the machine's.
+    let machine = first.layout.problem_time || !first.layout.segment_modes.is_empty();
+    let x_desc = match (machine, first.layout.rep) {
+        (_, true) => "machine time from the start of each OP (s)",
+        (true, false) => "machine time (s)",
+        (false, false) => "time (s)",
+    };
+    Ok(Panels {
+        title: title.to_string(),
+        legend,
+        x,
+        x_desc: x_desc.to_string(),
+        panels,
+    })
 }
 
 fn run_name(runs: &[(String, &Strips)], k: usize) -> String {
@@ -457,16 +357,6 @@ fn run_name(runs: &[(String, &Strips)], k: usize) -> String {
         "" => format!("run {}", k + 1),
         l => format!("run {} ({l})", k + 1),
     }
-}
-
-/// Splits a pen line into stretches of consecutive finite points (a non-finite point, a
-/// break of [`Strips`], ends one).
-fn segments(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
-    points
-        .split(|(t, y)| !(t.is_finite() && y.is_finite()))
-        .filter(|s| !s.is_empty())
-        .map(<[_]>::to_vec)
-        .collect()
 }
 
 #[cfg(test)]
@@ -486,7 +376,9 @@ mod tests {
     }
 
     fn lines(s: &Strips) -> Vec<Vec<(f64, f64)>> {
-        segments(&s.lanes[0].points())
+        let points = s.lanes[0].points();
+        let all = Scale::between(f64::MIN, f64::MAX);
+        stretches(points.into_iter(), &all, &all)
     }
 
     #[test]
