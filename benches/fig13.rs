@@ -8,7 +8,7 @@
 
 use analog::compiler::compile;
 use analog::setup::{PotRange, Request, Setup};
-use analog::simulate::run_into;
+use analog::simulate::run_single_op;
 use analog::solver::Discard;
 use analog::source::SourceFile;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -130,7 +130,11 @@ fn bench(c: &mut Criterion) {
     g.bench_function("emulator", |b| {
         b.iter(|| {
             let mut c = compiled.clone();
-            black_box(run_into(&mut c, &settings, &mut Discard).unwrap().steps)
+            black_box(
+                run_single_op(&mut c, &settings, &mut Discard)
+                    .unwrap()
+                    .steps,
+            )
         })
     });
     g.bench_function("emulator_recording", |b| {

@@ -81,7 +81,7 @@ fn step_time(c: &mut Criterion) {
         g.throughput(Throughput::Elements(n as u64));
         g.bench_with_input(BenchmarkId::from_parameter(n), &program, |b, p| {
             b.iter(|| {
-                let r = solver::run(black_box(p), &config(), &mut Discard);
+                let r = solver::solve(black_box(p), &config(), &mut Discard);
                 assert_eq!(r.steps, STEPS);
                 r.state[0]
             })
@@ -156,7 +156,7 @@ fn memory(n: usize) {
     let program = prepared(&file);
     let compiled_in = t.elapsed();
     let t = std::time::Instant::now();
-    let r = solver::run(&program, &config(), &mut Discard);
+    let r = solver::solve(&program, &config(), &mut Discard);
     let ran_in = t.elapsed();
     let peak = peak_kib();
     println!(

@@ -90,7 +90,7 @@ pub fn record(
         overload,
     };
     let mut tally = Tally::default();
-    let (report, reached) = modes::run(
+    let (report, reached) = modes::run_schedule(
         &compiled.program,
         &timing,
         schedule.as_ref(),
@@ -152,14 +152,14 @@ pub fn channel_meta(compiled: &Compiled) -> Vec<ChannelMeta> {
 
 /// Runs into a caller's sink only, as a single OP for the run's time (benchmarks; the mode
 /// schedule and the trace are left out — a live display uses [`run_live`]).
-pub fn run_into(
+pub fn run_single_op(
     compiled: &mut Compiled,
     setup: &Setup,
     sink: &mut impl Sink,
 ) -> Result<RunReport, Error> {
     setup.apply(compiled)?;
     let p = &compiled.program;
-    Ok(solver::run_with(
+    Ok(solver::solve_with_policy(
         p,
         setup.config(),
         &mut State::initial(p),

@@ -423,7 +423,7 @@ impl Plan {
             owed_modes,
             self.tol,
         );
-        let report = solver::run(&program, &cfg, &mut meter);
+        let report = solver::solve(&program, &cfg, &mut meter);
         if let Outcome::Diverged { monitor, t } = report.outcome {
             return Err(Error::Diverged(format!(
                 "the sweep diverged at {freq_hz} Hz: amplifier {} went non-finite or beyond {:e} V at t = {} s; \

@@ -214,8 +214,8 @@ fn realtime(
 /// What the arguments ask for, with the pots set once.
 fn request(a: &RunArgs, pots: Vec<(String, f64)>) -> Result<Request, Error> {
     let schedule = match (&a.modes, &a.repop) {
-        (Some(m), _) => Some(schedule::parse(schedule::Kind::Modes, m)?),
-        (_, Some(r)) => Some(schedule::parse(schedule::Kind::Repop, r)?),
+        (Some(m), _) => Some(schedule::parse(schedule::Flag::Modes, m)?),
+        (_, Some(r)) => Some(schedule::parse(schedule::Flag::Repop, r)?),
         _ => None,
     };
     Ok(Request {

@@ -5,30 +5,30 @@ use crate::modes::Schedule;
 
 /// Which schedule flag a value came with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
+pub enum Flag {
     Modes,
     Repop,
 }
 
-impl Kind {
+impl Flag {
     fn flag(self) -> &'static str {
         match self {
-            Kind::Modes => "--modes",
-            Kind::Repop => "--repop",
+            Flag::Modes => "--modes",
+            Flag::Repop => "--repop",
         }
     }
 
     fn example(self) -> &'static str {
         match self {
-            Kind::Modes => "ic=0.5,op=6,hold=1",
-            Kind::Repop => "op=0.02,ic=0.002,count=50",
+            Flag::Modes => "ic=0.5,op=6,hold=1",
+            Flag::Repop => "op=0.02,ic=0.002,count=50",
         }
     }
 }
 
 /// Parses `ic=0.5,op=6,hold=1` (`--modes`) or `op=0.02,ic=0.002,count=50` (`--repop`); the
 /// rules are the patch form's (`Schedule::sequence`, `Schedule::repop`).
-pub fn parse(kind: Kind, text: &str) -> Result<Schedule, Error> {
+pub fn parse(kind: Flag, text: &str) -> Result<Schedule, Error> {
     let flag = kind.flag();
     let mut pairs = Vec::new();
     for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
@@ -45,8 +45,8 @@ pub fn parse(kind: Kind, text: &str) -> Result<Schedule, Error> {
         pairs.push((k.trim(), v));
     }
     let parsed = match kind {
-        Kind::Modes => Schedule::sequence(&pairs),
-        Kind::Repop => Schedule::repop(&pairs),
+        Flag::Modes => Schedule::sequence(&pairs),
+        Flag::Repop => Schedule::repop(&pairs),
     };
     parsed.map_err(|e| {
         let hint = e.hint.map(|h| format!(" ({h})")).unwrap_or_default();
@@ -61,12 +61,12 @@ mod tests {
     #[test]
     fn the_cli_form_parses_like_the_patch_form() {
         assert_eq!(
-            parse(Kind::Modes, "ic=0.5,op=6,hold=1").unwrap(),
+            parse(Flag::Modes, "ic=0.5,op=6,hold=1").unwrap(),
             Schedule::sequence(&[("ic", 0.5), ("op", 6.0), ("hold", 1.0)]).unwrap()
         );
-        let e = parse(Kind::Modes, "ic=0.5,op").unwrap_err().to_string();
+        let e = parse(Flag::Modes, "ic=0.5,op").unwrap_err().to_string();
         assert!(e.contains("NAME=SECONDS"), "{e}");
-        let e = parse(Kind::Repop, "op=1,ic=x,count=3")
+        let e = parse(Flag::Repop, "op=1,ic=x,count=3")
             .unwrap_err()
             .to_string();
         assert!(e.contains("`x` is not a number"), "{e}");

@@ -6,7 +6,7 @@
 
 mod runner;
 
-pub use runner::{run, Timing};
+pub use runner::{run_schedule, Timing};
 
 use crate::code::Code;
 use serde::Serialize;

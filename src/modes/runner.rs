@@ -1,6 +1,7 @@
-//! Runs a schedule: OP segments through `solver::run_from`, IC and HOLD as held values on the
-//! recording grid, every row into one [`Record`] (a [`Trace`](crate::trace::Trace), or the
-//! CLI's streaming outputs) and a live sink in machine time.
+//! Runs a schedule ([`run_schedule`]): OP segments through `solver::solve_with_policy`, IC
+//! and HOLD as held values on the recording grid, every row into one [`Record`] (a
+//! [`Trace`](crate::trace::Trace), or the CLI's streaming outputs) and a live sink in machine
+//! time.
 //!
 //! The solver's clock (`State::t`) is the OP clock in machine seconds: it is what the sources
 //! see, IC sets it to 0 and HOLD stops it. Problem time is the OP clock times the time scale.
@@ -35,7 +36,7 @@ enum Marking {
 /// of the run. `live.done()` (or `out.done()`) stops the run after the current row; what was
 /// recorded stays whole.
 /// Returns the report and the machine time of the last row.
-pub fn run(
+pub fn run_schedule(
     program: &Program,
     timing: &Timing,
     schedule: Option<&Schedule>,
@@ -94,7 +95,8 @@ pub fn run(
                     every: timing.every,
                     method: timing.method,
                 };
-                let part = solver::run_with(program, &cfg, &mut state, &mut rec, timing.overload);
+                let part =
+                    solver::solve_with_policy(program, &cfg, &mut state, &mut rec, timing.overload);
                 merge(&mut report, part, machine - rec.t0);
             }
             Mode::Ic | Mode::Hold => {
@@ -145,7 +147,7 @@ fn held_values(program: &Program, timing: &Timing, state: &mut State) -> Option<
         method: timing.method,
     };
     let mut first = First(None);
-    solver::run_from(program, &cfg, state, &mut first);
+    solver::solve_from(program, &cfg, state, &mut first);
     first.0
 }
 

@@ -8,8 +8,9 @@ use crate::error::Error;
 use crate::trace::{ChannelMeta, Layout, Record, Row, Trace};
 use std::path::Path;
 
-/// One run to draw; several runs are overlaid in every panel (e.g. one per pot setting), each with its legend text.
-pub struct Run<'a> {
+/// One run to draw: several are overlaid in every panel (e.g. one per pot setting), each
+/// with its legend text.
+pub struct Overlay<'a> {
     pub legend: String,
     pub trace: &'a Trace,
 }
@@ -19,7 +20,7 @@ pub struct Run<'a> {
 /// `"<channel name> (<unit>)"` and the figure titled `title`. With several runs every panel
 /// overlays the same channel of each run in distinct colours, with a legend. The figure is
 /// rendered in memory and written atomically: a failure never leaves a partial file.
-pub fn write(path: &Path, title: &str, runs: &[Run]) -> Result<(), Error> {
+pub fn write(path: &Path, title: &str, runs: &[Overlay]) -> Result<(), Error> {
     let strips: Vec<Strips> = runs.iter().map(|r| Strips::of(r.trace)).collect();
     let runs: Vec<(String, &Strips)> = runs
         .iter()

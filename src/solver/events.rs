@@ -178,7 +178,7 @@ fn delayed(h: &VecDeque<(f64, f64)>, start: f64, tq: f64) -> f64 {
     v
 }
 
-pub fn run(
+pub fn solve(
     program: &Program,
     cfg: &RunConfig,
     state: &mut State,

@@ -288,11 +288,11 @@ impl<'a> Folded<'a> {
     }
 }
 
-/// The fixed-step loop of `super::run_with` on the folded step: per point, the sources once per
+/// The fixed-step loop of `super::solve_with_policy` on the folded step: per point, the sources once per
 /// distinct time, the distinct monitor rows, every lamp updated branch-free; the signals at
 /// output times from the probe rows. A step of another length (a source breakpoint, the last
 /// step) takes the stage-by-stage kernel step.
-pub(super) fn run(
+pub(super) fn solve(
     f: &Folded,
     cfg: &RunConfig,
     state: &mut State,

@@ -119,24 +119,24 @@ impl State {
 }
 
 /// Runs `program` (prepared) from its initial state, sending the probes to `sink`.
-pub fn run(program: &Program, cfg: &RunConfig, sink: &mut impl Sink) -> RunReport {
-    run_from(program, cfg, &mut State::initial(program), sink)
+pub fn solve(program: &Program, cfg: &RunConfig, sink: &mut impl Sink) -> RunReport {
+    solve_from(program, cfg, &mut State::initial(program), sink)
 }
 
 /// Runs `program` (prepared) for `cfg.time` from `state`, which it leaves at the end of the
 /// run. Sample times are problem times, starting at `state.t`.
-pub fn run_from(
+pub fn solve_from(
     program: &Program,
     cfg: &RunConfig,
     state: &mut State,
     sink: &mut impl Sink,
 ) -> RunReport {
-    run_with(program, cfg, state, sink, Overload::Warn)
+    solve_with_policy(program, cfg, state, sink, Overload::Warn)
 }
 
-/// As `run_from`, under an overload policy. Linear programs under `warn` take the plain
+/// As `solve_from`, under an overload policy. Linear programs under `warn` take the plain
 /// fixed-step loop; anything with modes, delays or another policy takes the event solver.
-pub fn run_with(
+pub fn solve_with_policy(
     program: &Program,
     cfg: &RunConfig,
     state: &mut State,
@@ -144,10 +144,10 @@ pub fn run_with(
     policy: Overload,
 ) -> RunReport {
     if policy != Overload::Warn || program.is_piecewise() {
-        return events::run(program, cfg, state, sink, policy);
+        return events::solve(program, cfg, state, sink, policy);
     }
     if let Some(f) = folded::Folded::new(program, cfg.method, cfg.dt) {
-        return folded::run(&f, cfg, state, sink);
+        return folded::solve(&f, cfg, state, sink);
     }
     let n = program.n_states;
     let t0 = state.t;

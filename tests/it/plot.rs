@@ -1,5 +1,5 @@
 use analog::error::Error;
-use analog::output::plot::{write, Run};
+use analog::output::plot::{write, Overlay};
 use analog::trace::{ChannelMeta, Trace};
 use std::path::Path;
 
@@ -43,7 +43,7 @@ fn no_stray_files(dir: &Path, expected: usize) {
 fn png_and_svg_of_one_run() {
     let dir = tempfile::tempdir().unwrap();
     let t = trace(0.0, 1.0);
-    let runs = [Run {
+    let runs = [Overlay {
         legend: "k = 1".into(),
         trace: &t,
     }];
@@ -79,11 +79,11 @@ fn overlays_of_two_runs() {
     let a = trace(0.0, 1.0);
     let b = trace(0.5, 0.6);
     let runs = [
-        Run {
+        Overlay {
             legend: "P01 = 0.25".into(),
             trace: &a,
         },
-        Run {
+        Overlay {
             legend: "P01 = 0.50".into(),
             trace: &b,
         },
@@ -103,7 +103,7 @@ fn overlays_of_two_runs() {
 fn other_extensions_are_refused_and_leave_no_file() {
     let dir = tempfile::tempdir().unwrap();
     let t = trace(0.0, 1.0);
-    let runs = [Run {
+    let runs = [Overlay {
         legend: String::new(),
         trace: &t,
     }];
@@ -129,7 +129,7 @@ fn empty_and_odd_traces_are_errors_or_drawn_without_panic() {
     let r = write(
         &path,
         "t",
-        &[Run {
+        &[Overlay {
             legend: String::new(),
             trace: &empty,
         }],
@@ -143,7 +143,7 @@ fn empty_and_odd_traces_are_errors_or_drawn_without_panic() {
     let r = write(
         &path,
         "t",
-        &[Run {
+        &[Overlay {
             legend: String::new(),
             trace: &no_channels,
         }],
@@ -162,7 +162,7 @@ fn empty_and_odd_traces_are_errors_or_drawn_without_panic() {
     write(
         &path,
         "odd",
-        &[Run {
+        &[Overlay {
             legend: String::new(),
             trace: &odd,
         }],
@@ -175,7 +175,7 @@ fn empty_and_odd_traces_are_errors_or_drawn_without_panic() {
     write(
         &svg,
         "one",
-        &[Run {
+        &[Overlay {
             legend: String::new(),
             trace: &one,
         }],
@@ -190,7 +190,7 @@ fn empty_and_odd_traces_are_errors_or_drawn_without_panic() {
     write(
         &svg,
         "nan",
-        &[Run {
+        &[Overlay {
             legend: String::new(),
             trace: &all_nan,
         }],
@@ -206,11 +206,11 @@ fn empty_and_odd_traces_are_errors_or_drawn_without_panic() {
         &dir.path().join("mix.svg"),
         "t",
         &[
-            Run {
+            Overlay {
                 legend: "a".into(),
                 trace: &full,
             },
-            Run {
+            Overlay {
                 legend: "b".into(),
                 trace: &short,
             },

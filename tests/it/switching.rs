@@ -165,10 +165,10 @@ fn a_later_run_continues_with_the_same_modes() {
         method: Method::Rk4,
     };
     let mut state = State::initial(p);
-    solver::run_from(p, &cfg, &mut state, &mut Discard);
+    solver::solve_from(p, &cfg, &mut state, &mut Discard);
     assert_eq!(state.y[0], 50.0);
     assert_eq!(state.discrete, vec![1.0]);
-    solver::run_from(p, &cfg, &mut state, &mut Discard);
+    solver::solve_from(p, &cfg, &mut state, &mut Discard);
     assert_eq!(state.y[0], 50.0);
     assert!((state.t - 6.0).abs() < 1e-12);
 }
@@ -425,7 +425,7 @@ fn a_later_run_keeps_the_sampled_value_and_samples_on() {
     let mut state = State::initial(p);
     let mut rows = Rows(Vec::new());
     for _ in 0..6 {
-        solver::run_from(p, &cfg, &mut state, &mut rows);
+        solver::solve_from(p, &cfg, &mut state, &mut rows);
     }
     assert!((state.t - 1.8).abs() < 1e-12);
     assert!(check_sampled(rows.0.into_iter(), 1e-9) >= 1790);
