@@ -7,7 +7,8 @@
 use analog::compiler::compile;
 use analog::diagnostic::{render, Diagnostic};
 use analog::error::Error;
-use analog::simulate::{run, Settings};
+use analog::setup::{PotRange, Request, Setup};
+use analog::simulate::run;
 use analog::source::{SourceFile, SourceMap};
 use libfuzzer_sys::fuzz_target;
 
@@ -52,12 +53,15 @@ fuzz_target!(|data: &[u8]| {
         Ok(mut compiled) => {
             assert!(parse_diags.is_empty());
             check(&compiled.files, &compiled.warnings);
-            let settings = Settings {
+            let request = Request {
                 time: Some(0.01),
                 dt: Some(1e-3),
-                ..Settings::default()
+                ..Request::default()
             };
-            if let Err(e) = run(&mut compiled, &settings) {
+            let ran = Setup::new(&compiled, &request, PotRange::Machine)
+                .map_err(Error::from)
+                .and_then(|setup| run(&mut compiled, &setup));
+            if let Err(e) = ran {
                 panic!("a compiled patch failed to run: {e}");
             }
         }
