@@ -432,6 +432,7 @@ fn boxed_mark(n: &Node, r: Rect, items: &mut Vec<Item>) {
         Sym::Element(Kind::Divider) => "÷",
         Sym::Element(Kind::Sqrt) => "√x",
         Sym::Element(Kind::TrackHold) => "T/H",
+        Sym::Element(Kind::SampleHold) => "S/H",
         Sym::Element(Kind::Delay) => "e⁻ˢᵀ",
         Sym::Element(Kind::Lead) => "lead",
         Sym::Element(Kind::Comparator) => {

@@ -140,6 +140,11 @@ fn every_amplifier_pot_source_and_channel_is_drawn_with_its_id() {
                 "{path}: {id} is not written in its symbol: {:?}",
                 s.texts
             );
+            // Every kind has its own mark: none is drawn as an unknown box.
+            assert!(
+                !s.texts.iter().any(|t| t == "?"),
+                "{path}: {id} has no symbol of its own"
+            );
         }
         // Collapsed, an instance's panel ids are written in its box.
         let (symbols, _) = parse(&diagram::svg(&c, Options::default()));
