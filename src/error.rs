@@ -63,7 +63,7 @@ pub enum FileProblem {
     /// A CSV the reader cannot parse (unequal rows, a read error).
     #[error("{0}")]
     Csv(#[from] csv::Error),
-    #[error("the first column must be `t` (a trace written by `analog run --csv`)")]
+    #[error("the first column must be `t` (a trace as `analog run` records it)")]
     NoTimeColumn,
     #[error("`{0}` is not a number")]
     NotANumber(String),
@@ -82,7 +82,7 @@ pub enum OutputProblem {
     #[error("is a directory; name a file to write")]
     Directory,
     /// A read-only file without `--force`; `mode` its permission bits (on Unix).
-    #[error("the file is read-only{}; it is left as it is — add --force to replace it", .mode.map(|m| format!(" (mode {m:04o})")).unwrap_or_default())]
+    #[error("the file is read-only{}; it is left as it is", .mode.map(|m| format!(" (mode {m:04o})")).unwrap_or_default())]
     ReadOnly { mode: Option<u32> },
     #[error("cannot create a file in {dir}: {source}")]
     CreateIn { dir: String, source: io::Error },
@@ -175,7 +175,7 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "g.csv (a link to data/g.csv): the file is read-only (mode 0444); it is left as it \
-             is — add --force to replace it"
+             is"
         );
         assert_eq!(e.exit_code(), 4);
         let e = Error::output("nodir/o.csv", OutputProblem::NoDirectory("nodir".into()));

@@ -253,7 +253,7 @@ impl<'a> Comparator<'a> {
         let slack = slack(e0, e1);
         if (r0 - e0).abs() > slack || (r1 - e1).abs() > slack {
             self.problems.push(format!(
-                "the golden file covers t = {e0}…{e1} s but the run covers {r0}…{r1} s (use the same --time)"
+                "the golden file covers t = {e0}…{e1} s but the run covers {r0}…{r1} s (run for the same time)"
             ));
         }
         for ((name, j), &(worst, at)) in self.names.iter().zip(&self.map).zip(&self.worst) {

@@ -251,12 +251,11 @@ impl Plan {
             ));
         }
         program.breakpoints.clear();
-        program.prepare().map_err(|e| {
-            Error::Input(format!(
-                "the algebraic loop {} has no unique solution at these pot settings (its loop gain is 1)",
-                compiled.loops[e.block].path.join(" -> ")
-            ))
-        })?;
+        program
+            .prepare()
+            .map_err(|e| crate::setup::SetupError::SingularLoop {
+                path: crate::compiler::describe_path(&compiled.loops[e.block].path),
+            })?;
 
         // The slowest mode that can show in a DFT over whole cycles: a lone root at s = 0 (a
         // free DC level) cannot, so it is left out.
@@ -427,7 +426,7 @@ impl Plan {
         if let Outcome::Diverged { monitor, t } = report.outcome {
             return Err(Error::Diverged(format!(
                 "the sweep diverged at {freq_hz} Hz: amplifier {} went non-finite or beyond {:e} V at t = {} s; \
-                 try a smaller --dt",
+                 try a smaller step",
                 self.amplifiers.get(monitor).map_or("?", String::as_str),
                 1e6 * program.overload,
                 crate::number::format_time(t)

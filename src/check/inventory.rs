@@ -144,7 +144,7 @@ pub fn over_capacity(c: &Compiled, inv: &Inventory) -> Vec<Diagnostic> {
                 ),
             )
             .with_hint(format!(
-                "this is the first {} past the machine's count; run it on a larger machine (--machine) or patch fewer",
+                "this is the first {} past the machine's count; run it on a larger machine profile or patch fewer",
                 unit_name(u.kind, 1).trim_start_matches("1 ")
             )),
         );

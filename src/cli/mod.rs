@@ -107,6 +107,10 @@ pub fn report(e: &Error) {
         }
         Error::Setup(s) => errln!("error: {}", setup::message(s)),
         Error::Arg(a) => errln!("error: {}", setup::arg_message(a)),
+        Error::Output {
+            problem: crate::error::OutputProblem::ReadOnly { .. },
+            ..
+        } => errln!("error: {e} — add --force to replace it"),
         _ => errln!("error: {e}"),
     }
 }

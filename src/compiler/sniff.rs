@@ -123,7 +123,7 @@ fn looks_like(lines: &[&str]) -> String {
         .count();
     if csv {
         "this looks like a CSV file (comma-separated columns), not a patch; a trace CSV is \
-         given to --expect, and `analog run` takes the patch that made it"
+         a golden file to compare a run with, and `analog run` takes the patch that made it"
             .into()
     } else if 10 * odd > chars {
         "this looks like binary data, not a patch; a patch is a text file of element lines".into()
