@@ -32,6 +32,8 @@ pub(super) struct Folded<'a> {
     state_obs: Vec<usize>,
     /// Index into the observed values of each monitor.
     obs_of: Vec<usize>,
+    /// How far each row's value (padding included) can move with `[y, u(t)]`.
+    reach: Vec<Reach>,
     /// The probes' rows, each with its scale folded in.
     probes: Blocks,
     /// Sources whose value is a function of time alone (not of the step's start), so that
@@ -139,6 +141,27 @@ impl<'a> Folded<'a> {
                 Rep::Row(r) => state_obs.len() + r,
             });
         }
+        // A state whose derivative is identically 0 never moves (its step row is the unit row,
+        // so even its rounding is exact): the bound leaves its column out.
+        let fixed: Vec<bool> = (0..n + s)
+            .map(|j| j < n && d.derivs[j * dw..(j + 1) * dw].iter().all(|&v| v == 0.0))
+            .collect();
+        let norm = |r: &[f64]| -> Reach {
+            let (c, a) = r.split_last().expect("the constant column");
+            let l1: f64 = a
+                .iter()
+                .zip(&fixed)
+                .filter(|(_, &x)| !x)
+                .map(|(v, _)| v.abs())
+                .sum();
+            Reach::new(l1, c.abs(), program.overload)
+        };
+        let reach: Vec<Reach> = rows
+            .chunks_exact(dw)
+            .map(norm)
+            .chain(std::iter::repeat(Reach::new(0.0, 0.0, 0.0)))
+            .take((rows.len() / dw).div_ceil(4) * 4)
+            .collect();
         let probes: Vec<f64> = d
             .probes
             .chunks_exact(dw)
@@ -183,6 +206,7 @@ impl<'a> Folded<'a> {
             rows: Blocks::new(&rows, dw),
             state_obs,
             obs_of,
+            reach,
             probes: Blocks::new(&probes, dw),
             smooth,
         })
@@ -257,11 +281,16 @@ impl<'a> Folded<'a> {
     /// The distinct monitor values at `[y, u0]` into `obs` (`observed()` long).
     #[inline(always)]
     pub fn observe(&self, z: &[f64], obs: &mut [f64]) {
-        let (states, rows) = obs.split_at_mut(self.state_obs.len());
-        for (o, &j) in states.iter_mut().zip(&self.state_obs) {
+        self.observe_states(z, obs);
+        self.rows.apply(z, &mut obs[self.state_obs.len()..]);
+    }
+
+    /// Only the monitor values that are states, into the start of `obs`.
+    #[inline(always)]
+    pub fn observe_states(&self, z: &[f64], obs: &mut [f64]) {
+        for (o, &j) in obs.iter_mut().zip(&self.state_obs) {
             *o = z[j];
         }
-        self.rows.apply(z, rows);
     }
 
     /// The recorder's values (physical units) at `[y, u0]`, into `out` (`probes_len()` long;
@@ -307,6 +336,7 @@ pub(super) fn run(
     let mut y_new = vec![0.0; f.step_len()];
     let mut obs = vec![0.0; f.observed()];
     let mut lamps = Lamps::new(obs.len());
+    let mut quiet = Quiet::new(n + s);
     let mut watched = vec![0.0; p.monitors.len()];
     let mut probes = vec![0.0; f.probes_len()];
     let n_probes = p.probes.len();
@@ -345,7 +375,6 @@ pub(super) fn run(
                 z.copy_within(n + 2 * s..n + 3 * s, n);
             }
             f.sources(t, t, cached, &mut z[n..n + s]);
-            f.observe(&z, &mut obs);
             if grid.sampling_with(i, t, multiple) {
                 f.probes(&z, &mut probes);
                 sink.sample(t, &probes[..n_probes]);
@@ -353,18 +382,29 @@ pub(super) fn run(
                     break 'grid;
                 }
             }
-            // Every lamp at every point, without a branch per amplifier: each distinct value
-            // updates its peak, first time and time over by selects. A non-finite or blown-up
-            // value (NaN fails `<=`) or state takes the per-amplifier path, which names the first
-            // one in monitor order as before.
+            // Every lamp at every point. The states' are read off `z`; the rows are computed
+            // only where the bound cannot prove them quiet (none can reach its peak or the
+            // overload level). The values seen update their peaks, first times and times over
+            // by selects, without a branch per amplifier. A non-finite or blown-up value (NaN
+            // fails `<=`) or state takes the per-amplifier path, which names the first one in
+            // monitor order as before.
+            let quiet_rows = quiet.holds(&z[..n + s]);
+            let seen = if quiet_rows {
+                f.observe_states(&z, &mut obs);
+                f.state_obs.len()
+            } else {
+                f.observe(&z, &mut obs);
+                obs.len()
+            };
             let mut bad = z[..n].iter().fold(0.0, |a, v| a + v * 0.0) != 0.0;
-            for o in &obs {
+            for o in &obs[..seen] {
                 // Negated on purpose: NaN must count as bad, and `>` would let it pass.
                 #[allow(clippy::neg_cmp_op_on_partial_ord)]
                 let out = !(o.abs() <= blowup);
                 bad |= out;
             }
             if bad {
+                f.observe(&z, &mut obs);
                 let mut amps = lamps.stats(&f.obs_of);
                 for (w, &o) in watched.iter_mut().zip(&f.obs_of) {
                     *w = obs[o];
@@ -376,7 +416,10 @@ pub(super) fn run(
                     break 'grid;
                 }
             } else {
-                lamps.observe(&obs, t, h.max(0.0), limit);
+                lamps.observe(&obs[..seen], t, h.max(0.0), limit);
+            }
+            if !quiet_rows {
+                quiet.anchor(&z[..n + s], &obs, f, &lamps.peak, limit);
             }
             if i == steps_total {
                 break 'grid;
@@ -479,6 +522,84 @@ impl Lamps {
             l.time_over[o] = a.time_over;
         }
         l
+    }
+}
+
+/// A bound that proves no lamp can change at a point without computing its values. Each value
+/// is a linear form `r·z + c` over z = `[y, u(t)]`, so from the anchor `z₀`, where it was
+/// computed, it moves by at most ‖r‖₁·max|z − z₀|: while that stays below every value's slack
+/// (the way to its peak or to the overload level, whichever is nearer) no peak, first time or
+/// time over can change. The slack leaves a margin far above the rounding of either product, so
+/// the lamps are exactly those of a check at every point.
+struct Quiet {
+    anchor: Vec<f64>,
+    /// The largest max|z − z₀| that is still quiet; −∞ (never quiet) until anchored.
+    reach: f64,
+}
+
+impl Quiet {
+    fn new(len: usize) -> Quiet {
+        Quiet {
+            anchor: vec![0.0; len],
+            reach: f64::NEG_INFINITY,
+        }
+    }
+
+    /// Whether no value can have changed a lamp at `z`. Branch-free; NaN fails.
+    #[inline(always)]
+    fn holds(&self, z: &[f64]) -> bool {
+        let mut ok = true;
+        for (a, b) in z.iter().zip(&self.anchor) {
+            ok &= (a - b).abs() <= self.reach;
+        }
+        ok
+    }
+
+    /// Anchors at `z`, whose values `obs` the lamps (`peak`) have just seen.
+    #[inline(always)]
+    fn anchor(&mut self, z: &[f64], obs: &[f64], f: &Folded, peak: &[f64], limit: f64) {
+        self.anchor.copy_from_slice(z);
+        let ns = f.state_obs.len();
+        let (obs, reach, peak) = (&obs[ns..], &f.reach[..], &peak[ns..]);
+        let big = z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut d = f64::INFINITY;
+        for ((o, r), &p) in obs.iter().zip(reach).zip(peak) {
+            // (A NaN here — a constant value exactly at its threshold — is ignored by `min`,
+            // rightly; a NaN value never gets here: it ends the run as diverged.)
+            d = d.min((p.min(limit) - o.abs() - r.margin - r.margin_per * big) * r.per);
+        }
+        self.reach = d;
+    }
+}
+
+/// One value's `r·z + c` seen from the bound: it moves by at most ‖r‖₁·max|Δz| (the fixed
+/// columns left out), and a margin for rounding is kept free.
+#[derive(Clone, Copy, Debug)]
+struct Reach {
+    /// 1 / ‖r‖₁, shrunk by 1e-12; +∞ for a constant value, so that it only stops the bound when
+    /// it is lit (its slack is negative).
+    per: f64,
+    /// The margin: `margin + margin_per · max|z₀|`. |r·z + c| ≤ ‖r‖₁·(max|z₀| + reach) + |c|
+    /// and ‖r‖₁·reach ≤ the limit; the rounding of either evaluation (≤ 49 terms, each off by
+    /// ≲ 1.1e-16 of that) is far below 1e-12 of it.
+    margin: f64,
+    margin_per: f64,
+}
+
+impl Reach {
+    fn new(l1: f64, konst: f64, limit: f64) -> Reach {
+        if l1 == 0.0 {
+            return Reach {
+                per: f64::INFINITY,
+                margin: 0.0,
+                margin_per: 0.0,
+            };
+        }
+        Reach {
+            per: (1.0 - 1e-12) / l1,
+            margin: 1e-12 * (konst + limit),
+            margin_per: 1e-12 * l1,
+        }
     }
 }
 

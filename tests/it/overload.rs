@@ -215,3 +215,54 @@ fn lamps_and_clipping_use_the_profiles_overload_level() {
         );
     }
 }
+
+/// The folded step computes a lamp row only where a bound cannot prove it quiet; its lamps must
+/// be exactly those of the plain solver, which computes every amplifier at every step. fig13 at
+/// Q15 = 0.5 (k_c = 50) overloads five amplifiers after the 1 g step: the same ones, at the same
+/// grid times, for as long, with the same peaks (to the rounding of the two step forms).
+#[test]
+fn the_folded_lamps_are_the_per_step_lamps() {
+    use analog::setup::{PotRange, Setup};
+    let file = SourceFile::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/patches/fig13.patch"
+    )))
+    .unwrap();
+    let mut c = compile(&file).unwrap();
+    let request = Request {
+        pots: vec![("Q15".into(), 0.5)],
+        time: Some(10.0),
+        dt: Some(1e-4),
+        ..Default::default()
+    };
+    let setup = Setup::new(&c, &request, PotRange::Machine).unwrap();
+    setup.apply(&mut c).unwrap();
+    let folded_program = c.program.clone();
+    assert!(
+        folded_program
+            .kernel
+            .as_ref()
+            .is_some_and(|k| k.dense.is_some()),
+        "fig13 takes the folded step"
+    );
+    let mut plain_program = folded_program.clone();
+    plain_program.kernel = None;
+    let cfg = *setup.config();
+    let folded = analog::solver::run(&folded_program, &cfg, &mut analog::solver::Discard);
+    let plain = analog::solver::run(&plain_program, &cfg, &mut analog::solver::Discard);
+    assert_eq!(folded.outcome, Outcome::Completed);
+    assert_eq!(folded.steps, plain.steps);
+    let lit = plain.amps.iter().filter(|a| a.overloaded()).count();
+    assert_eq!(lit, 5, "five lamps light at k_c = 50");
+    for (m, (a, b)) in folded.amps.iter().zip(&plain.amps).enumerate() {
+        assert!(
+            (a.peak - b.peak).abs() <= 1e-11 * b.peak.max(1.0),
+            "amp {m}: peak {} vs {}",
+            a.peak,
+            b.peak
+        );
+        assert_eq!(a.peak_time, b.peak_time, "amp {m}");
+        assert_eq!(a.first_over, b.first_over, "amp {m}");
+        assert_eq!(a.time_over, b.time_over, "amp {m}");
+    }
+}
