@@ -636,8 +636,42 @@ impl Blocks {
         4 * self.konst.len()
     }
 
+    /// `out = M·z + k`, each entry summed in column order (so every size gives the same bits).
+    /// Up to 16 columns the column count is a constant: the loops unroll, with no bounds checks
+    /// or iterator state left in them.
     #[inline(always)]
     fn apply(&self, z: &[f64], out: &mut [f64]) {
+        macro_rules! fixed {
+            ($($c:literal)*) => {
+                match self.cols {
+                    $($c => self.apply_fixed::<$c>(z, out),)*
+                    _ => self.apply_any(z, out),
+                }
+            };
+        }
+        fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+    }
+
+    #[inline(always)]
+    fn apply_fixed<const C: usize>(&self, z: &[f64], out: &mut [f64]) {
+        let z: &[f64; C] = z[..C].try_into().expect("C columns");
+        for (blk, (k, o)) in self
+            .data
+            .chunks_exact(C)
+            .zip(self.konst.iter().zip(out.chunks_exact_mut(4)))
+        {
+            let blk: &[[f64; 4]; C] = blk.try_into().expect("C columns");
+            let mut acc = *k;
+            for j in 0..C {
+                for l in 0..4 {
+                    acc[l] += blk[j][l] * z[j];
+                }
+            }
+            o.copy_from_slice(&acc);
+        }
+    }
+
+    fn apply_any(&self, z: &[f64], out: &mut [f64]) {
         let z = &z[..self.cols];
         for (b, (k, o)) in self.konst.iter().zip(out.chunks_exact_mut(4)).enumerate() {
             let blk = &self.data[b * self.cols..(b + 1) * self.cols];
