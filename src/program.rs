@@ -133,37 +133,85 @@ pub struct Program {
     pub discrete: Vec<u32>,
 }
 
-/// The derivatives and the monitored amplifier outputs as sparse linear forms over the state
-/// slots and the source slots: `row_i = konst_i + Σ val · slots[col]`.
+/// The derivatives and the monitored amplifier outputs of a linear program as sparse linear
+/// forms over the state slots and the source slots: `row_i = konst_i + Σ val · slots[col]`.
+///
+/// Built only by `Program::prepare`, which checks every index against the program's slot
+/// count (`SparseRows::valid`) and records that count here; its fields are private to this
+/// module so that nothing can change them afterwards. That is what makes the unchecked
+/// indexing of `SparseRows::eval` sound.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Kernel {
     /// Index into `Program::sources` and output slot of each source (written before the rows
     /// are evaluated).
-    pub sources: Vec<(u32, u32)>,
-    pub derivs: SparseRows,
-    pub watched: SparseRows,
+    sources: Vec<(u32, u32)>,
+    derivs: SparseRows,
+    watched: SparseRows,
+    /// The slot count every column of `derivs` and `watched` was checked against; `eval`
+    /// refuses a shorter slot vector.
+    n_slots: usize,
     /// The same maps dense, row-major over the columns (states, sources, 1): what the solver
     /// folds a whole step from (`solver::folded`). `None` for a large program, whose kernel
     /// is sparse only.
-    pub dense: Option<DenseMaps>,
+    dense: Option<DenseMaps>,
+}
+
+impl Kernel {
+    /// A kernel of rows whose indices have been checked against `n_slots` slots, or `None`.
+    fn new(
+        sources: Vec<(u32, u32)>,
+        derivs: SparseRows,
+        watched: SparseRows,
+        n_slots: usize,
+        dense: Option<DenseMaps>,
+    ) -> Option<Kernel> {
+        (derivs.valid(n_slots) && watched.valid(n_slots)).then_some(Kernel {
+            sources,
+            derivs,
+            watched,
+            n_slots,
+            dense,
+        })
+    }
+
+    /// `(index into Program::sources, output slot)` of each source op.
+    pub(crate) fn sources(&self) -> &[(u32, u32)] {
+        &self.sources
+    }
+
+    /// The dense maps the folded step is composed from, for a small program.
+    pub(crate) fn dense(&self) -> Option<&DenseMaps> {
+        self.dense.as_ref()
+    }
+
+    /// `deriv` (and `watched`, if given) from the states and source outputs in `slots`.
+    #[inline(always)]
+    fn eval(&self, slots: &[f64], deriv: &mut [f64], watched: Option<&mut [f64]>) {
+        assert!(slots.len() >= self.n_slots, "the program's own slot vector");
+        self.derivs.eval(slots, deriv);
+        if let Some(w) = watched {
+            self.watched.eval(slots, w);
+        }
+    }
 }
 
 /// Row-major linear forms over `width` = states + sources + 1 columns (the last one is the
 /// constant): the derivatives, the watched amplifier outputs and the recorder probes (unscaled).
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct DenseMaps {
-    pub width: usize,
-    pub derivs: Vec<f64>,
-    pub watched: Vec<f64>,
-    pub probes: Vec<f64>,
+pub(crate) struct DenseMaps {
+    pub(crate) width: usize,
+    pub(crate) derivs: Vec<f64>,
+    pub(crate) watched: Vec<f64>,
+    pub(crate) probes: Vec<f64>,
 }
 
+/// Compressed sparse rows; private to this module, so only a `Kernel` holds them.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct SparseRows {
-    pub start: Vec<u32>,
-    pub col: Vec<u32>,
-    pub val: Vec<f64>,
-    pub konst: Vec<f64>,
+struct SparseRows {
+    start: Vec<u32>,
+    col: Vec<u32>,
+    val: Vec<f64>,
+    konst: Vec<f64>,
 }
 
 impl SparseRows {
@@ -199,9 +247,11 @@ impl SparseRows {
     fn eval(&self, slots: &[f64], out: &mut [f64]) {
         let rows = out.len().min(self.konst.len());
         for (i, o) in out[..rows].iter_mut().enumerate() {
-            // SAFETY: `valid` held when the kernel was built (`build_kernel` returns no kernel
-            // otherwise): every row range lies within `col`/`val`, every column within the
-            // slots, and `slots` is the program's own slot vector of `n_slots` entries.
+            // SAFETY: these rows belong to a `Kernel`, and `Kernel::new` (the only constructor)
+            // checked `valid(n_slots)`: every row range lies within `col`/`val` and every
+            // column is below `n_slots`. The fields are private to this module and never
+            // written after that, and `Kernel::eval`, the only caller, asserts
+            // `slots.len() >= n_slots`.
             unsafe {
                 let (s, e) = (
                     *self.start.get_unchecked(i) as usize,
@@ -381,15 +431,7 @@ impl Program {
         for &(p, _) in &self.probes {
             dense.probes.extend_from_slice(row(p));
         }
-        if !(derivs.valid(self.n_slots) && watched.valid(self.n_slots)) {
-            return None;
-        }
-        Some(Kernel {
-            sources,
-            derivs,
-            watched,
-            dense: Some(dense),
-        })
+        Kernel::new(sources, derivs, watched, self.n_slots, Some(dense))
     }
 
     /// The kernel of a large linear program: the same composition with sparse rows (columns are
@@ -497,17 +539,10 @@ impl Program {
         for &m in &self.monitors {
             push(&mut watched, &rows[m as usize], konst[m as usize]);
         }
-        if derivs.col.len() > u32::MAX as usize / 2
-            || !(derivs.valid(self.n_slots) && watched.valid(self.n_slots))
-        {
+        if derivs.col.len() > u32::MAX as usize / 2 {
             return None;
         }
-        Some(Kernel {
-            sources,
-            derivs,
-            watched,
-            dense: None,
-        })
+        Kernel::new(sources, derivs, watched, self.n_slots, None)
     }
 
     #[inline(always)]
@@ -529,10 +564,8 @@ impl Program {
         watched: &mut [f64],
     ) -> bool {
         let Some(k) = &self.kernel else { return false };
-        assert!(slots.len() >= self.n_slots, "the program's own slot vector");
         self.kernel_sources(k, t, t_left, slots);
-        k.derivs.eval(slots, deriv);
-        k.watched.eval(slots, watched);
+        k.eval(slots, deriv, Some(watched));
         true
     }
 
@@ -544,9 +577,8 @@ impl Program {
         let Some(k) = &self.kernel else {
             return self.eval(t, t_left, slots, deriv);
         };
-        assert!(slots.len() >= self.n_slots, "the program's own slot vector");
         self.kernel_sources(k, t, t_left, slots);
-        k.derivs.eval(slots, deriv);
+        k.eval(slots, deriv, None);
     }
 
     /// Computes every signal slot from the states in `slots[..n_states]`, then the

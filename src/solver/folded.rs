@@ -60,8 +60,8 @@ impl<'a> Folded<'a> {
     pub fn new(program: &'a Program, method: Method, h: f64) -> Option<Folded<'a>> {
         let kernel = program.kernel.as_ref()?;
         let n = program.n_states;
-        let s = kernel.sources.len();
-        let d = kernel.dense.as_ref()?;
+        let s = kernel.sources().len();
+        let d = kernel.dense()?;
         debug_assert_eq!(d.width, n + s + 1);
         let w = n + 3 * s + 1;
         // Each state as a linear form over z = [y, u(t), u(t + h/2), u(t + h), 1]: the method's
@@ -146,13 +146,13 @@ impl<'a> Folded<'a> {
             .flat_map(|(row, &(_, scale))| row.iter().map(move |v| v * scale))
             .collect();
         let smooth = kernel
-            .sources
+            .sources()
             .iter()
             .map(|&(source, _)| program.sources[source as usize].smooth())
             .collect();
         let mut sines = Vec::new();
         let sine_of = kernel
-            .sources
+            .sources()
             .iter()
             .map(|&(source, _)| match program.sources[source as usize] {
                 Source::Sine {
@@ -204,7 +204,7 @@ impl<'a> Folded<'a> {
     /// value when `cached` says `u` already holds this very time.
     #[inline(always)]
     pub fn sources(&self, t: f64, t_left: f64, cached: bool, u: &mut [f64]) {
-        for ((u, &(source, _)), &smooth) in u.iter_mut().zip(&self.kernel.sources).zip(&self.smooth)
+        for ((u, &(source, _)), &smooth) in u.iter_mut().zip(self.kernel.sources()).zip(&self.smooth)
         {
             if !(cached && smooth) {
                 *u = self.program.sources[source as usize].value(t, t_left);
@@ -225,7 +225,7 @@ impl<'a> Folded<'a> {
         uh: &mut [f64],
         u1: &mut [f64],
     ) {
-        for (k, &(source, _)) in self.kernel.sources.iter().enumerate() {
+        for (k, &(source, _)) in self.kernel.sources().iter().enumerate() {
             match self.sine_of[k] {
                 Some(j) if rotate => {
                     let sn = &self.sines[j];
