@@ -2,30 +2,94 @@
 //!
 //! Text → [`parser`] (AST with spans) → [`compiler`] (resolved graph, ordered equations)
 //! → [`program::Program`] (flat ops over slots) → [`solver`] (fixed-step run) → traces.
+//!
+//! The front door is re-exported here: load a patch ([`SourceFile`]), [`compile`] it, resolve
+//! the settings ([`Request`] → [`Setup`]), [`run`] it into a [`Trace`] (or [`record`] it into
+//! any [`Record`]), [`linearise`] it, [`sweep`] its frequency response, find its [`roots`],
+//! [`measure`] a step response, [`check`] it statically, and [`render`] the [`Diagnostic`]s of
+//! an [`Error`]. The modules below are the stages themselves, public for the tests and tools
+//! that look inside one.
+//!
+//! ```
+//! use analog::{compile, run, PotRange, Request, Setup, SourceFile};
+//!
+//! // An integrator fed −REF (−100 V) through pot Q01 = 0.5: its output ramps at 50 V/s.
+//! let patch = SourceFile::new(
+//!     "ramp.patch",
+//!     "pot Q01 <- -REF setting=0.5\nintegrator A01 <- Q01\nrecord v <- A01\n",
+//! );
+//! let mut compiled = compile(&patch)?;
+//! let request = Request { time: Some(1.0), ..Request::default() };
+//! let setup = Setup::new(&compiled, &request, PotRange::Machine)?;
+//! let trace = run(&mut compiled, &setup)?.trace;
+//! let v = trace.column("v").unwrap();
+//! assert!((v.last().unwrap().abs() - 50.0).abs() < 1e-6);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
+#![deny(missing_docs)]
+
+#[allow(missing_docs)]
 pub mod analysis;
+#[allow(missing_docs)]
 pub mod check;
 #[cfg(feature = "cli")]
-pub mod cli;
+mod cli;
+#[allow(missing_docs)]
 pub mod code;
+#[allow(missing_docs)]
 pub mod compiler;
+#[allow(missing_docs)]
 pub mod diagnostic;
+#[allow(missing_docs)]
 pub mod diagram;
+#[allow(missing_docs)]
 pub mod elements;
+#[allow(missing_docs)]
 pub mod error;
+#[allow(missing_docs)]
 pub mod golden;
-pub mod ir;
+mod ir;
+#[allow(missing_docs)]
 pub mod machine;
+#[allow(missing_docs)]
 pub mod modes;
-pub mod number;
+mod number;
+#[allow(missing_docs)]
 pub mod output;
+#[allow(missing_docs)]
 pub mod parser;
+#[allow(missing_docs)]
 pub mod program;
-pub mod realtime;
+mod realtime;
+#[allow(missing_docs)]
 pub mod setup;
+#[allow(missing_docs)]
 pub mod simulate;
+#[allow(missing_docs)]
 pub mod solver;
+#[allow(missing_docs)]
 pub mod source;
+#[allow(missing_docs)]
 pub mod span;
-pub mod suggest;
+mod suggest;
+#[allow(missing_docs)]
 pub mod trace;
+
+pub use analysis::linear::{linearise, LinearModel};
+pub use analysis::measure::{measure, Measures};
+pub use analysis::{roots, sweep};
+pub use check::{check, Report};
+pub use compiler::{compile, compile_with, Compiled, Options};
+pub use diagnostic::{render, Diagnostic};
+pub use error::Error;
+pub use setup::{PotRange, Request, Setup, SetupError};
+pub use simulate::{record, run, Run};
+pub use solver::{Method, Outcome, Sink};
+pub use source::{SourceFile, SourceMap};
+pub use trace::{Record, Trace};
+
+/// The `analog` command line: reads `std::env::args`, runs the command and returns the
+/// process's exit code. What the `analog` binary calls; needs the default feature `cli`.
+#[cfg(feature = "cli")]
+pub use cli::main as cli_main;

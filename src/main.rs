@@ -1,3 +1,3 @@
 fn main() {
-    std::process::exit(analog::cli::main());
+    std::process::exit(analog::cli_main());
 }

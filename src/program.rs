@@ -93,44 +93,44 @@ pub struct LoopBlock {
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Program {
-    pub n_states: usize,
-    pub n_slots: usize,
-    pub initial: Vec<f64>,
+    pub(crate) n_states: usize,
+    pub(crate) n_slots: usize,
+    pub(crate) initial: Vec<f64>,
     /// Pot settings, indexed by parameter slot.
-    pub params: Vec<f64>,
-    pub ops: Vec<Op>,
+    pub(crate) params: Vec<f64>,
+    pub(crate) ops: Vec<Op>,
     /// Term range of each state's derivative.
-    pub derivs: Vec<(u32, u32)>,
-    pub src: Vec<u32>,
-    pub base: Vec<f64>,
+    pub(crate) derivs: Vec<(u32, u32)>,
+    pub(crate) src: Vec<u32>,
+    pub(crate) base: Vec<f64>,
     /// Parameter slot of each term, or `NO_PARAM`.
-    pub param_of: Vec<u32>,
+    pub(crate) param_of: Vec<u32>,
     /// Effective coefficients (`base` times the parameter); filled by `prepare`.
-    pub coef: Vec<f64>,
-    pub loops: Vec<LoopBlock>,
+    pub(crate) coef: Vec<f64>,
+    pub(crate) loops: Vec<LoopBlock>,
     /// Amplifier outputs, watched for overload.
-    pub monitors: Vec<u32>,
+    pub(crate) monitors: Vec<u32>,
     /// Recorder channels: slot and scale to physical units.
-    pub probes: Vec<(u32, f64)>,
+    pub(crate) probes: Vec<(u32, f64)>,
     /// Times where a source jumps, sorted.
-    pub breakpoints: Vec<f64>,
+    pub(crate) breakpoints: Vec<f64>,
     /// Overload level in volts.
-    pub overload: f64,
+    pub(crate) overload: f64,
     /// The derivatives as one dense matrix over (states, sources, 1), when the program is
     /// linear and small; filled by `prepare`. Used for the stages that need no signal values.
-    pub kernel: Option<Kernel>,
+    pub(crate) kernel: Option<Kernel>,
     /// Integrators with feedback limiting.
-    pub clamps: Vec<Clamp>,
-    pub delays: Vec<DelayLine>,
+    pub(crate) clamps: Vec<Clamp>,
+    pub(crate) delays: Vec<DelayLine>,
     /// The piecewise functions of the `Op::Piece` ops.
-    pub pieces: Vec<Piece>,
+    pub(crate) pieces: Vec<Piece>,
     /// The sources of the `Op::Source` ops.
-    pub sources: Vec<Source>,
+    pub(crate) sources: Vec<Source>,
     /// Breakpoint tables of the diode function generators: `(x, y)` pairs, x increasing.
-    pub tables: Vec<Vec<(f64, f64)>>,
+    pub(crate) tables: Vec<Vec<(f64, f64)>>,
     /// The slots only the solver writes (modes of piecewise ops and clamps, held values of
     /// track/holds), in a fixed order: the discrete part of the machine's state.
-    pub discrete: Vec<u32>,
+    pub(crate) discrete: Vec<u32>,
 }
 
 /// The derivatives and the monitored amplifier outputs of a linear program as sparse linear
@@ -284,6 +284,17 @@ pub struct SingularLoop {
 }
 
 impl Program {
+    /// The number of integrator states: slots `0..n_states` of the slot vector.
+    pub fn n_states(&self) -> usize {
+        self.n_states
+    }
+
+    /// Whether `prepare` composed the program into a kernel (a linear program, small enough
+    /// or sparse enough), so that the solver's stages skip the op list.
+    pub fn has_kernel(&self) -> bool {
+        self.kernel.is_some()
+    }
+
     /// Folds the parameters into the coefficients and solves the algebraic loops. Call after
     /// changing `params` and before running.
     pub fn prepare(&mut self) -> Result<(), SingularLoop> {

@@ -204,7 +204,8 @@ impl<'a> Folded<'a> {
     /// value when `cached` says `u` already holds this very time.
     #[inline(always)]
     pub fn sources(&self, t: f64, t_left: f64, cached: bool, u: &mut [f64]) {
-        for ((u, &(source, _)), &smooth) in u.iter_mut().zip(self.kernel.sources()).zip(&self.smooth)
+        for ((u, &(source, _)), &smooth) in
+            u.iter_mut().zip(self.kernel.sources()).zip(&self.smooth)
         {
             if !(cached && smooth) {
                 *u = self.program.sources[source as usize].value(t, t_left);

@@ -197,14 +197,14 @@ fn nonlinear_patch_reports_an_approximate_linearisation() {
     .unwrap();
     assert!(!analog::analysis::linear::linearise(&c).unwrap().exact);
     // Nonlinear programs take no sparse kernel.
-    assert!(c.program.kernel.is_none());
+    assert!(!c.program.has_kernel());
     let c = compile(&SourceFile::new(
         "t.patch",
         "integrator A01 ic=10 <- A01\nrecord x <- A01\n",
     ))
     .unwrap();
     assert!(analog::analysis::linear::linearise(&c).unwrap().exact);
-    assert!(c.program.kernel.is_some());
+    assert!(c.program.has_kernel());
 }
 
 /// The first error's code and the text its span covers.

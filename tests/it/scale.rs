@@ -116,7 +116,7 @@ fn lag_chain_of_100_000_elements_matches_rk4_and_the_closed_form() {
     let stages = 50_000;
     let mut c = compiled(&lag_chain(stages));
     assert_eq!(c.graph.elements.len(), 2 * stages + 1);
-    assert_eq!(c.program.n_states, stages);
+    assert_eq!(c.program.n_states(), stages);
     assert!(c.loops.is_empty(), "a lag chain has no algebraic loop");
     let steps = 10;
     let r = run_for(&mut c, 0.01, 1e-3, Method::Rk4);
@@ -190,7 +190,7 @@ fn bank_of_20_000_oscillators_100_000_elements_keeps_every_phase() {
     let (src, settings) = oscillator_bank(n);
     let mut c = compiled(&src);
     assert_eq!(c.graph.elements.len(), 5 * n);
-    assert_eq!(c.program.n_states, 2 * n);
+    assert_eq!(c.program.n_states(), 2 * n);
     let t = 0.05;
     let r = run_for(&mut c, t, 1e-3, Method::Rk4);
     for (j, s) in settings.iter().enumerate() {
