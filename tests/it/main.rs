@@ -17,6 +17,7 @@ mod elements;
 mod examples;
 mod fuzz;
 mod golden;
+mod library;
 mod machine;
 mod modes;
 mod nonlinear;
