@@ -6,7 +6,7 @@
 //! The front door is re-exported here: load a patch ([`SourceFile`]), [`compile`] it, resolve
 //! the settings ([`Request`] → [`Setup`]), [`run`] it into a [`Trace`] (or [`record`] it into
 //! any [`Record`]), [`linearise`] it, [`sweep`] its frequency response, find its [`roots`],
-//! [`measure`] a step response, [`check`] it statically, and [`render`] the [`Diagnostic`]s of
+//! [`measure`] a step response, [`check()`] it statically, and [`render`] the [`Diagnostic`]s of
 //! an [`Error`]. The modules below are the stages themselves, public for the tests and tools
 //! that look inside one.
 //!

@@ -292,7 +292,7 @@ pub fn write_locus(path: &Path, pot: &str, rows: &[(f64, f64, f64)]) -> Result<(
 }
 
 /// Several runs of one patch, one per setting of `pot`, in long format:
-/// `<pot>,t,<channel>,...` (with the bookkeeping columns of [`write`] after `<pot>`), the runs
+/// `<pot>,t,<channel>,...` (with the bookkeeping columns of [`write()`] after `<pot>`), the runs
 /// one after another.
 pub fn write_long(path: &Path, pot: &str, runs: &[(f64, &Trace)]) -> Result<(), Error> {
     let Some((_, first)) = runs.first() else {

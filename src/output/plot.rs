@@ -35,7 +35,7 @@ pub fn write(path: &Path, title: &str, runs: &[Run]) -> Result<(), Error> {
     write_strips(path, title, &runs)
 }
 
-/// As [`write`], from runs recorded as [`Strips`] (legend, strips).
+/// As [`write()`], from runs recorded as [`Strips`] (legend, strips).
 pub fn write_strips(path: &Path, title: &str, runs: &[(String, &Strips)]) -> Result<(), Error> {
     let format = Format::of(path)?;
     let figure = Figure::prepare(title, runs)
@@ -50,7 +50,7 @@ const BUCKETS: usize = 4096;
 /// The pen lines of one run, recorded as the rows arrive in bounded memory: each channel's
 /// samples are grouped into buckets of consecutive rows, and a bucket keeps its first, lowest,
 /// highest and last sample, in order, so peaks survive. When a channel holds more than
-/// [`BUCKETS`] buckets the bucket width doubles and neighbours merge. Up to that many rows
+/// `BUCKETS` buckets the bucket width doubles and neighbours merge. Up to that many rows
 /// every sample is kept. A non-finite sample or a new rep-op repetition breaks the line (kept
 /// as a break unless the breaks alone would exceed the bound; then gaps narrower than a
 /// bucket are bridged).
