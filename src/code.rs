@@ -10,6 +10,7 @@ use strum::{EnumIter, EnumString, IntoStaticStr};
 )]
 #[strum(serialize_all = "kebab-case")]
 #[serde(into = "&'static str")]
+/// The class of a diagnostic: what kind of mistake, independent of where it is.
 pub enum Code {
     // The parser.
     /// A character no token starts with (`$`, a control character).

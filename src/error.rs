@@ -6,11 +6,14 @@ use std::io;
 use thiserror::Error;
 
 #[derive(Debug, Error)]
+/// Everything the library can fail with: a bad patch, input, output, setting or run.
 pub enum Error {
     /// The patch has errors; the diagnostics say where.
     #[error("{count} error(s) in {file}", count = .diagnostics.iter().filter(|d| d.is_error()).count())]
     Patch {
+        /// The patch file's name, as given.
         file: String,
+        /// Every diagnostic of the compile, errors and warnings, in source order.
         diagnostics: Vec<Diagnostic>,
         /// The files and subcircuit instances the diagnostics' spans point into.
         files: Box<SourceMap>,
@@ -22,17 +25,24 @@ pub enum Error {
     /// `line` and `column` (1-based) where the problem is in it.
     #[error("{path}{}: {problem}", place(*.line, *.column))]
     File {
+        /// The input file, as given.
         path: String,
+        /// The 1-based line of the problem, where it has one.
         line: Option<usize>,
+        /// The 1-based column of the problem, where it has one.
         column: Option<usize>,
+        /// What is wrong with the file.
         problem: FileProblem,
     },
     /// An output could not be written: `path` as given, `link` the file it leads to when it
     /// is a symbolic link.
     #[error("{path}{}: {problem}", .link.as_ref().map(|l| format!(" (a link to {l})")).unwrap_or_default())]
     Output {
+        /// The output path, as given.
         path: String,
+        /// The file a symbolic link at `path` leads to.
         link: Option<String>,
+        /// Why it could not be written.
         problem: OutputProblem,
     },
     /// A setting that cannot be used (the CLI words it with its flags).
@@ -53,19 +63,30 @@ pub enum FileProblem {
     #[error("{0}")]
     Io(#[from] io::Error),
     #[error("is a directory, not a patch file")]
+    /// A directory where a patch file was expected.
     Directory,
     #[error("{bytes} bytes is over the {limit_mib} MiB limit for a patch file")]
-    TooLarge { bytes: u64, limit_mib: u64 },
+    /// A file larger than `source::MAX_PATCH_BYTES`.
+    TooLarge {
+        /// The file's size.
+        bytes: u64,
+        /// The limit, in MiB.
+        limit_mib: u64,
+    },
     #[error("looks like a binary file (it contains NUL bytes), not a patch")]
+    /// A file with NUL bytes.
     Binary,
     #[error("not valid UTF-8 text; save the patch as UTF-8")]
+    /// A file that is not UTF-8 text.
     NotUtf8,
     /// A CSV the reader cannot parse (unequal rows, a read error).
     #[error("{0}")]
     Csv(#[from] csv::Error),
     #[error("the first column must be `t` (a trace written by `analog run --csv`)")]
+    /// A trace CSV whose first column is not `t`.
     NoTimeColumn,
     #[error("`{0}` is not a number")]
+    /// A CSV field that does not parse as a number.
     NotANumber(String),
 }
 
@@ -76,22 +97,37 @@ pub enum OutputProblem {
     #[error("{0}")]
     Io(#[from] io::Error),
     #[error("too many levels of symbolic links")]
+    /// A symbolic link that leads back to itself.
     LinkLoop,
     #[error("the directory {0} does not exist")]
+    /// The directory the output would go into does not exist.
     NoDirectory(String),
     #[error("is a directory; name a file to write")]
+    /// A directory where a file was to be written.
     Directory,
     /// A read-only file without `--force`; `mode` its permission bits (on Unix).
     #[error("the file is read-only{}; it is left as it is — add --force to replace it", .mode.map(|m| format!(" (mode {m:04o})")).unwrap_or_default())]
-    ReadOnly { mode: Option<u32> },
+    /// A read-only file the caller did not allow to be replaced.
+    ReadOnly {
+        /// The permission bits, on Unix.
+        mode: Option<u32>,
+    },
     #[error("cannot create a file in {dir}: {source}")]
-    CreateIn { dir: String, source: io::Error },
+    /// The temporary file beside the output could not be created in `dir`.
+    CreateIn {
+        /// The directory of the output.
+        dir: String,
+        /// What the system said.
+        source: io::Error,
+    },
     /// The CSV writer failed for another reason than I/O.
     #[error("{0}")]
     Csv(#[from] csv::Error),
     #[error("{0}")]
+    /// The plot font could not be loaded.
     Font(String),
     #[error("cannot draw the plot: {0}")]
+    /// The plotting backend failed.
     Draw(String),
     /// A report that could not be encoded (JSON).
     #[error("{0}")]

@@ -35,17 +35,14 @@ pub mod analysis;
 pub mod check;
 #[cfg(feature = "cli")]
 mod cli;
-#[allow(missing_docs)]
 pub mod code;
 #[allow(missing_docs)]
 pub mod compiler;
-#[allow(missing_docs)]
 pub mod diagnostic;
 #[allow(missing_docs)]
 pub mod diagram;
 #[allow(missing_docs)]
 pub mod elements;
-#[allow(missing_docs)]
 pub mod error;
 #[allow(missing_docs)]
 pub mod golden;
@@ -62,18 +59,12 @@ pub mod parser;
 #[allow(missing_docs)]
 pub mod program;
 mod realtime;
-#[allow(missing_docs)]
 pub mod setup;
-#[allow(missing_docs)]
 pub mod simulate;
-#[allow(missing_docs)]
 pub mod solver;
-#[allow(missing_docs)]
 pub mod source;
-#[allow(missing_docs)]
 pub mod span;
 mod suggest;
-#[allow(missing_docs)]
 pub mod trace;
 
 pub use analysis::linear::{linearise, LinearModel};

@@ -23,8 +23,11 @@ pub struct Request {
     pub pots: Vec<(String, f64)>,
     /// Machine seconds to run; with a mode schedule it must equal the schedule's total.
     pub time: Option<f64>,
+    /// Integration step in machine seconds.
     pub dt: Option<f64>,
+    /// Recording interval in machine seconds (rounded to whole steps).
     pub interval: Option<f64>,
+    /// Integration method.
     pub method: Option<Method>,
     /// Global time scale (every integrator × K); `None` keeps the patch's `run timescale=`.
     pub timescale: Option<f64>,
@@ -55,17 +58,24 @@ impl PotRange {
 /// A setting a [`SetupError`] is about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Quantity {
+    /// The run's length.
     Time,
+    /// The integration step.
     Dt,
+    /// The recording interval.
     Interval,
+    /// The time scale K.
     Timescale,
+    /// A pot setting.
     Pot,
 }
 
 /// Where a value came from: the request, or the patch (at this span).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Origin {
+    /// The request (the caller's own words for it).
     Request,
+    /// A `run` or `machine` line of the patch, at this span.
     Patch(Span),
 }
 
@@ -85,42 +95,64 @@ pub enum StepLimit {
 pub enum SetupError {
     /// No pot of this ID; `hint` is a did-you-mean, `known` the patch's pots.
     UnknownPot {
+        /// The ID asked for.
         id: String,
+        /// A pot of a similar ID, if there is one.
         hint: Option<String>,
+        /// Every pot ID of the patch.
         known: Vec<String>,
     },
+    /// A pot setting outside the range the caller accepts.
     PotOutOfRange {
+        /// The pot's ID.
         id: String,
+        /// The setting asked for.
         value: f64,
+        /// The range it is outside of.
         range: PotRange,
     },
     /// A time, step, interval or time scale that is not a positive number.
     NotPositive {
+        /// Which setting.
         what: Quantity,
+        /// Its value.
         value: f64,
     },
+    /// A step longer than the run, the shortest OP segment, or half of a delay.
     StepTooLong {
+        /// The step.
         dt: f64,
+        /// What it must fit in.
         limit: StepLimit,
+        /// Where the step was set.
         origin: Origin,
     },
+    /// More than 10⁹ steps.
     TooManySteps {
+        /// The run's length.
         time: f64,
+        /// The step.
         dt: f64,
     },
     /// A requested time that differs from the schedule's total.
     TimeVsSchedule {
+        /// The time asked for.
         time: f64,
+        /// The schedule, as written.
         schedule: String,
+        /// Its total.
         total: f64,
     },
     /// A requested time with a schedule that runs until stopped.
     TimeWithEndless {
+        /// The time asked for.
         time: f64,
+        /// The schedule, as written.
         schedule: String,
     },
     /// An algebraic loop with loop gain 1 at these settings.
     SingularLoop {
+        /// The loop's elements, in order around it.
         path: String,
     },
 }
@@ -351,6 +383,7 @@ impl Pots {
         compiled.prepare()
     }
 
+    /// The time scale K the pots were resolved under.
     pub fn timescale(&self) -> f64 {
         self.timescale
     }
@@ -429,6 +462,7 @@ impl Setup {
         self.pots.apply(compiled)
     }
 
+    /// The pot settings, resolved and checked.
     pub fn pots(&self) -> &Pots {
         &self.pots
     }
@@ -448,6 +482,7 @@ impl Setup {
         self.schedule.as_ref()
     }
 
+    /// The overload policy: the request's, else the patch's, else warn.
     pub fn overload(&self) -> Overload {
         self.overload
     }

@@ -15,15 +15,21 @@ use crate::trace::{ChannelMeta, Record, Tally, Trace};
 pub struct Run<T = Trace> {
     /// `config.time` is the whole run in machine seconds.
     pub config: RunConfig,
+    /// The overload policy the run used.
     pub overload: Overload,
+    /// What the rows were recorded into.
     pub trace: T,
     /// Per-channel min/max/final and the last row, kept as the rows arrived.
     pub tally: Tally,
+    /// Per-amplifier overload statistics and how the run ended.
     pub report: RunReport,
     /// Pot settings in effect, in patch order.
     pub pots: Vec<(String, f64)>,
+    /// Warnings about the settings (from the `Setup`), for the caller to show.
     pub warnings: Vec<String>,
+    /// The mode schedule the run followed, if the patch or the request gave one.
     pub schedule: Option<Schedule>,
+    /// The time scale K: problem seconds per machine second of OP.
     pub timescale: f64,
 }
 
@@ -137,6 +143,7 @@ impl Run<()> {
     }
 }
 
+/// The recorder channels of a compiled patch (name, unit, label), in patch order.
 pub fn channel_meta(compiled: &Compiled) -> Vec<ChannelMeta> {
     compiled
         .graph

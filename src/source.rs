@@ -12,12 +12,16 @@ use std::sync::Arc;
 pub const MAX_PATCH_BYTES: u64 = 64 * 1024 * 1024;
 
 #[derive(Clone, Debug)]
+/// A patch's text and the name it is known by (its path, or any label) in diagnostics.
 pub struct SourceFile {
+    /// The name diagnostics show: the path as given.
     pub name: String,
+    /// The whole text, checked UTF-8 with no NUL bytes when loaded.
     pub text: String,
 }
 
 impl SourceFile {
+    /// A patch from text in memory, under `name`.
     pub fn new(name: impl Into<String>, text: impl Into<String>) -> Self {
         SourceFile {
             name: name.into(),
@@ -25,6 +29,7 @@ impl SourceFile {
         }
     }
 
+    /// Reads a patch file, refusing directories, binary files, non-UTF-8 text and files over `MAX_PATCH_BYTES`.
     pub fn load(path: &Path) -> Result<Self, Error> {
         let name = path.display().to_string();
         let meta = std::fs::metadata(path).map_err(|e| Error::io(&name, e))?;
@@ -81,6 +86,7 @@ pub struct Origin {
     pub at: Span,
     /// The instance's full name (`L1`, or `D1.L1` for an instance inside an instance).
     pub instance: String,
+    /// The subcircuit definition it instantiates.
     pub subcircuit: String,
     /// Where each parameter's value was written: at the instance, or as the default.
     pub params: Vec<(String, Span)>,
@@ -152,10 +158,12 @@ impl SourceMap {
             .expect("every entry's text is in the map")
     }
 
+    /// The name of file `id`: a path, or an instance's name.
     pub fn name(&self, id: FileId) -> &str {
         self.file(id).name()
     }
 
+    /// The text of file `id`.
     pub fn text(&self, id: FileId) -> &str {
         self.file(id).source()
     }
@@ -194,6 +202,7 @@ impl SourceMap {
         self.entries.len()
     }
 
+    /// Whether the map holds no file.
     pub fn is_empty(&self) -> bool {
         self.entries.is_empty()
     }

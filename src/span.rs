@@ -11,8 +11,11 @@ pub type FileId = u32;
 /// A half-open byte range `start..end` into one source file.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
 pub struct Span {
+    /// Byte offset of the first byte.
     pub start: usize,
+    /// Byte offset one past the last byte.
     pub end: usize,
+    /// The file id in the compile's `SourceMap` (0 = the patch).
     pub file: FileId,
 }
 
@@ -35,6 +38,7 @@ impl Span {
         }
     }
 
+    /// The byte range, for slicing the file's text.
     pub fn range(self) -> std::ops::Range<usize> {
         self.start..self.end
     }
@@ -43,11 +47,14 @@ impl Span {
 /// A value and where it was written.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Spanned<T> {
+    /// The value.
     pub node: T,
+    /// Where it was written.
     pub span: Span,
 }
 
 impl<T> Spanned<T> {
+    /// A value with its span.
     pub fn new(node: T, span: Span) -> Self {
         Spanned { node, span }
     }
