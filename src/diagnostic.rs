@@ -7,24 +7,33 @@ use codespan_reporting::diagnostic::{Diagnostic as CsDiagnostic, Label};
 use codespan_reporting::term::{self, termcolor::Buffer};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// How bad a diagnostic is.
 pub enum Severity {
+    /// The patch cannot be compiled or run.
     Error,
+    /// Compiled, but probably not what was meant.
     Warning,
 }
 
 /// One located message. `code` names the error class (its text is stable: tests, docs, `--json`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Diagnostic {
+    /// Error or warning.
     pub severity: Severity,
+    /// The class of the problem.
     pub code: Code,
+    /// What is wrong, in one sentence.
     pub message: String,
+    /// Where it is.
     pub span: Span,
     /// Secondary locations, e.g. the earlier declaration of a duplicate.
     pub labels: Vec<(Span, String)>,
+    /// What to do about it, if there is a suggestion.
     pub hint: Option<String>,
 }
 
 impl Diagnostic {
+    /// An error of class `code` at `span`.
     pub fn error(code: Code, span: Span, message: impl Into<String>) -> Self {
         Diagnostic {
             severity: Severity::Error,
@@ -36,6 +45,7 @@ impl Diagnostic {
         }
     }
 
+    /// A warning of class `code` at `span`.
     pub fn warning(code: Code, span: Span, message: impl Into<String>) -> Self {
         Diagnostic {
             severity: Severity::Warning,
@@ -43,16 +53,19 @@ impl Diagnostic {
         }
     }
 
+    /// The same diagnostic with a hint.
     pub fn with_hint(mut self, hint: impl Into<String>) -> Self {
         self.hint = Some(hint.into());
         self
     }
 
+    /// The same diagnostic with a secondary location.
     pub fn with_label(mut self, span: Span, text: impl Into<String>) -> Self {
         self.labels.push((span, text.into()));
         self
     }
 
+    /// Whether it is an error (the patch cannot run).
     pub fn is_error(&self) -> bool {
         self.severity == Severity::Error
     }

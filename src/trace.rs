@@ -6,9 +6,13 @@ use crate::solver::Sink;
 use serde::Serialize;
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
+/// A recorder channel as the patch's `record` line declares it.
 pub struct ChannelMeta {
+    /// The channel's name (`xdd_g`).
     pub name: String,
+    /// Its physical unit (`g`, `in`), or empty.
     pub unit: String,
+    /// Its label, if the line has one.
     pub label: Option<String>,
 }
 
@@ -18,8 +22,11 @@ pub struct ChannelMeta {
 /// repetition's OP. The other per-row columns are empty unless the run needs them.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Trace {
+    /// The recorder channels, in patch order.
     pub channels: Vec<ChannelMeta>,
+    /// Machine time of each row, in seconds.
     pub time: Vec<f64>,
+    /// One column per channel, in physical units.
     pub columns: Vec<Vec<f64>>,
     /// Problem time of each row, when it differs from `time` (a time scale, or modes).
     pub problem_time: Vec<f64>,
@@ -32,6 +39,7 @@ pub struct Trace {
 }
 
 impl Trace {
+    /// An empty trace of these channels.
     pub fn new(channels: Vec<ChannelMeta>) -> Self {
         let columns = vec![Vec::new(); channels.len()];
         Trace {
@@ -47,15 +55,18 @@ impl Trace {
         Some((s + 1, self.segment_modes[s as usize]))
     }
 
+    /// The column of the channel of this name.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
         let i = self.channels.iter().position(|c| c.name == name)?;
         Some(&self.columns[i])
     }
 
+    /// The number of rows.
     pub fn len(&self) -> usize {
         self.time.len()
     }
 
+    /// Whether no row was recorded.
     pub fn is_empty(&self) -> bool {
         self.time.is_empty()
     }
@@ -73,11 +84,15 @@ impl Sink for Trace {
 /// Min, max and final value of a column.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ColumnStats {
+    /// The smallest value.
     pub min: f64,
+    /// The largest value.
     pub max: f64,
+    /// The last value.
     pub last: f64,
 }
 
+/// Min, max and final value of a column; `None` for an empty one.
 pub fn stats(column: &[f64]) -> Option<ColumnStats> {
     let last = *column.last()?;
     let (min, max) = column
@@ -102,12 +117,15 @@ pub struct Layout {
 /// One recorded row: machine time, the bookkeeping the [`Layout`] promises, the channels.
 #[derive(Clone, Copy, Debug)]
 pub struct Row<'a> {
+    /// Machine time.
     pub t: f64,
+    /// Problem time, if the `Layout` says rows carry it.
     pub problem_time: Option<f64>,
     /// Index into `Layout::segment_modes`.
     pub segment: Option<u32>,
     /// Rep-op repetition, from 1.
     pub rep: Option<u32>,
+    /// The channels' values, in physical units.
     pub values: &'a [f64],
 }
 
@@ -117,6 +135,7 @@ pub struct Row<'a> {
 pub trait Record {
     /// Called once per run, before its first row.
     fn begin(&mut self, _layout: &Layout) {}
+    /// Takes one row.
     fn row(&mut self, row: &Row);
     /// A recorder that cannot go on (a failed output) ends the run early.
     fn done(&self) -> bool {
@@ -196,9 +215,12 @@ impl Record for Trace {
 /// value, and the last row's time and repetition.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Tally {
+    /// Rows seen.
     pub rows: usize,
     stats: Vec<ColumnStats>,
+    /// Time of the last row.
     pub last_time: Option<f64>,
+    /// Repetition of the last row (rep-op).
     pub last_rep: Option<u32>,
 }
 
@@ -241,11 +263,14 @@ impl Record for Tally {
 pub struct Columns {
     /// Indices of the kept channels, in the order of `columns`.
     pub keep: Vec<usize>,
+    /// Machine time of each row.
     pub time: Vec<f64>,
+    /// The kept channels, one column each.
     pub columns: Vec<Vec<f64>>,
 }
 
 impl Columns {
+    /// An empty recorder keeping channels `keep`.
     pub fn new(keep: Vec<usize>) -> Self {
         let columns = vec![Vec::new(); keep.len()];
         Columns {

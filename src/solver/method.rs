@@ -3,15 +3,21 @@
 use serde::Serialize;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+/// A fixed-step integration method.
 pub enum Method {
+    /// Forward Euler: first order, one evaluation per step.
     Euler,
+    /// Heun (improved Euler): second order, two evaluations per step.
     Heun,
+    /// Classical Runge–Kutta: fourth order, four evaluations per step (the default).
     Rk4,
 }
 
 impl Method {
+    /// The names `from_name` accepts, the default first.
     pub const NAMES: &'static [&'static str] = &["rk4", "heun", "euler"];
 
+    /// The method of this name (case-insensitive).
     pub fn from_name(name: &str) -> Option<Method> {
         match name.to_ascii_lowercase().as_str() {
             "rk4" => Some(Method::Rk4),
@@ -21,6 +27,7 @@ impl Method {
         }
     }
 
+    /// The method's name, as `from_name` accepts it.
     pub fn name(self) -> &'static str {
         match self {
             Method::Euler => "euler",

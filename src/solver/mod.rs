@@ -20,26 +20,35 @@ use serde::Serialize;
 /// Timing of one run, already validated by the caller.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunConfig {
+    /// Machine seconds to run.
     pub time: f64,
+    /// The integration step in machine seconds.
     pub dt: f64,
     /// Record every `every` steps (and always the final time).
     pub every: usize,
+    /// The integration method.
     pub method: Method,
 }
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub enum Outcome {
+    /// The whole time was computed.
     Completed,
     /// Monitor `monitor` went non-finite or beyond any physical value at time `t`.
     Diverged {
+        /// Index of the monitored amplifier.
         monitor: usize,
+        /// Machine time of the step where it diverged.
         t: f64,
     },
     /// `--overload halt`: monitor `monitor` reached ±overload (`value`) at the located time `t`.
     Halted {
+        /// Index of the monitored amplifier.
         monitor: usize,
+        /// The located machine time of the overload.
         t: f64,
+        /// Its output there.
         value: f64,
     },
 }
@@ -57,8 +66,10 @@ pub enum Overload {
 }
 
 impl Overload {
+    /// The names `from_name` accepts, the default first.
     pub const NAMES: &'static [&'static str] = &["warn", "clip", "halt"];
 
+    /// The policy of this name.
     pub fn from_name(s: &str) -> Option<Overload> {
         match s {
             "warn" => Some(Overload::Warn),
@@ -70,10 +81,13 @@ impl Overload {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
+/// What a run did: its steps, each amplifier's overload statistics, how it ended.
 pub struct RunReport {
     /// Integration steps taken (a step split at a source discontinuity counts twice).
     pub steps: usize,
+    /// Overload statistics of each monitored amplifier, in monitor order.
     pub amps: Vec<AmpStats>,
+    /// How the run ended.
     pub outcome: Outcome,
     /// Final state vector.
     #[serde(skip)]
@@ -95,13 +109,16 @@ struct Work {
 /// runs its OP segments one after another from the state the last one left.
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
+    /// Machine time.
     pub t: f64,
+    /// The integrator outputs, one per state.
     pub y: Vec<f64>,
     /// The discrete part (`Program::discrete`: modes and held values); empty = take the modes
     /// from the inputs at the start.
     pub discrete: Vec<f64>,
     /// Each delay line's history of its input, and its input at the start of the first run.
     pub history: Vec<Vec<(f64, f64)>>,
+    /// Each delay line's input at the start of the first run.
     pub delay_start: Vec<f64>,
 }
 

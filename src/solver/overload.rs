@@ -7,6 +7,7 @@ use serde::Serialize;
 pub struct AmpStats {
     /// Largest |output| in volts, and when.
     pub peak: f64,
+    /// When the peak was reached.
     pub peak_time: f64,
     /// First time the output exceeded the reference; `None` if it never did.
     pub first_over: Option<f64>,
@@ -16,6 +17,7 @@ pub struct AmpStats {
 
 impl AmpStats {
     #[inline]
+    /// Takes one output `v` at time `t` over a step of `h` against the overload `limit`.
     pub fn observe(&mut self, v: f64, t: f64, h: f64, limit: f64) {
         let a = v.abs();
         if a > self.peak {
@@ -28,6 +30,7 @@ impl AmpStats {
         }
     }
 
+    /// Whether the output ever went beyond the overload level (the lamp lit).
     pub fn overloaded(&self) -> bool {
         self.first_over.is_some()
     }

@@ -2,6 +2,7 @@
 
 /// Receives the recorder channels (physical units) at every output time.
 pub trait Sink {
+    /// One output time `t` and the channels' values there.
     fn sample(&mut self, t: f64, values: &[f64]);
 
     /// A sink that has seen enough (a settled sweep point) ends the run early.
