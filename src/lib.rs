@@ -29,14 +29,11 @@
 
 #![deny(missing_docs)]
 
-#[allow(missing_docs)]
 pub mod analysis;
-#[allow(missing_docs)]
 pub mod check;
 #[cfg(feature = "cli")]
 mod cli;
 pub mod code;
-#[allow(missing_docs)]
 pub mod compiler;
 pub mod diagnostic;
 #[allow(missing_docs)]

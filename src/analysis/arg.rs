@@ -39,25 +39,44 @@ pub enum Shorten {
 pub enum ArgError {
     /// `value` of `arg` cannot be used, for `reason`.
     Bad {
+        /// The argument.
         arg: Arg,
+        /// The value given, as written.
         value: String,
+        /// Why it cannot be used.
         reason: String,
     },
     /// The lowest frequency is above the highest.
-    Reversed { from: f64, to: f64 },
+    Reversed {
+        /// The lowest frequency.
+        from: f64,
+        /// The highest frequency.
+        to: f64,
+    },
     /// Several candidates and none chosen: `arg` must say which.
-    Choose { arg: Arg, reason: String },
+    Choose {
+        /// The argument that must choose.
+        arg: Arg,
+        /// The candidates, in words.
+        reason: String,
+    },
     /// A sweep point at `freq_hz` would take `steps` steps of `step` s over `time` s.
     PointTooLong {
+        /// The point's frequency.
         freq_hz: f64,
+        /// The steps it would take.
         steps: f64,
+        /// The problem seconds it would run.
         time: f64,
+        /// The step, in seconds.
         step: f64,
+        /// What would shorten it.
         fix: Shorten,
     },
 }
 
 impl ArgError {
+    /// `value` of `arg` cannot be used, for `reason`.
     pub fn bad(arg: Arg, value: impl fmt::Display, reason: impl Into<String>) -> Self {
         ArgError::Bad {
             arg,

@@ -15,9 +15,21 @@ use std::fmt;
 #[derive(Clone, Debug, PartialEq)]
 pub enum EigenError {
     /// An entry of the matrix is NaN or infinite.
-    NonFinite { row: usize, col: usize, value: f64 },
+    NonFinite {
+        /// Its row.
+        row: usize,
+        /// Its column.
+        col: usize,
+        /// The entry.
+        value: f64,
+    },
     /// Neither QR iteration converged within its cap.
-    NoConvergence { n: usize, iterations: usize },
+    NoConvergence {
+        /// The matrix's order.
+        n: usize,
+        /// The iterations spent.
+        iterations: usize,
+    },
 }
 
 impl fmt::Display for EigenError {

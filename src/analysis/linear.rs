@@ -12,10 +12,15 @@ use crate::error::Error;
 use nalgebra::{Complex, DMatrix};
 use serde::Serialize;
 
+/// A state-space model `ẋ = A x + B u`, `y = C x + D u` of a compiled patch: states are the integrators, inputs the sources, outputs the recorder channels.
 pub struct LinearModel {
+    /// State matrix (states × states), per second of problem time.
     pub a: DMatrix<f64>,
+    /// Input matrix (states × sources).
     pub b: DMatrix<f64>,
+    /// Output matrix (channels × states).
     pub c: DMatrix<f64>,
+    /// Feedthrough matrix (channels × sources).
     pub d: DMatrix<f64>,
     /// Source element IDs: the columns of B and D.
     pub inputs: Vec<String>,
@@ -26,8 +31,11 @@ pub struct LinearModel {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+/// One eigenvalue λ of A, with its natural frequency and damping.
 pub struct Eigenvalue {
+    /// Real part of λ, in 1/s.
     pub re: f64,
+    /// Imaginary part of λ, in rad/s.
     pub im: f64,
     /// Natural frequency |λ|/2π.
     pub freq_hz: f64,
@@ -36,6 +44,7 @@ pub struct Eigenvalue {
 }
 
 impl Eigenvalue {
+    /// The eigenvalue `l`, its frequency and damping computed.
     pub fn new(l: Complex<f64>) -> Self {
         let m = l.norm();
         Eigenvalue {
@@ -51,10 +60,12 @@ impl Eigenvalue {
         1e-9 * (self.re.hypot(self.im)).max(1.0)
     }
 
+    /// Whether it grows (real part above rounding's slack).
     pub fn is_unstable(&self) -> bool {
         self.re > self.slack()
     }
 
+    /// Whether it lies on the imaginary axis (within rounding's slack).
     pub fn is_marginal(&self) -> bool {
         self.re.abs() <= self.slack()
     }
@@ -63,8 +74,11 @@ impl Eigenvalue {
 /// Asymptotically stable, marginally stable (roots on the imaginary axis), or unstable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub enum Stability {
+    /// Every eigenvalue has a negative real part.
     Stable,
+    /// None grows, but some lie on the imaginary axis.
     Marginal,
+    /// Some eigenvalue has a positive real part.
     Unstable,
 }
 
@@ -73,6 +87,7 @@ pub fn abscissa(ev: &[Eigenvalue]) -> f64 {
     ev.iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// The stability the eigenvalues `ev` give.
 pub fn stability(ev: &[Eigenvalue]) -> Stability {
     if ev.iter().any(Eigenvalue::is_unstable) {
         Stability::Unstable
@@ -196,10 +211,12 @@ impl LinearModel {
         Ok(ev)
     }
 
+    /// The stability of A.
     pub fn stability(&self) -> Result<Stability, Error> {
         Ok(stability(&self.eigenvalues()?))
     }
 
+    /// The column of B and D of source `source`; with `None`, the only source (an error if there are several).
     pub fn input_index(&self, source: Option<&str>) -> Result<usize, Error> {
         match source {
             Some(id) => self.inputs.iter().position(|s| s == id).ok_or_else(|| {

@@ -16,9 +16,11 @@ pub const BAND: f64 = 0.02;
 pub const TAIL: f64 = 0.25;
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+/// Step-response measures of one channel.
 pub struct Measures {
     /// Largest |x| after the start, and when.
     pub peak: f64,
+    /// When the peak was reached.
     pub peak_time: f64,
     /// The level the response settled to (its final value); `None` when it has not settled.
     pub steady: Option<f64>,

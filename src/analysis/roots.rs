@@ -8,7 +8,9 @@ use crate::setup::{PotSlot, Pots};
 /// The eigenvalues at one pot setting.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LocusPoint {
+    /// The pot setting.
     pub setting: f64,
+    /// The eigenvalues of A there, sorted by real part.
     pub eigenvalues: Vec<Eigenvalue>,
 }
 

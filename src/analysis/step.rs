@@ -29,11 +29,21 @@ pub enum Verdict {
     /// Every decaying mode stays decaying at this step.
     Stable,
     /// `dt` is above `largest`, the largest step for which `mode` decays.
-    Unstable { largest: f64, mode: Eigenvalue },
+    Unstable {
+        /// The largest stable step, in seconds.
+        largest: f64,
+        /// The mode that limits it.
+        mode: Eigenvalue,
+    },
     /// The eigenvalues are not available (`reason`), and the Gershgorin bound `bound` on |λ|
     /// puts a real mode at −bound outside the method's stability interval at this step: the
     /// step may be unstable.
-    Unchecked { bound: f64, reason: String },
+    Unchecked {
+        /// The Gershgorin bound on |λ|.
+        bound: f64,
+        /// Why the eigenvalues are not available.
+        reason: String,
+    },
 }
 
 /// How far along the negative real axis each method is stable: |R(−x)| ≤ 1 for x ≤ this.

@@ -112,14 +112,17 @@ pub struct Plan {
     pub program: Program,
     /// Op index and element ID of the swept sine generator.
     pub source: usize,
+    /// Element ID of the swept sine generator.
     pub source_id: String,
     /// Peak volts the generator is driven at.
     pub amplitude: f64,
     /// Probe (recorder channel) indices of the reference and the measured channel.
     pub input: usize,
+    /// Probe index of the measured channel.
     pub output: usize,
     /// The nominal step (the patch's or `--dt`); each point shortens it to fit its period.
     pub dt: f64,
+    /// The integration method.
     pub method: Method,
     /// Relative tolerance of the settling rule.
     pub tol: f64,
@@ -142,19 +145,23 @@ pub struct Plan {
 /// One measured frequency.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Point {
+    /// The frequency, in Hz.
     pub freq_hz: f64,
     /// Output over input, as a complex ratio (gain and phase).
     pub ratio: Complex<f64>,
+    /// `|ratio|`.
     pub gain: f64,
     /// In (−180, 180]; [`sweep`] callers unwrap across the sweep.
     pub phase_deg: f64,
     /// Problem seconds run before the point settled (or the cap).
     pub time: f64,
+    /// Whether the point settled within the cap.
     pub settled: bool,
     /// Estimated relative error of `ratio` still owed to the transient.
     pub error: f64,
     /// The step used and the steps taken.
     pub dt: f64,
+    /// The steps taken.
     pub steps: usize,
     /// Monitors (indices into `Plan::amplifiers`) that exceeded the reference, with their peaks.
     pub overloads: Vec<(usize, f64)>,

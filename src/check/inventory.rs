@@ -10,6 +10,7 @@ use crate::machine::{is_amplifier_unit, unit_key, unit_name, Machine, UNITS};
 use serde::Serialize;
 
 #[derive(Clone, Debug, Serialize)]
+/// The machine's units the patch occupies, against its capacity.
 pub struct Inventory {
     /// Each unit the patch uses or the machine lists, in the order of `machine::UNITS`.
     pub units: Vec<UnitUse>,
@@ -22,21 +23,28 @@ pub struct Inventory {
 }
 
 #[derive(Clone, Debug, Serialize)]
+/// How many of one kind of unit the patch uses.
 pub struct UnitUse {
     /// The profile file's key: `integrators`, `function_generators`, …
     pub unit: &'static str,
+    /// How many the patch uses.
     pub used: usize,
     /// What the machine has: `None` when only the amplifier pool limits it.
     pub capacity: Option<usize>,
+    /// Whether it uses more than the machine has.
     pub over: bool,
     #[serde(skip)]
     kind: Unit,
 }
 
 #[derive(Clone, Debug, Serialize)]
+/// The integrators, summers and inverters against the machine's shared amplifier pool.
 pub struct PoolUse {
+    /// Amplifiers the patch uses from the pool.
     pub used: usize,
+    /// The pool's size.
     pub capacity: usize,
+    /// Whether the patch needs more than the pool has.
     pub over: bool,
 }
 

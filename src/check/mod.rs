@@ -21,15 +21,22 @@ use serde::Serialize;
 /// Everything `check` found.
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
+    /// The patch file's name.
     pub patch: String,
+    /// The patch's `title`, if it has one.
     pub title: Option<String>,
+    /// The machine the patch was checked against.
     pub machine: MachineSummary,
     #[serde(rename = "static")]
+    /// Every amplifier, pot and channel at IC and t = 0, and the `check` lines' results.
     pub statics: Statics,
+    /// The machine's units the patch occupies, against what it has.
     pub inventory: Inventory,
     /// Errors and warnings, in the order of the patch.
     pub findings: Vec<Finding>,
+    /// The number of errors among `findings`.
     pub errors: usize,
+    /// The number of warnings among `findings`.
     pub warnings: usize,
     /// The diagnostics behind `findings`, for rendering with their source lines.
     #[serde(skip)]
@@ -40,11 +47,17 @@ pub struct Report {
 }
 
 #[derive(Clone, Debug, Serialize)]
+/// The machine a patch is checked against, as `check --json` reports it.
 pub struct MachineSummary {
+    /// The machine's name (`pace231r`).
     pub name: String,
+    /// One line on what it is.
     pub description: String,
+    /// The reference voltage, in volts.
     pub reference: f64,
+    /// The overload level, in volts.
     pub overload: f64,
+    /// The input gains its amplifiers offer.
     pub gains: Vec<f64>,
     /// The profile file, when the machine came from one.
     pub file: Option<String>,
@@ -53,13 +66,19 @@ pub struct MachineSummary {
 /// One diagnostic as data: where (1-based line and column), what, and a hint.
 #[derive(Clone, Debug, Serialize)]
 pub struct Finding {
+    /// `error` or `warning`.
     pub severity: &'static str,
     /// The file the finding lies in: the patch, or a file it includes.
     pub file: String,
+    /// The class of the finding.
     pub code: Code,
+    /// What is wrong.
     pub message: String,
+    /// 1-based line in `file`.
     pub line: usize,
+    /// 1-based column (in characters) in `file`.
     pub column: usize,
+    /// What to do about it, if there is a suggestion.
     pub hint: Option<String>,
 }
 

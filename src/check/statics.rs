@@ -12,10 +12,13 @@ use serde::Serialize;
 use std::collections::HashMap;
 
 #[derive(Clone, Debug, Serialize)]
+/// The patch at rest: every value at IC and t = 0, piecewise elements in their starting modes.
 pub struct Statics {
     /// Every amplifier (the internal ones of networks too), in panel order.
     pub amplifiers: Vec<AmplifierValue>,
+    /// Every pot's setting and output.
     pub pots: Vec<PotValue>,
+    /// Every recorder channel's value.
     pub channels: Vec<ChannelValue>,
     /// The `check` lines' expected values (channel peaks are lints, not values).
     pub expects: Vec<ExpectResult>,
@@ -25,9 +28,13 @@ pub struct Statics {
 }
 
 #[derive(Clone, Debug, Serialize)]
+/// One amplifier's output at IC and t = 0.
 pub struct AmplifierValue {
+    /// The amplifier's ID.
     pub id: String,
+    /// Its label, if the patch gives one.
     pub label: Option<String>,
+    /// Its output, in volts.
     pub volts: f64,
     /// An integrator's input: the rate of change of its output, V/s.
     pub rate: Option<f64>,
@@ -46,33 +53,48 @@ pub struct Recorded {
 }
 
 #[derive(Clone, Debug, Serialize)]
+/// One pot at IC and t = 0.
 pub struct PotValue {
+    /// The pot's ID.
     pub id: String,
+    /// Its setting (0..1).
     pub setting: f64,
+    /// Its output, in volts.
     pub volts: f64,
 }
 
 #[derive(Clone, Debug, Serialize)]
+/// One recorder channel at IC and t = 0.
 pub struct ChannelValue {
+    /// The channel's name.
     pub name: String,
+    /// The element it records.
     pub source: String,
+    /// The element's output, in volts.
     pub volts: f64,
     /// volts × scale, in `unit`.
     pub value: f64,
+    /// The channel's unit.
     pub unit: String,
 }
 
 #[derive(Clone, Debug, Serialize)]
+/// One `check` line's expected value against the static value.
 pub struct ExpectResult {
     /// `A22` or `A06.rate`.
     pub key: String,
     /// `V` or `V/s`.
     pub unit: &'static str,
+    /// The value the line expects.
     pub expected: f64,
+    /// The static value.
     pub got: f64,
+    /// The tolerance the line allows.
     pub tol: f64,
+    /// Whether `got` is within `tol` of `expected`.
     pub ok: bool,
     #[serde(skip)]
+    /// The `check` line, for a diagnostic.
     pub span: Span,
 }
 

@@ -23,33 +23,44 @@ pub(crate) fn describe_path(path: &[String]) -> String {
 /// A pot of the patch: its ID, parameter slot and default setting.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PotInfo {
+    /// The pot's ID (`Q15`).
     pub id: String,
+    /// Its label, if the patch gives one.
     pub label: Option<String>,
+    /// Its parameter slot in the program.
     pub param: usize,
+    /// The setting the patch gives it.
     pub setting: f64,
+    /// Where it is declared.
     pub span: Span,
 }
 
 /// An algebraic loop the compiler solves exactly; `path` is the cycle in signal order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoopInfo {
+    /// Element IDs around the loop, in signal order.
     pub path: Vec<String>,
 }
 
 /// Everything the later stages need: the program to run and the names to report it with.
 #[derive(Clone, Debug)]
 pub struct Compiled {
+    /// The resolved patch: elements, channels, machine, run settings.
     pub graph: Graph,
+    /// The flat ops the solver runs.
     pub program: Program,
+    /// Every pot, in patch order.
     pub pots: Vec<PotInfo>,
     /// Amplifier ID of each overload monitor (parallel to `program.monitors`).
     pub amplifiers: Vec<String>,
+    /// Every algebraic loop the program solves exactly.
     pub loops: Vec<LoopInfo>,
     /// Each source element (sine, step, ramp) and the index of its op in `program.ops`.
     pub sources: Vec<(String, usize)>,
     /// The output slot of each element (parallel to `graph.elements`); an element whose output
     /// is a state has its derivative at the same index of the derivative vector.
     pub outputs: Vec<u32>,
+    /// The patch's warnings (it compiled; they may still matter).
     pub warnings: Vec<Diagnostic>,
     /// The global time scale folded into the program's derivatives (`setup::Pots::apply` sets it).
     pub(super) timescale: f64,
@@ -58,6 +69,7 @@ pub struct Compiled {
 }
 
 impl Compiled {
+    /// The pot of this ID.
     pub fn pot(&self, id: &str) -> Option<&PotInfo> {
         self.pots.iter().find(|p| p.id == id)
     }

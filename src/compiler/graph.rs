@@ -7,13 +7,19 @@ use crate::solver::{Method, Overload};
 use crate::span::Span;
 
 #[derive(Clone, Debug)]
+/// The resolved patch: every name looked up, every value checked against the machine.
 pub struct Graph {
+    /// The patch's `title`, if it has one.
     pub title: Option<String>,
+    /// The machine it is patched on.
     pub machine: Machine,
+    /// Its own run settings (the `run` line, else the defaults).
     pub run: RunDefaults,
+    /// Every element, in patch order.
     pub elements: Vec<Element>,
     /// Where each element was declared (parallel to `elements`).
     pub spans: Vec<Span>,
+    /// Every recorder channel, in patch order.
     pub channels: Vec<Channel>,
     /// The values the patch's `check` lines expect in the static check.
     pub checks: Vec<Expect>,
@@ -24,7 +30,9 @@ pub struct Graph {
 /// One expected value of a `check` line (`check A22=-50 A06.rate=0 tol=0.01`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Expect {
+    /// What the line checks.
     pub target: Target,
+    /// The value it expects.
     pub value: f64,
     /// Largest accepted |got − value|, volts (V/s for a rate).
     pub tol: f64,
@@ -33,6 +41,7 @@ pub struct Expect {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// What a `check` value is about.
 pub enum Target {
     /// An element's output at the static check, volts (`A22=-50`).
     Output(usize),
@@ -45,21 +54,30 @@ pub enum Target {
 /// A recorder channel: a signal times a scale factor, in a physical unit.
 #[derive(Clone, Debug)]
 pub struct Channel {
+    /// The channel's name (`xdd_g`).
     pub name: String,
+    /// Its label, if the line gives one.
     pub label: Option<String>,
+    /// The signal it records.
     pub source: Signal,
+    /// Physical units per volt.
     pub scale: f64,
+    /// Its physical unit, or empty.
     pub unit: String,
+    /// Where it is declared.
     pub span: Span,
 }
 
 /// The patch's own run settings; the command line overrides them. Times are machine seconds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunDefaults {
+    /// Machine seconds to run (`run time=`).
     pub time: f64,
+    /// Integration step, machine seconds (`run dt=`).
     pub dt: f64,
     /// Output interval; `None` records every step.
     pub interval: Option<f64>,
+    /// Integration method (`run method=`).
     pub method: Method,
     /// Global time scale: every integrator runs this many times faster (`run timescale=K`).
     pub timescale: f64,
@@ -84,6 +102,7 @@ impl Default for RunDefaults {
 }
 
 impl Graph {
+    /// The ID of a signal (`A22`, `+REF`, `-REF`).
     pub fn signal_name(&self, s: Signal) -> String {
         match s {
             Signal::Element(i) => self.elements[i].id.clone(),
