@@ -8,9 +8,9 @@
 //! and prints the process's peak resident memory (run it once per size: the peak only grows).
 
 use analog::compiler::compile;
-use analog::program::Program;
 use analog::solver::{self, Discard, Method, RunConfig};
 use analog::source::SourceFile;
+use analog::Program;
 use criterion::{black_box, criterion_group, BenchmarkId, Criterion, Throughput};
 use std::fmt::Write;
 

@@ -1,7 +1,7 @@
 //! analog: a virtual PACE 231R analog computer.
 //!
 //! Text → [`parser`] (AST with spans) → [`compiler`] (resolved graph, ordered equations)
-//! → [`program::Program`] (flat ops over slots) → [`solver`] (fixed-step run) → traces.
+//! → [`Program`] (flat ops over slots) → [`solver`] (fixed-step run) → traces.
 //!
 //! The front door is re-exported here: load a patch ([`SourceFile`]), [`compile`] it, resolve
 //! the settings ([`Request`] → [`Setup`]), [`run`] it into a [`Trace`] (or [`record`] it into
@@ -53,8 +53,8 @@ mod number;
 pub mod output;
 #[allow(missing_docs)]
 pub mod parser;
-#[allow(missing_docs)]
-pub mod program;
+mod program;
+#[cfg(feature = "cli")]
 mod realtime;
 pub mod setup;
 pub mod simulate;
@@ -71,6 +71,7 @@ pub use check::{check, Report};
 pub use compiler::{compile, compile_with, Compiled, Options};
 pub use diagnostic::{render, Diagnostic};
 pub use error::Error;
+pub use program::Program;
 pub use setup::{PotRange, Request, Setup, SetupError};
 pub use simulate::{record, run, Run};
 pub use solver::{Method, Outcome, Sink};

@@ -92,6 +92,7 @@ pub struct LoopBlock {
 }
 
 #[derive(Clone, Debug, PartialEq)]
+/// A compiled patch as flat ops over numbered slots (states first, then signals): what the solver evaluates. Built by `compile`; its fields are the crate's.
 pub struct Program {
     pub(crate) n_states: usize,
     pub(crate) n_slots: usize,
@@ -673,6 +674,7 @@ impl Program {
         }
     }
 
+    /// The source of op `op`, to change its settings (`None` if the op is not a source).
     pub fn source_mut(&mut self, op: usize) -> Option<&mut Source> {
         match self.ops.get(op) {
             Some(&Op::Source { source, .. }) => self.sources.get_mut(source as usize),
