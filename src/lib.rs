@@ -36,7 +36,6 @@ mod cli;
 pub mod code;
 pub mod compiler;
 pub mod diagnostic;
-#[allow(missing_docs)]
 pub mod diagram;
 #[allow(missing_docs)]
 pub mod elements;

@@ -8,13 +8,13 @@
 
 mod dot;
 mod layout;
-pub mod model;
+pub(crate) mod model;
 mod route;
-pub mod scene;
+pub(crate) mod scene;
 mod svg;
 mod symbols;
 
-pub use scene::Scene;
+pub(crate) use scene::Scene;
 
 use crate::compiler::Compiled;
 use scene::{Anchor, Item, Prim, Pt};
@@ -28,7 +28,7 @@ pub struct Options {
 }
 
 /// The patch drawn as a scene.
-pub fn scene(c: &Compiled, opts: Options) -> Scene {
+pub(crate) fn scene(c: &Compiled, opts: Options) -> Scene {
     let m = model::build(c, opts.expand);
     draw(&m)
 }
