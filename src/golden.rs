@@ -10,23 +10,29 @@ use std::path::{Path, PathBuf};
 /// The worst deviation of one channel.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Deviation {
+    /// The channel's name.
     pub channel: String,
     /// Largest |run − expected|, in the channel's unit, and the time it occurs.
     pub worst: f64,
+    /// When the worst deviation occurs.
     pub at: f64,
     /// Peak |expected| of the channel: the tolerance is a fraction of it.
     pub peak: f64,
+    /// Whether the worst deviation is within the tolerance.
     pub passed: bool,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
+/// A run against a golden trace, channel by channel.
 pub struct Comparison {
+    /// Each channel's worst deviation.
     pub deviations: Vec<Deviation>,
     /// Problems that fail the comparison outright (missing channels, time ranges that differ).
     pub problems: Vec<String>,
 }
 
 impl Comparison {
+    /// Whether every channel is within tolerance and nothing failed outright.
     pub fn passed(&self) -> bool {
         self.problems.is_empty() && self.deviations.iter().all(|d| d.passed)
     }

@@ -40,15 +40,11 @@ pub mod diagram;
 #[allow(missing_docs)]
 pub mod elements;
 pub mod error;
-#[allow(missing_docs)]
 pub mod golden;
 mod ir;
-#[allow(missing_docs)]
 pub mod machine;
-#[allow(missing_docs)]
 pub mod modes;
 mod number;
-#[allow(missing_docs)]
 pub mod output;
 #[allow(missing_docs)]
 pub mod parser;

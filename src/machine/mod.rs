@@ -15,7 +15,9 @@ use std::path::Path;
 /// data); `Cow` lets both be one type without copying the constants.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Machine {
+    /// The name a patch's `machine` line or `--machine` uses (`pace231r`).
     pub name: Cow<'static, str>,
+    /// One line on what it is.
     pub description: Cow<'static, str>,
     /// Machine unit: amplifiers overload beyond ±reference volts.
     pub reference: f64,
@@ -93,6 +95,7 @@ pub const THE_ANALOG_THING: Machine = Machine {
     file: None,
 };
 
+/// The built-in machines.
 pub const MACHINES: &[&Machine] = &[&PACE_231R, &THE_ANALOG_THING];
 
 /// Every unit, in the order reports list them (that of the unit table).
@@ -106,6 +109,7 @@ pub const UNITS: [Unit; UNIT_INFO.len()] = {
     out
 };
 
+/// The built-in machine of this name.
 pub fn lookup(name: &str) -> Option<&'static Machine> {
     MACHINES.iter().copied().find(|m| m.name == name)
 }
@@ -157,10 +161,12 @@ pub fn is_amplifier_unit(u: Unit) -> bool {
 }
 
 impl Machine {
+    /// Whether an amplifier input of gain `g` exists on this machine.
     pub fn offers_gain(&self, g: f64) -> bool {
         self.gains.contains(&g)
     }
 
+    /// The gains the machine offers, as a comma-separated list for messages.
     pub fn gain_list(&self) -> String {
         let g: Vec<String> = self.gains.iter().map(|g| g.to_string()).collect();
         g.join(", ")

@@ -14,9 +14,11 @@ use toml::Spanned;
 /// A profile that could not be read or is invalid: where, and what is wrong.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ProfileError {
+    /// The profile file, as given.
     pub file: String,
     /// 1-based line and column of the offending value, when known.
     pub at: Option<(usize, usize)>,
+    /// What is wrong.
     pub message: String,
 }
 

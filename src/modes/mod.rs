@@ -23,6 +23,7 @@ pub enum Mode {
 }
 
 impl Mode {
+    /// The mode's name in a `modes` line (`ic`, `op`, `hold`).
     pub fn name(self) -> &'static str {
         match self {
             Mode::Ic => "ic",
@@ -44,7 +45,9 @@ impl Mode {
 /// One mode for a time, in machine seconds.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Segment {
+    /// The mode.
     pub mode: Mode,
+    /// How long, in machine seconds.
     pub duration: f64,
 }
 
@@ -57,8 +60,11 @@ pub enum Schedule {
     /// each repetition's OP is one trace segment. `count: None` repeats until stopped (only a
     /// real-time run, which Ctrl-C can stop, may ask for that).
     RepOp {
+        /// Seconds of OP per repetition.
         op: f64,
+        /// Seconds of IC before each OP.
         ic: f64,
+        /// Repetitions; `None` until stopped.
         count: Option<usize>,
     },
 }
@@ -67,11 +73,14 @@ pub enum Schedule {
 /// for the whole line), a diagnostic code of the patch language, and the message.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScheduleError {
+    /// Index of the offending argument; `None` for the whole line.
     pub arg: Option<usize>,
     /// `unknown-setting` or `duplicate` (about the key), `bad-value` (about the value), or
     /// `missing-setting` (about the whole line).
     pub code: Code,
+    /// What is wrong.
     pub message: String,
+    /// What to do about it, if there is a suggestion.
     pub hint: Option<String>,
 }
 

@@ -14,10 +14,15 @@ use crate::trace::{Layout, Record, Row};
 /// global time scale (problem seconds per machine second of OP).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Timing {
+    /// Integration step, machine seconds.
     pub dt: f64,
+    /// Record every `every` steps.
     pub every: usize,
+    /// Integration method.
     pub method: Method,
+    /// Problem seconds per machine second of OP.
     pub timescale: f64,
+    /// What an overload does to the run.
     pub overload: Overload,
 }
 

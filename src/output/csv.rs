@@ -52,6 +52,7 @@ impl Stream<Output> {
 }
 
 impl<W: Write> Stream<W> {
+    /// A CSV stream of these channels into `out`; with `pot`, a leading column of that pot's setting.
     pub fn new(out: W, channels: &[ChannelMeta], pot: Option<&str>) -> Self {
         Stream {
             out: csv::Writer::from_writer(out),
@@ -175,8 +176,11 @@ pub const BOOKKEEPING: &[&str] = &["rep", "t_problem", "segment", "mode"];
 
 /// A CSV trace read back, for `--expect`: header names and numeric columns.
 pub struct Table {
+    /// The header's names, time first.
     pub names: Vec<String>,
+    /// The time column.
     pub time: Vec<f64>,
+    /// One column per channel.
     pub columns: Vec<Vec<f64>>,
 }
 
@@ -187,11 +191,13 @@ pub struct Reader {
     records: csv::StringRecordsIntoIter<std::fs::File>,
     t_col: usize,
     keep: Vec<usize>,
+    /// The channel names, from the header.
     pub names: Vec<String>,
     line: usize,
 }
 
 impl Reader {
+    /// Opens a trace CSV and reads its header.
     pub fn open(path: &Path) -> Result<Reader, Error> {
         let shown = path.display().to_string();
         let mut reader =
@@ -245,6 +251,7 @@ impl Reader {
     }
 }
 
+/// Reads a whole trace CSV.
 pub fn read(path: &Path) -> Result<Table, Error> {
     let mut reader = Reader::open(path)?;
     let mut time = Vec::new();

@@ -16,7 +16,9 @@ use std::path::Path;
 
 /// One run to draw; several runs are overlaid in every panel (e.g. one per pot setting), each with its legend text.
 pub struct Run<'a> {
+    /// Legend text of the run.
     pub legend: String,
+    /// Its recorded trace.
     pub trace: &'a Trace,
 }
 
@@ -201,6 +203,7 @@ impl Lane {
 }
 
 impl Strips {
+    /// Empty strips for these channels.
     pub fn new(channels: &[ChannelMeta]) -> Self {
         Strips {
             channels: channels.to_vec(),

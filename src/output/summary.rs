@@ -5,6 +5,7 @@ use crate::simulate::Run;
 use crate::solver::Overload;
 use std::fmt::Write;
 
+/// The text summary of a run: its settings, each channel's range and final value, overloads.
 pub fn summary<T>(compiled: &Compiled, file: &str, run: &Run<T>) -> String {
     let mut s = String::new();
     let g = &compiled.graph;
