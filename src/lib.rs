@@ -37,7 +37,6 @@ pub mod code;
 pub mod compiler;
 pub mod diagnostic;
 pub mod diagram;
-#[allow(missing_docs)]
 pub mod elements;
 pub mod error;
 pub mod golden;
@@ -46,7 +45,6 @@ pub mod machine;
 pub mod modes;
 mod number;
 pub mod output;
-#[allow(missing_docs)]
 pub mod parser;
 mod program;
 #[cfg(feature = "cli")]

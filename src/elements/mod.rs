@@ -34,9 +34,13 @@ pub enum Range {
 }
 
 #[derive(Clone, Copy, Debug)]
+/// The type of a setting's value.
 pub enum ParamType {
+    /// A number, with its default (`None`: required) and allowed range.
     Number {
+        /// The value when the line does not set it; `None` makes the setting required.
         default: Option<f64>,
+        /// The values allowed.
         range: Range,
     },
     /// The ID of a further amplifier the element occupies.
@@ -50,20 +54,26 @@ pub enum ParamType {
 }
 
 #[derive(Clone, Copy, Debug)]
+/// One setting an element kind accepts.
 pub struct ParamSpec {
+    /// Its key (`ic`, `tau`).
     pub name: &'static str,
+    /// The type of its value.
     pub ty: ParamType,
+    /// One line on what it sets, for docs and hints.
     pub doc: &'static str,
 }
 
 /// What the machine tables and messages say about a unit.
 #[derive(Clone, Copy, Debug)]
 pub struct UnitInfo {
+    /// The unit.
     pub unit: Unit,
     /// The key in a profile file's `[capacity]` table (plural, snake case).
     pub key: &'static str,
     /// Its name in messages: `1 integrator`, `6 integrators`.
     pub one: &'static str,
+    /// The plural, for counts other than one.
     pub many: &'static str,
     /// Patched from the amplifier pool (integrator, summer, inverter) where the machine has one.
     pub amplifier: bool,
@@ -80,6 +90,7 @@ macro_rules! units {
             $($(#[$doc])* $unit,)*
         }
 
+        /// One entry per `Unit`, in the order of the enum.
         pub const UNIT_INFO: &[UnitInfo] = &[$(UnitInfo {
             unit: Unit::$unit,
             key: $key,
@@ -91,11 +102,17 @@ macro_rules! units {
 }
 
 units! {
+    /// An integrator amplifier.
     Integrator => "integrators", "integrator", "integrators", true;
+    /// A summing amplifier.
     Summer => "summers", "summer", "summers", true;
+    /// A sign-changing (inverting) amplifier.
     Inverter => "inverters", "inverter", "inverters", true;
+    /// A coefficient potentiometer.
     Pot => "pots", "pot", "pots", false;
+    /// A multiplier (also divider and square root).
     Multiplier => "multipliers", "multiplier", "multipliers", false;
+    /// A comparator.
     Comparator => "comparators", "comparator", "comparators", false;
     /// An electronic switch or relay contact set driven by a comparator.
     Switch => "switches", "switch", "switches", false;
@@ -108,6 +125,7 @@ units! {
 }
 
 impl Unit {
+    /// What the machine tables say about this unit.
     pub fn info(self) -> &'static UnitInfo {
         &UNIT_INFO[self as usize]
     }
@@ -116,26 +134,37 @@ impl Unit {
 /// The output of an element: one of its states, or a computed signal.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Output {
+    /// An integrator's: the output is its first state.
     State,
+    /// Computed from the inputs.
     Signal,
 }
 
 /// How an element lowers into equations (each family's `lower`).
-pub type Lower = fn(&Element, &mut dyn LowerCx);
+pub(crate) type Lower = fn(&Element, &mut dyn LowerCx);
 
 #[derive(Debug)]
+/// Everything about an element kind: its line's shape, its settings and how it lowers.
 pub struct Spec {
+    /// The kind.
     pub kind: Kind,
+    /// The keyword of its patch lines (`integrator`).
     pub keyword: &'static str,
+    /// The form its ID takes.
     pub id: IdForm,
+    /// The settings it accepts.
     pub params: &'static [ParamSpec],
     /// The parameter a bare value sets (`pot Q15 0.0231`).
     pub positional: Option<&'static str>,
+    /// The fewest inputs it takes.
     pub min_inputs: usize,
+    /// The most inputs it takes.
     pub max_inputs: usize,
     /// Whether inputs may carry a gain (`A22*10`); pots and inverters take the signal as is.
     pub input_gains: bool,
+    /// The integrator states it has.
     pub states: usize,
+    /// Whether its output is a state or a computed signal.
     pub output: Output,
     /// Whether the output is an amplifier (watched for overload).
     pub amplifier: bool,
@@ -144,14 +173,20 @@ pub struct Spec {
     pub mode: bool,
     /// The machine units one such element occupies (sources are external: none).
     pub uses: &'static [Unit],
+    /// One line on what it is, for docs.
     pub doc: &'static str,
-    pub lower: Lower,
+    pub(crate) lower: Lower,
 }
 
 /// The builder every spec starts from: a free ID, one plain input, a computed signal that is
 /// no amplifier, no settings, no units; the `const fn` setters change the rest.
 impl Spec {
-    pub const fn new(kind: Kind, keyword: &'static str, doc: &'static str, lower: Lower) -> Spec {
+    pub(crate) const fn new(
+        kind: Kind,
+        keyword: &'static str,
+        doc: &'static str,
+        lower: Lower,
+    ) -> Spec {
         Spec {
             kind,
             keyword,
@@ -170,44 +205,44 @@ impl Spec {
             lower,
         }
     }
-    pub const fn id(mut self, id: IdForm) -> Spec {
+    pub(crate) const fn id(mut self, id: IdForm) -> Spec {
         self.id = id;
         self
     }
-    pub const fn params(mut self, params: &'static [ParamSpec]) -> Spec {
+    pub(crate) const fn params(mut self, params: &'static [ParamSpec]) -> Spec {
         self.params = params;
         self
     }
-    pub const fn positional(mut self, name: &'static str) -> Spec {
+    pub(crate) const fn positional(mut self, name: &'static str) -> Spec {
         self.positional = Some(name);
         self
     }
-    pub const fn inputs(mut self, min: usize, max: usize) -> Spec {
+    pub(crate) const fn inputs(mut self, min: usize, max: usize) -> Spec {
         self.min_inputs = min;
         self.max_inputs = max;
         self
     }
     /// Inputs may carry gains.
-    pub const fn gains(mut self) -> Spec {
+    pub(crate) const fn gains(mut self) -> Spec {
         self.input_gains = true;
         self
     }
-    pub const fn states(mut self, n: usize, output: Output) -> Spec {
+    pub(crate) const fn states(mut self, n: usize, output: Output) -> Spec {
         self.states = n;
         self.output = output;
         self
     }
     /// The output is a watched amplifier.
-    pub const fn amplifier(mut self) -> Spec {
+    pub(crate) const fn amplifier(mut self) -> Spec {
         self.amplifier = true;
         self
     }
     /// The element has a mode slot of its own.
-    pub const fn mode(mut self) -> Spec {
+    pub(crate) const fn mode(mut self) -> Spec {
         self.mode = true;
         self
     }
-    pub const fn uses(mut self, units: &'static [Unit]) -> Spec {
+    pub(crate) const fn uses(mut self, units: &'static [Unit]) -> Spec {
         self.uses = units;
         self
     }
@@ -253,10 +288,15 @@ macro_rules! elements {
         $(mod $file;)*
 
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        /// An element kind: one per spec of the `elements!` table.
         pub enum Kind {
-            $($($kind,)*)*
+            $($(
+                #[doc = concat!("The kind whose spec is `", stringify!($spec), "` in `elements/", stringify!($file), ".rs`.")]
+                $kind,
+            )*)*
         }
 
+        /// Every spec, in the order of `Kind`.
         pub const SPECS: &[&Spec] = &[$($(&$file::$spec,)*)*];
     };
 }
@@ -282,6 +322,7 @@ impl Kind {
         SPECS[self as usize]
     }
 
+    /// The kind of a patch line's keyword.
     pub fn from_keyword(word: &str) -> Option<Kind> {
         SPECS.iter().find(|s| s.keyword == word).map(|s| s.kind)
     }
@@ -290,13 +331,17 @@ impl Kind {
 /// A resolved element, as the compiler hands it over for lowering.
 #[derive(Clone, Debug)]
 pub struct Element {
+    /// Its kind.
     pub kind: Kind,
+    /// Its ID (`A06`).
     pub id: String,
+    /// Its label, if the line gives one.
     pub label: Option<String>,
     /// Numeric parameter values in the order of the spec (amplifier params hold NaN).
     pub params: Vec<f64>,
     /// IDs given to `Amplifier` parameters, in the order of the spec.
     pub aux: Vec<String>,
+    /// Its input cords, in order.
     pub inputs: Vec<Wire>,
     /// Lists and comparator references (`Table` and `Control` parameters).
     pub data: Data,
@@ -312,6 +357,7 @@ pub struct Data {
 }
 
 impl Element {
+    /// The value of the numeric setting `name` of its spec.
     pub fn param(&self, name: &str) -> f64 {
         let i = self
             .kind
@@ -327,20 +373,23 @@ impl Element {
 /// A patch cord: the source signal and the input gain it arrives through.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Wire {
+    /// Where the cord comes from.
     pub from: Signal,
+    /// The input's gain.
     pub gain: f64,
 }
 
 /// Anything that can feed an input.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Signal {
+    /// An element's output, by its index in the graph.
     Element(usize),
     /// `+REF` (1) or `-REF` (-1).
     Reference(i8),
 }
 
 /// What an element needs while it is lowered into equations; the compiler implements it.
-pub trait LowerCx {
+pub(crate) trait LowerCx {
     fn input_slot(&self, i: usize) -> Slot;
     fn out(&self) -> Slot;
     fn state(&self, i: usize) -> Slot;
@@ -375,7 +424,7 @@ pub trait LowerCx {
 
 /// `Σ gᵢ·uᵢ · scale` of `el`'s inputs into a new slot (the summing junction ahead of a
 /// nonlinear circuit).
-pub fn summing_junction(el: &Element, cx: &mut dyn LowerCx, scale: f64) -> Slot {
+pub(crate) fn summing_junction(el: &Element, cx: &mut dyn LowerCx, scale: f64) -> Slot {
     let terms = weighted_inputs(el, cx, scale);
     let s = cx.new_slot();
     cx.equation(s, Def::Linear(terms));
@@ -383,7 +432,7 @@ pub fn summing_junction(el: &Element, cx: &mut dyn LowerCx, scale: f64) -> Slot 
 }
 
 /// The inputs of `el`, each weighted by its gain times `scale`.
-pub fn weighted_inputs(el: &Element, cx: &dyn LowerCx, scale: f64) -> Vec<Term> {
+pub(crate) fn weighted_inputs(el: &Element, cx: &dyn LowerCx, scale: f64) -> Vec<Term> {
     el.inputs
         .iter()
         .enumerate()
@@ -391,7 +440,7 @@ pub fn weighted_inputs(el: &Element, cx: &dyn LowerCx, scale: f64) -> Vec<Term> 
         .collect()
 }
 
-pub fn lower(el: &Element, cx: &mut dyn LowerCx) {
+pub(crate) fn lower(el: &Element, cx: &mut dyn LowerCx) {
     (el.kind.spec().lower)(el, cx)
 }
 

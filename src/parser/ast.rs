@@ -3,7 +3,9 @@
 use crate::span::{Span, Spanned};
 
 #[derive(Clone, Debug, Default, PartialEq)]
+/// One parsed file: its statements in order, and its subcircuit definitions.
 pub struct Patch {
+    /// Every line but the definitions', in file order.
     pub statements: Vec<Statement>,
     /// The file's `subcircuit ... end` blocks; expansion consumes them before resolving.
     pub definitions: Vec<Definition>,
@@ -13,7 +15,9 @@ pub struct Patch {
 /// `subcircuit NAME [PARAM[=DEFAULT]]... [<- PORT, ...] -> OUT, ...`, body lines, `end`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Definition {
+    /// The subcircuit's name.
     pub name: Spanned<String>,
+    /// Its parameters, in order.
     pub params: Vec<ParamDecl>,
     /// Input ports: local signal names, wired in order to the instance's inputs.
     pub ports: Vec<Spanned<String>>,
@@ -28,22 +32,38 @@ pub struct Definition {
 /// A parameter of a subcircuit: `k`, or `k=0.5` with a default.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ParamDecl {
+    /// The parameter's name (without `$`).
     pub name: Spanned<String>,
+    /// Its default, if it has one.
     pub default: Option<Spanned<Value>>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
+/// One line of a patch.
 pub enum Statement {
     /// `title "text"`
-    Title { text: Spanned<String>, span: Span },
+    Title {
+        /// The title.
+        text: Spanned<String>,
+        /// The whole line.
+        span: Span,
+    },
     /// `machine pace231r`, or `machine "profiles/m.toml"` (`file`: a profile file's path).
     Machine {
+        /// The machine's name, or the profile file's path.
         name: Spanned<String>,
+        /// Whether `name` is a profile file's path (it was quoted).
         file: bool,
+        /// The whole line.
         span: Span,
     },
     /// `run time=6 dt=1e-4 ...`
-    Run { args: Vec<Arg>, span: Span },
+    Run {
+        /// Its settings, in order.
+        args: Vec<Arg>,
+        /// The whole line.
+        span: Span,
+    },
     /// A directive of [`DIRECTIVES`]: its keyword and its arguments (keyed or bare), in order.
     Directive(Directive),
     /// `kind ID ["label"] [value] [key=value]... [<- source[*gain]...]`;
@@ -60,32 +80,48 @@ pub const RECORD: &str = "record";
 /// `modes ic=0.1 op=6 hold=1`, `include "lib/filters.patch"`, ...
 #[derive(Clone, Debug, PartialEq)]
 pub struct Directive {
+    /// The directive's keyword.
     pub keyword: Spanned<String>,
+    /// Its arguments, in order.
     pub args: Vec<Arg>,
+    /// The whole line.
     pub span: Span,
 }
 
 #[derive(Clone, Debug, PartialEq)]
+/// An element line (or a recorder channel, or a subcircuit instance), names still strings.
 pub struct ElementDecl {
+    /// The element kind (`integrator`, `pot`, `record`, or a subcircuit's name).
     pub kind: Spanned<String>,
+    /// The element's ID (`A06`).
     pub id: Spanned<String>,
+    /// Its label, if the line has one.
     pub label: Option<Spanned<String>>,
+    /// Its settings, keyed and bare, in order.
     pub args: Vec<Arg>,
+    /// Its input cords, in order.
     pub inputs: Vec<Input>,
+    /// The whole line.
     pub span: Span,
 }
 
 /// `key=value`, or a bare value (`pot Q15 0.0231`) when `key` is `None`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Arg {
+    /// The key, or `None` for a bare value.
     pub key: Option<Spanned<String>>,
+    /// The value.
     pub value: Spanned<Value>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
+/// A setting's value as written.
 pub enum Value {
+    /// A number (`0.0231`, `1e-4`).
     Number(f64),
+    /// A bare word (`rk4`, `A21`, `in/s`).
     Word(String),
+    /// Quoted text.
     Text(String),
     /// `[-100, -50, 0, 50, 100]`: numbers, each with its span.
     List(Vec<Spanned<f64>>),
@@ -96,11 +132,14 @@ pub enum Value {
 /// One patch cord into an element: `A22` or `Q06*10`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Input {
+    /// The signal the cord comes from (`A22`, `Q06`, `-REF`).
     pub source: Spanned<String>,
+    /// The input's gain, if written (`*10`).
     pub gain: Option<Spanned<f64>>,
 }
 
 impl Input {
+    /// The span of the whole cord, source and gain.
     pub fn span(&self) -> Span {
         match &self.gain {
             Some(g) => self.source.span.to(g.span),
@@ -110,6 +149,7 @@ impl Input {
 }
 
 impl Value {
+    /// The value in words, for messages (`the number 0.5`).
     pub fn describe(&self) -> String {
         match self {
             Value::Number(n) => format!("the number {n}"),
@@ -123,6 +163,7 @@ impl Value {
 
 /// Moves every span of a parsed file into file `file` (the parser numbers them as file 0).
 pub trait Refile {
+    /// Moves the spans into file `file`.
     fn refile(&mut self, file: crate::span::FileId);
 }
 

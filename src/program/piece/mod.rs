@@ -7,7 +7,6 @@
 /// once, up front.
 pub struct At<'a> {
     pub slots: &'a [f64],
-    pub x: u32,
     pub y: u32,
     pub mode: u32,
     /// The program's dfg breakpoint tables.
@@ -27,7 +26,6 @@ impl<'a> At<'a> {
     ) -> At<'a> {
         At {
             slots,
-            x,
             y,
             mode,
             tables,
