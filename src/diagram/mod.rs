@@ -1,6 +1,6 @@
 //! `analog diagram`: a patch drawn as an analog-computer circuit diagram in the symbols of the
 //! 231R and EAI manuals. The compiled graph becomes boxes and cords (`model`), a layered
-//! layout (`layout`), orthogonal channel routing (`route`), and a [`Scene`] of primitives
+//! layout (`layout`), orthogonal channel routing (`route`), and a `Scene` of primitives
 //! (`symbols` draws each symbol) written as SVG (`svg`) or painted as PNG by
 //! `output::diagram`; `dot` writes the model for Graphviz instead.
 //!
