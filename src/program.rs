@@ -92,78 +92,127 @@ pub struct LoopBlock {
 }
 
 #[derive(Clone, Debug, PartialEq)]
+/// A compiled patch as flat ops over numbered slots (states first, then signals): what the solver evaluates. Built by `compile`; its fields are the crate's.
 pub struct Program {
-    pub n_states: usize,
-    pub n_slots: usize,
-    pub initial: Vec<f64>,
+    pub(crate) n_states: usize,
+    pub(crate) n_slots: usize,
+    pub(crate) initial: Vec<f64>,
     /// Pot settings, indexed by parameter slot.
-    pub params: Vec<f64>,
-    pub ops: Vec<Op>,
+    pub(crate) params: Vec<f64>,
+    pub(crate) ops: Vec<Op>,
     /// Term range of each state's derivative.
-    pub derivs: Vec<(u32, u32)>,
-    pub src: Vec<u32>,
-    pub base: Vec<f64>,
+    pub(crate) derivs: Vec<(u32, u32)>,
+    pub(crate) src: Vec<u32>,
+    pub(crate) base: Vec<f64>,
     /// Parameter slot of each term, or `NO_PARAM`.
-    pub param_of: Vec<u32>,
+    pub(crate) param_of: Vec<u32>,
     /// Effective coefficients (`base` times the parameter); filled by `prepare`.
-    pub coef: Vec<f64>,
-    pub loops: Vec<LoopBlock>,
+    pub(crate) coef: Vec<f64>,
+    pub(crate) loops: Vec<LoopBlock>,
     /// Amplifier outputs, watched for overload.
-    pub monitors: Vec<u32>,
+    pub(crate) monitors: Vec<u32>,
     /// Recorder channels: slot and scale to physical units.
-    pub probes: Vec<(u32, f64)>,
+    pub(crate) probes: Vec<(u32, f64)>,
     /// Times where a source jumps, sorted.
-    pub breakpoints: Vec<f64>,
+    pub(crate) breakpoints: Vec<f64>,
     /// Overload level in volts.
-    pub overload: f64,
+    pub(crate) overload: f64,
     /// The derivatives as one dense matrix over (states, sources, 1), when the program is
     /// linear and small; filled by `prepare`. Used for the stages that need no signal values.
-    pub kernel: Option<Kernel>,
+    pub(crate) kernel: Option<Kernel>,
     /// Integrators with feedback limiting.
-    pub clamps: Vec<Clamp>,
-    pub delays: Vec<DelayLine>,
+    pub(crate) clamps: Vec<Clamp>,
+    pub(crate) delays: Vec<DelayLine>,
     /// The piecewise functions of the `Op::Piece` ops.
-    pub pieces: Vec<Piece>,
+    pub(crate) pieces: Vec<Piece>,
     /// The sources of the `Op::Source` ops.
-    pub sources: Vec<Source>,
+    pub(crate) sources: Vec<Source>,
     /// Breakpoint tables of the diode function generators: `(x, y)` pairs, x increasing.
-    pub tables: Vec<Vec<(f64, f64)>>,
+    pub(crate) tables: Vec<Vec<(f64, f64)>>,
     /// The slots only the solver writes (modes of piecewise ops and clamps, held values of
     /// track/holds), in a fixed order: the discrete part of the machine's state.
-    pub discrete: Vec<u32>,
+    pub(crate) discrete: Vec<u32>,
 }
 
-/// The derivatives and the monitored amplifier outputs as sparse linear forms over the state
-/// slots and the source slots: `row_i = konst_i + Σ val · slots[col]`.
+/// The derivatives and the monitored amplifier outputs of a linear program as sparse linear
+/// forms over the state slots and the source slots: `row_i = konst_i + Σ val · slots[col]`.
+///
+/// Built only by `Program::prepare`, which checks every index against the program's slot
+/// count (`SparseRows::valid`) and records that count here; its fields are private to this
+/// module so that nothing can change them afterwards. That is what makes the unchecked
+/// indexing of `SparseRows::eval` sound.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Kernel {
     /// Index into `Program::sources` and output slot of each source (written before the rows
     /// are evaluated).
-    pub sources: Vec<(u32, u32)>,
-    pub derivs: SparseRows,
-    pub watched: SparseRows,
+    sources: Vec<(u32, u32)>,
+    derivs: SparseRows,
+    watched: SparseRows,
+    /// The slot count every column of `derivs` and `watched` was checked against; `eval`
+    /// refuses a shorter slot vector.
+    n_slots: usize,
     /// The same maps dense, row-major over the columns (states, sources, 1): what the solver
     /// folds a whole step from (`solver::folded`). `None` for a large program, whose kernel
     /// is sparse only.
-    pub dense: Option<DenseMaps>,
+    dense: Option<DenseMaps>,
+}
+
+impl Kernel {
+    /// A kernel of rows whose indices have been checked against `n_slots` slots, or `None`.
+    fn new(
+        sources: Vec<(u32, u32)>,
+        derivs: SparseRows,
+        watched: SparseRows,
+        n_slots: usize,
+        dense: Option<DenseMaps>,
+    ) -> Option<Kernel> {
+        (derivs.valid(n_slots) && watched.valid(n_slots)).then_some(Kernel {
+            sources,
+            derivs,
+            watched,
+            n_slots,
+            dense,
+        })
+    }
+
+    /// `(index into Program::sources, output slot)` of each source op.
+    pub(crate) fn sources(&self) -> &[(u32, u32)] {
+        &self.sources
+    }
+
+    /// The dense maps the folded step is composed from, for a small program.
+    pub(crate) fn dense(&self) -> Option<&DenseMaps> {
+        self.dense.as_ref()
+    }
+
+    /// `deriv` (and `watched`, if given) from the states and source outputs in `slots`.
+    #[inline(always)]
+    fn eval(&self, slots: &[f64], deriv: &mut [f64], watched: Option<&mut [f64]>) {
+        assert!(slots.len() >= self.n_slots, "the program's own slot vector");
+        self.derivs.eval(slots, deriv);
+        if let Some(w) = watched {
+            self.watched.eval(slots, w);
+        }
+    }
 }
 
 /// Row-major linear forms over `width` = states + sources + 1 columns (the last one is the
 /// constant): the derivatives, the watched amplifier outputs and the recorder probes (unscaled).
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct DenseMaps {
-    pub width: usize,
-    pub derivs: Vec<f64>,
-    pub watched: Vec<f64>,
-    pub probes: Vec<f64>,
+pub(crate) struct DenseMaps {
+    pub(crate) width: usize,
+    pub(crate) derivs: Vec<f64>,
+    pub(crate) watched: Vec<f64>,
+    pub(crate) probes: Vec<f64>,
 }
 
+/// Compressed sparse rows; private to this module, so only a `Kernel` holds them.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct SparseRows {
-    pub start: Vec<u32>,
-    pub col: Vec<u32>,
-    pub val: Vec<f64>,
-    pub konst: Vec<f64>,
+struct SparseRows {
+    start: Vec<u32>,
+    col: Vec<u32>,
+    val: Vec<f64>,
+    konst: Vec<f64>,
 }
 
 impl SparseRows {
@@ -199,9 +248,11 @@ impl SparseRows {
     fn eval(&self, slots: &[f64], out: &mut [f64]) {
         let rows = out.len().min(self.konst.len());
         for (i, o) in out[..rows].iter_mut().enumerate() {
-            // SAFETY: `valid` held when the kernel was built (`build_kernel` returns no kernel
-            // otherwise): every row range lies within `col`/`val`, every column within the
-            // slots, and `slots` is the program's own slot vector of `n_slots` entries.
+            // SAFETY: these rows belong to a `Kernel`, and `Kernel::new` (the only constructor)
+            // checked `valid(n_slots)`: every row range lies within `col`/`val` and every
+            // column is below `n_slots`. The fields are private to this module and never
+            // written after that, and `Kernel::eval`, the only caller, asserts
+            // `slots.len() >= n_slots`.
             unsafe {
                 let (s, e) = (
                     *self.start.get_unchecked(i) as usize,
@@ -234,6 +285,32 @@ pub struct SingularLoop {
 }
 
 impl Program {
+    /// The number of integrator states: slots `0..n_states` of the slot vector.
+    pub fn n_states(&self) -> usize {
+        self.n_states
+    }
+
+    /// Whether `prepare` composed the program into a kernel (a linear program, small enough
+    /// or sparse enough), so that the solver's stages skip the op list.
+    pub fn has_kernel(&self) -> bool {
+        self.kernel.is_some()
+    }
+
+    /// Whether the kernel has the dense rows the solver folds a whole step from (a linear
+    /// program of at most `KERNEL_MAX` states and sources).
+    pub fn folds_its_step(&self) -> bool {
+        self.kernel.as_ref().is_some_and(|k| k.dense.is_some())
+    }
+
+    /// The same program without its kernel: stepped op by op, a reference for what the
+    /// kernel computes (dropping a kernel can never break its invariants).
+    pub fn without_kernel(&self) -> Program {
+        Program {
+            kernel: None,
+            ..self.clone()
+        }
+    }
+
     /// Folds the parameters into the coefficients and solves the algebraic loops. Call after
     /// changing `params` and before running.
     pub fn prepare(&mut self) -> Result<(), SingularLoop> {
@@ -381,15 +458,7 @@ impl Program {
         for &(p, _) in &self.probes {
             dense.probes.extend_from_slice(row(p));
         }
-        if !(derivs.valid(self.n_slots) && watched.valid(self.n_slots)) {
-            return None;
-        }
-        Some(Kernel {
-            sources,
-            derivs,
-            watched,
-            dense: Some(dense),
-        })
+        Kernel::new(sources, derivs, watched, self.n_slots, Some(dense))
     }
 
     /// The kernel of a large linear program: the same composition with sparse rows (columns are
@@ -497,17 +566,10 @@ impl Program {
         for &m in &self.monitors {
             push(&mut watched, &rows[m as usize], konst[m as usize]);
         }
-        if derivs.col.len() > u32::MAX as usize / 2
-            || !(derivs.valid(self.n_slots) && watched.valid(self.n_slots))
-        {
+        if derivs.col.len() > u32::MAX as usize / 2 {
             return None;
         }
-        Some(Kernel {
-            sources,
-            derivs,
-            watched,
-            dense: None,
-        })
+        Kernel::new(sources, derivs, watched, self.n_slots, None)
     }
 
     #[inline(always)]
@@ -529,10 +591,8 @@ impl Program {
         watched: &mut [f64],
     ) -> bool {
         let Some(k) = &self.kernel else { return false };
-        assert!(slots.len() >= self.n_slots, "the program's own slot vector");
         self.kernel_sources(k, t, t_left, slots);
-        k.derivs.eval(slots, deriv);
-        k.watched.eval(slots, watched);
+        k.eval(slots, deriv, Some(watched));
         true
     }
 
@@ -544,9 +604,8 @@ impl Program {
         let Some(k) = &self.kernel else {
             return self.eval(t, t_left, slots, deriv);
         };
-        assert!(slots.len() >= self.n_slots, "the program's own slot vector");
         self.kernel_sources(k, t, t_left, slots);
-        k.derivs.eval(slots, deriv);
+        k.eval(slots, deriv, None);
     }
 
     /// Computes every signal slot from the states in `slots[..n_states]`, then the
@@ -630,6 +689,7 @@ impl Program {
         }
     }
 
+    /// The source of op `op`, to change its settings (`None` if the op is not a source).
     pub fn source_mut(&mut self, op: usize) -> Option<&mut Source> {
         match self.ops.get(op) {
             Some(&Op::Source { source, .. }) => self.sources.get_mut(source as usize),

@@ -1,6 +1,6 @@
 //! `analog diagram`: a patch drawn as an analog-computer circuit diagram in the symbols of the
 //! 231R and EAI manuals. The compiled graph becomes boxes and cords (`model`), a layered
-//! layout (`layout`), orthogonal channel routing (`route`), and a [`Scene`] of primitives
+//! layout (`layout`), orthogonal channel routing (`route`), and a `Scene` of primitives
 //! (`symbols` draws each symbol) written as SVG (`svg`) or painted as PNG by
 //! `output::diagram`; `dot` writes the model for Graphviz instead.
 //!
@@ -8,13 +8,13 @@
 
 mod dot;
 mod layout;
-pub mod model;
+pub(crate) mod model;
 mod route;
-pub mod scene;
+pub(crate) mod scene;
 mod svg;
 mod symbols;
 
-pub use scene::Scene;
+pub(crate) use scene::Scene;
 
 use crate::compiler::Compiled;
 use scene::{Anchor, Item, Prim, Pt};
@@ -28,7 +28,7 @@ pub struct Options {
 }
 
 /// The patch drawn as a scene.
-pub fn scene(c: &Compiled, opts: Options) -> Scene {
+pub(crate) fn scene(c: &Compiled, opts: Options) -> Scene {
     let m = model::build(c, opts.expand);
     draw(&m)
 }

@@ -239,14 +239,10 @@ fn the_folded_lamps_are_the_per_step_lamps() {
     setup.apply(&mut c).unwrap();
     let folded_program = c.program.clone();
     assert!(
-        folded_program
-            .kernel
-            .as_ref()
-            .is_some_and(|k| k.dense.is_some()),
+        folded_program.folds_its_step(),
         "fig13 takes the folded step"
     );
-    let mut plain_program = folded_program.clone();
-    plain_program.kernel = None;
+    let plain_program = folded_program.without_kernel();
     let cfg = *setup.config();
     let folded = analog::solver::solve(&folded_program, &cfg, &mut analog::solver::Discard);
     let plain = analog::solver::solve(&plain_program, &cfg, &mut analog::solver::Discard);
