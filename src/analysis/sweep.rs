@@ -57,6 +57,10 @@ pub const CAP_BOUNDS: (f64, f64) = (10.0, 2000.0);
 /// Most steps one point may take.
 const MAX_STEPS: f64 = 1e9;
 
+/// Frequencies of the exact curve a `freq` plot draws: dense enough to be a smooth line
+/// whatever the sweep's own points.
+pub const CURVE_POINTS: usize = 400;
+
 /// The frequencies of a sweep, validated: `points` from `from` to `to` Hz inclusive.
 pub fn frequencies(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f64>, ArgError> {
     if !(from.is_finite() && from > 0.0) {
@@ -388,6 +392,23 @@ impl Plan {
     /// The exact response of the linear model at `freq_hz` (what the sweep should find).
     pub fn exact(&self, freq_hz: f64) -> Complex<f64> {
         self.response(self.output, freq_hz) / self.response(self.input, freq_hz)
+    }
+
+    /// [`Plan::exact`] as a curve: (Hz, gain, phase in degrees, unwrapped) at
+    /// [`CURVE_POINTS`] log-spaced frequencies from `from` to `to` Hz inclusive.
+    pub fn exact_curve(&self, from: f64, to: f64) -> Result<Vec<(f64, f64, f64)>, ArgError> {
+        let freqs = frequencies(from, to, CURVE_POINTS, true)?;
+        let mut rows: Vec<(f64, f64, f64)> = freqs
+            .into_iter()
+            .map(|f| {
+                let (g, p) = gain_phase(self.exact(f));
+                (f, g, p)
+            })
+            .collect();
+        let mut phase: Vec<f64> = rows.iter().map(|r| r.2).collect();
+        super::unwrap_degrees(&mut phase);
+        rows.iter_mut().zip(phase).for_each(|(r, p)| r.2 = p);
+        Ok(rows)
     }
 
     /// One channel's response to the generator (`LinearModel::response`, which needs at least

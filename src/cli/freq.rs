@@ -2,7 +2,7 @@
 
 use super::args::FreqArgs;
 use crate::analysis::sweep::{self, Plan, Point};
-use crate::analysis::{gain_phase, unwrap_degrees};
+use crate::analysis::unwrap_degrees;
 use crate::error::Error;
 use crate::machine::Machine;
 use crate::number::g;
@@ -89,22 +89,12 @@ pub fn freq(a: &FreqArgs, machine: Option<&Machine>) -> Result<i32, Error> {
         csv::write_response(path, &rows)?;
     }
     if let Some(path) = &a.plot {
-        let mut exact: Vec<(f64, f64, f64)> = freqs
-            .iter()
-            .map(|&f| {
-                let (g, p) = gain_phase(plan.exact(f));
-                (f, g, p)
-            })
-            .collect();
-        let mut ph: Vec<f64> = exact.iter().map(|r| r.2).collect();
-        unwrap_degrees(&mut ph);
+        // Dense, so the model is a line beneath the swept points, not hidden under them.
+        let mut exact = plan.exact_curve(a.from, a.to)?;
         // Put the exact curve on the same branch as the measured one.
-        if let (Some(&e0), Some(&m0)) = (ph.first(), phase.first()) {
+        if let (Some(e0), Some(&m0)) = (exact.first().map(|r| r.2), phase.first()) {
             let shift = 360.0 * ((m0 - e0) / 360.0).round();
-            ph.iter_mut().for_each(|p| *p += shift);
-        }
-        for (r, p) in exact.iter_mut().zip(ph) {
-            r.2 = p;
+            exact.iter_mut().for_each(|r| r.2 += shift);
         }
         let title = format!(
             "{}: {} / {}",
@@ -119,7 +109,7 @@ pub fn freq(a: &FreqArgs, machine: Option<&Machine>) -> Result<i32, Error> {
             "linearised at t = 0"
         };
         let series = [("simulated".to_string(), rows), (model.to_string(), exact)];
-        chart::response(path, &title, &series, a.log)?;
+        chart::sweep_response(path, &title, &series, a.log)?;
     }
     Ok(0)
 }

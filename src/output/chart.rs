@@ -45,7 +45,22 @@ pub fn response(
     log: bool,
 ) -> Result<(), Error> {
     let format = Format::of(path)?;
-    let chart = response_chart(title, series, log).map_err(|e| nothing(path, e))?;
+    let chart = response_chart(title, series, log, false).map_err(|e| nothing(path, e))?;
+    figure::render(path, format, &chart)
+}
+
+/// As [`response()`], for a sweep over its model: the first series (the swept points) as
+/// markers alone (as a line beyond 200 points), so that the others (a dense model curve)
+/// show beneath them.
+#[allow(clippy::type_complexity)] // the rows as `analog freq` makes them: (Hz, gain, degrees)
+pub fn sweep_response(
+    path: &Path,
+    title: &str,
+    series: &[(String, Vec<(f64, f64, f64)>)],
+    log: bool,
+) -> Result<(), Error> {
+    let format = Format::of(path)?;
+    let chart = response_chart(title, series, log, true).map_err(|e| nothing(path, e))?;
     figure::render(path, format, &chart)
 }
 
@@ -66,7 +81,13 @@ type Series = (String, Vec<(f64, f64, f64)>);
 /// A pot setting with its overshoot and normalised damping time.
 type Measures = (f64, Option<f64>, Option<f64>);
 
-fn response_chart(title: &str, series: &[Series], log: bool) -> Result<Panels, String> {
+/// `dots_only`: the first series' markers without the line through them.
+fn response_chart(
+    title: &str,
+    series: &[Series],
+    log: bool,
+    dots_only: bool,
+) -> Result<Panels, String> {
     if series.iter().all(|(_, rows)| rows.is_empty()) {
         return Err("the frequency response has no points".into());
     }
@@ -98,11 +119,13 @@ fn response_chart(title: &str, series: &[Series], log: bool) -> Result<Panels, S
         for (layers, segs) in [(&mut gain_layers, g), (&mut phase_layers, p)] {
             let count: usize = segs.iter().map(Vec::len).sum();
             let dots = (k == 0 && count <= MAX_MARKED).then(|| segs.concat());
-            layers.push(Layer::Line {
-                runs: segs,
-                colour,
-                thinned: false,
-            });
+            if !(dots_only && dots.is_some()) {
+                layers.push(Layer::Line {
+                    runs: segs,
+                    colour,
+                    thinned: false,
+                });
+            }
             if let Some(dots) = dots {
                 layers.push(Layer::Dots(dots, colour));
             }
@@ -112,7 +135,9 @@ fn response_chart(title: &str, series: &[Series], log: bool) -> Result<Panels, S
         let entries = series.iter().enumerate().map(|(k, (name, rows))| {
             let c = figure::colour(k);
             let marked = k == 0 && rows.len() <= MAX_MARKED;
-            let swatch = if marked {
+            let swatch = if marked && dots_only {
+                Swatch::Dot(c)
+            } else if marked {
                 Swatch::Marked(c)
             } else {
                 Swatch::Line(c)

@@ -689,3 +689,86 @@ fn roots_unbounded_lifts_the_range_of_the_varied_pot_only() {
         "error: --pot Q02=1.5: a pot setting must be between 0.0000 and 1.0000\n"
     );
 }
+
+/// The points of every `<polyline>` of `svg` stroked in `stroke`, as pixel pairs.
+fn polylines(svg: &str, stroke: &str) -> Vec<Vec<(f64, f64)>> {
+    svg.split("<polyline")
+        .skip(1)
+        .filter(|p| p.contains(&format!("stroke=\"{stroke}\"")))
+        .map(|p| {
+            let pts = p.split("points=\"").nth(1).unwrap();
+            let pts = &pts[..pts.find('"').unwrap()];
+            pts.split_whitespace()
+                .map(|xy| {
+                    let (x, y) = xy.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn a_freq_plot_draws_the_exact_curve_densely_beneath_the_swept_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "ring4d.patch", RING4_DAMPED);
+    let svg = dir.path().join("bode.svg");
+    let (from, to) = (0.05f64, 2.0f64);
+    let o = analog(&[
+        "freq",
+        p.to_str().unwrap(),
+        "--input",
+        "u",
+        "--output",
+        "y",
+        "--from",
+        "0.05",
+        "--to",
+        "2",
+        "--points",
+        "3",
+        "--log",
+        "-q",
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    // The exact curve (the second colour, #BE1E1E): the legend swatch, then gain and phase.
+    let lines = polylines(&text, "#BE1E1E");
+    let curves: Vec<&Vec<(f64, f64)>> = lines.iter().filter(|l| l.len() > 2).collect();
+    assert_eq!(curves.len(), 2, "{lines:?}");
+    let gain = curves[0];
+    assert!(gain.len() >= 400, "{} points", gain.len());
+    // The swept points are markers only (no line of the first colour, #141414; its legend
+    // swatch is a marker too): 3 in each panel and one in the legend.
+    assert!(polylines(&text, "#141414").is_empty());
+    assert_eq!(text.matches("<circle").count(), 7);
+    // |H| of 1/(s⁴ + 1) at s = 1 + 2πif, log-spaced over the sweep; both axes logarithmic,
+    // so each pixel is linear in log f and log |H| between the curve's two ends.
+    let h = |f: f64| {
+        let s = nalgebra::Complex::new(1.0, 2.0 * std::f64::consts::PI * f);
+        (nalgebra::Complex::new(1.0, 0.0) / (s.powi(4) + 1.0)).norm()
+    };
+    let n = gain.len();
+    let f = |i: usize| from * (to / from).powf(i as f64 / (n - 1) as f64);
+    let (a, b) = (gain[0], gain[n - 1]);
+    let (g0, g1) = (h(from).ln(), h(to).ln());
+    assert!(
+        b.1 - a.1 > 100.0,
+        "the gain falls across the panel: {a:?} {b:?}"
+    );
+    for (i, &(x, y)) in gain.iter().enumerate() {
+        let u = i as f64 / (n - 1) as f64;
+        let v = (h(f(i)).ln() - g0) / (g1 - g0);
+        assert!(
+            (x - (a.0 + u * (b.0 - a.0))).abs() <= 1.0,
+            "x of point {i}: {x}"
+        );
+        assert!(
+            (y - (a.1 + v * (b.1 - a.1))).abs() <= 1.5,
+            "y of point {i} at {} Hz: {y}",
+            f(i)
+        );
+    }
+}

@@ -16,6 +16,8 @@ pub(crate) enum Swatch {
     Line(RGBColor),
     /// A line through a marker.
     Marked(RGBColor),
+    /// A marker alone.
+    Dot(RGBColor),
     /// A row of markers shading from the first colour to the second.
     Gradient(RGBColor, RGBColor),
 }
@@ -23,7 +25,7 @@ pub(crate) enum Swatch {
 impl Swatch {
     fn width(&self) -> u32 {
         match self {
-            Swatch::Line(_) | Swatch::Marked(_) => LEGEND_SWATCH,
+            Swatch::Line(_) | Swatch::Marked(_) | Swatch::Dot(_) => LEGEND_SWATCH,
             Swatch::Gradient(..) => 3 * LEGEND_SWATCH,
         }
     }
@@ -92,6 +94,9 @@ impl Legend {
                         if let Swatch::Marked(_) = swatch {
                             root.draw(&Circle::new((x + w / 2, y), MARKER, c.filled()))?;
                         }
+                    }
+                    Swatch::Dot(c) => {
+                        root.draw(&Circle::new((x + w / 2, y), MARKER, c.filled()))?;
                     }
                     Swatch::Gradient(a, b) => {
                         let n = 6;
