@@ -111,8 +111,11 @@ pub struct Program {
     pub(crate) loops: Vec<LoopBlock>,
     /// Amplifier outputs, watched for overload.
     pub(crate) monitors: Vec<u32>,
-    /// Recorder channels: slot and scale to physical units.
+    /// Recorder channels: slot and scale to physical units; then, in a copy made by
+    /// [`Program::with_lamp_probes`], the last `lamp_probes` are the monitored amplifiers.
     pub(crate) probes: Vec<(u32, f64)>,
+    /// How many of `probes` (at the end) read the monitored amplifiers (volts) for the lamps.
+    pub(crate) lamp_probes: usize,
     /// Times where a source jumps, sorted.
     pub(crate) breakpoints: Vec<f64>,
     /// Overload level in volts.
@@ -309,6 +312,17 @@ impl Program {
             kernel: None,
             ..self.clone()
         }
+    }
+
+    /// A copy of this (prepared) program whose samples also carry every monitored amplifier's
+    /// output, after the channels (`lamp_probes` of them): what a recorder that marks the
+    /// overload lamps row by row needs. The probes are read-only, so the run is the same.
+    pub(crate) fn with_lamp_probes(&self) -> Result<Program, SingularLoop> {
+        let mut p = self.clone();
+        p.probes.extend(self.monitors.iter().map(|&m| (m, 1.0)));
+        p.lamp_probes += self.monitors.len();
+        p.prepare()?;
+        Ok(p)
     }
 
     /// Folds the parameters into the coefficients and solves the algebraic loops. Call after

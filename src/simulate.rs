@@ -96,8 +96,13 @@ pub fn record(
         overload,
     };
     let mut tally = Tally::default();
+    // A recorder of the lamps gets a copy whose samples carry the amplifiers too.
+    let lamped = match out.lamps() {
+        true => Some(compiled.lamp_program()?),
+        false => None,
+    };
     let (report, reached) = modes::run_schedule(
-        &compiled.program,
+        lamped.as_ref().unwrap_or(&compiled.program),
         &timing,
         schedule.as_ref(),
         config.time,

@@ -127,6 +127,9 @@ pub struct Row<'a> {
     pub rep: Option<u32>,
     /// The channels' values, in physical units.
     pub values: &'a [f64],
+    /// Whether each monitored amplifier (in `Compiled::amplifiers` order) was beyond the
+    /// reference at this row; empty unless a recorder asked for them ([`Record::lamps`]).
+    pub lamps: &'a [bool],
 }
 
 /// Receives the rows of a run as they are computed: a [`Trace`] keeps them all; the CLI's
@@ -141,6 +144,10 @@ pub trait Record {
     fn done(&self) -> bool {
         false
     }
+    /// Whether the rows should carry the overload lamps ([`Row::lamps`]).
+    fn lamps(&self) -> bool {
+        false
+    }
 }
 
 impl<R: Record + ?Sized> Record for &mut R {
@@ -152,6 +159,9 @@ impl<R: Record + ?Sized> Record for &mut R {
     }
     fn done(&self) -> bool {
         (**self).done()
+    }
+    fn lamps(&self) -> bool {
+        (**self).lamps()
     }
 }
 
@@ -169,6 +179,9 @@ impl<R: Record> Record for Option<R> {
     fn done(&self) -> bool {
         self.as_ref().is_some_and(R::done)
     }
+    fn lamps(&self) -> bool {
+        self.as_ref().is_some_and(R::lamps)
+    }
 }
 
 impl<A: Record, B: Record> Record for (A, B) {
@@ -182,6 +195,9 @@ impl<A: Record, B: Record> Record for (A, B) {
     }
     fn done(&self) -> bool {
         self.0.done() || self.1.done()
+    }
+    fn lamps(&self) -> bool {
+        self.0.lamps() || self.1.lamps()
     }
 }
 

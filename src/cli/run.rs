@@ -128,7 +128,10 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
         if let (Some(c), Some(v)) = (&mut csv_out, v) {
             c.setting(*v);
         }
-        let mut plot_run = a.plot.is_some().then(|| plot::Strips::new(&channels));
+        let mut plot_run = a
+            .plot
+            .is_some()
+            .then(|| plot::Strips::new(&channels).with_lamps(&compiled.amplifiers));
         let mut kept = a.measure.then(|| Columns::new(measured.clone()));
         let mut rec = (&mut csv_out, (&mut plot_run, (&mut golden, &mut kept)));
         let run = match a.realtime {
@@ -145,6 +148,13 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
                 outln!("── {id} = {v:.4} ──");
             }
             out!("{}", summary::summary(&compiled, &file.name, &run));
+        }
+        if let Some(s) = &mut plot_run {
+            match run.report.outcome {
+                Outcome::Halted { .. } => s.stopped("halted"),
+                Outcome::Diverged { .. } => s.stopped("diverged"),
+                Outcome::Completed => {}
+            }
         }
         runs.push(run);
         strips.extend(plot_run);

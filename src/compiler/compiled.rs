@@ -99,10 +99,21 @@ impl Compiled {
 
     /// Folds the pot settings into the program; a loop with no unique solution is an error.
     pub(crate) fn prepare(&mut self) -> Result<(), crate::setup::SetupError> {
+        let r = self.program.prepare();
+        r.map_err(|e| self.singular(e))
+    }
+
+    /// The prepared program with every amplifier probed after the channels, for a recorder of
+    /// the lamps ([`Program::with_lamp_probes`]).
+    pub(crate) fn lamp_program(&self) -> Result<Program, crate::setup::SetupError> {
         self.program
-            .prepare()
-            .map_err(|e| crate::setup::SetupError::SingularLoop {
-                path: describe_path(&self.loops[e.block].path),
-            })
+            .with_lamp_probes()
+            .map_err(|e| self.singular(e))
+    }
+
+    fn singular(&self, e: crate::program::SingularLoop) -> crate::setup::SetupError {
+        crate::setup::SetupError::SingularLoop {
+            path: describe_path(&self.loops[e.block].path),
+        }
     }
 }

@@ -76,6 +76,9 @@ pub fn run_schedule(
     let mut reached = 0.0;
     for (j, seg) in segments.enumerate() {
         let mut rec = Recorder {
+            channels: program.probes.len() - program.lamp_probes,
+            limit: program.overload,
+            lamps: Vec::with_capacity(program.lamp_probes),
             rec: &mut *out,
             live: &mut *live,
             kind,
@@ -179,6 +182,11 @@ fn merge(total: &mut RunReport, part: RunReport, shift: f64) {
 
 /// Marks the rows of one segment and forwards them to the live sink.
 struct Recorder<'a, R: Record, S: Sink> {
+    /// The samples' first `channels` values are the channels, the rest amplifier outputs.
+    channels: usize,
+    /// The overload level the lamps compare against.
+    limit: f64,
+    lamps: Vec<bool>,
     rec: &'a mut R,
     live: &'a mut S,
     kind: Marking,
@@ -202,7 +210,11 @@ impl<R: Record, S: Sink> Recorder<'_, R, S> {
         if std::mem::take(&mut self.skip) {
             return;
         }
+        let (values, amps) = values.split_at(self.channels.min(values.len()));
         if self.record {
+            self.lamps.clear();
+            let limit = self.limit;
+            self.lamps.extend(amps.iter().map(|v| v.abs() > limit));
             let op_marks = self.kind != Marking::Plain || self.k != 1.0;
             self.rec.row(&Row {
                 t: self.trace_t0 + dm,
@@ -210,6 +222,7 @@ impl<R: Record, S: Sink> Recorder<'_, R, S> {
                 segment: (self.kind == Marking::Sequence).then_some(self.segment),
                 rep: (self.kind == Marking::RepOp).then_some(self.rep),
                 values,
+                lamps: &self.lamps,
             });
         }
         self.last = self.m0 + dm;

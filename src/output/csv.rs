@@ -160,6 +160,7 @@ pub fn replay(trace: &Trace, rec: &mut impl Record) {
             segment: trace.segment.get(i).copied(),
             rep: trace.rep.get(i).copied(),
             values: &values,
+            lamps: &[],
         });
     }
 }

@@ -3,7 +3,9 @@
 //!
 //! The look, the font and the rendering are shared with the X–Y charts (see `figure`).
 
-use super::figure::{self, stretches, tight, Format, Layer, Legend, Panel, Panels, Scale, Swatch};
+use super::figure::{
+    self, stretches, tight, Format, Layer, Legend, Panel, Panels, Scale, Swatch, LAMP,
+};
 use crate::error::Error;
 use crate::trace::{ChannelMeta, Layout, Record, Row, Trace};
 use std::path::Path;
@@ -62,6 +64,37 @@ pub struct Strips {
     /// Finite extent of the row times.
     times: Option<(f64, f64)>,
     layout: Layout,
+    /// The overload lamps, one per amplifier, when asked for ([`Strips::with_lamps`]).
+    lamps: Vec<Lamp>,
+    /// Time of the last row with a finite time.
+    last_t: Option<f64>,
+    /// Why the run stopped early (`halted`, `diverged`), marked at its last row.
+    stop: Option<String>,
+}
+
+/// One amplifier's lamp: the stretches of consecutive recorded rows at which it was beyond
+/// the reference, each as (time of its first row, time of its last).
+#[derive(Clone, Debug, Default)]
+struct Lamp {
+    id: String,
+    spans: Vec<(f64, f64)>,
+    lit: bool,
+}
+
+impl Lamp {
+    fn take(&mut self, t: f64, over: bool) {
+        match (over, self.lit, self.spans.last_mut()) {
+            (true, true, Some(s)) => s.1 = t,
+            (true, _, _) => self.spans.push((t, t)),
+            (false, _, _) => {}
+        }
+        self.lit = over;
+        // Bounded like the lines: beyond the bound, neighbouring stretches are joined.
+        if self.spans.len() > BUCKETS {
+            let joined = self.spans.chunks(2).map(|c| (c[0].0, c[c.len() - 1].1));
+            self.spans = joined.collect();
+        }
+    }
 }
 
 /// A sample: row number, time, value.
@@ -208,6 +241,33 @@ impl Strips {
         }
     }
 
+    /// These strips with a lamp strip for the amplifiers `ids` (`Compiled::amplifiers`): the
+    /// rows then carry each amplifier's "beyond the reference" flag ([`Row::lamps`]), and the
+    /// chart marks, under the channels, the stretches of recorded rows where it was lit.
+    pub fn with_lamps(mut self, ids: &[String]) -> Self {
+        self.lamps = ids
+            .iter()
+            .map(|id| Lamp {
+                id: id.clone(),
+                ..Lamp::default()
+            })
+            .collect();
+        self
+    }
+
+    /// Marks the run as stopped early (`why`: "halted", "diverged") at its last row.
+    pub fn stopped(&mut self, why: &str) {
+        self.stop = Some(why.to_string());
+    }
+
+    /// The lamps that lit, in amplifier order: each amplifier's ID and the stretches of
+    /// consecutive recorded rows at which it was beyond the reference, as (first row's time,
+    /// last row's time).
+    pub fn overloads(&self) -> Vec<(&str, &[(f64, f64)])> {
+        let lit = self.lamps.iter().filter(|l| !l.spans.is_empty());
+        lit.map(|l| (l.id.as_str(), l.spans.as_slice())).collect()
+    }
+
     /// A whole trace, every sample kept (as long as it fits the bound).
     pub fn of(trace: &Trace) -> Self {
         let mut s = Strips::new(&trace.channels);
@@ -248,6 +308,13 @@ impl Record for Strips {
         // Each repetition is a line of its own.
         if n > 0 && row.rep != self.rep {
             self.lanes.iter_mut().for_each(Lane::brk);
+            self.lamps.iter_mut().for_each(|l| l.lit = false);
+        }
+        if row.t.is_finite() {
+            self.last_t = Some(row.t);
+            for (lamp, &over) in self.lamps.iter_mut().zip(row.lamps) {
+                lamp.take(row.t, over);
+            }
         }
         self.rep = row.rep;
         let slot = n / self.width;
@@ -261,6 +328,10 @@ impl Record for Strips {
         if self.lanes.iter().any(|l| l.items.len() > BUCKETS) {
             self.compact();
         }
+    }
+
+    fn lamps(&self) -> bool {
+        !self.lamps.is_empty()
     }
 }
 
@@ -311,7 +382,7 @@ fn prepare(title: &str, runs: &[(String, &Strips)]) -> Result<Panels, String> {
         }
         // Padded around the finite samples (a break is a non-finite point).
         let y = Scale::linear(lines.iter().flatten().map(|&(_, y)| y));
-        let layers = lines
+        let mut layers: Vec<Layer> = lines
             .into_iter()
             .enumerate()
             .map(|(k, points)| Layer::Line {
@@ -320,6 +391,7 @@ fn prepare(title: &str, runs: &[(String, &Strips)]) -> Result<Panels, String> {
                 thinned: true,
             })
             .collect();
+        layers.extend(stop_lines(runs, &y));
         let y_desc = if meta.unit.trim().is_empty() {
             meta.name.clone()
         } else {
@@ -330,15 +402,35 @@ fn prepare(title: &str, runs: &[(String, &Strips)]) -> Result<Panels, String> {
         panels.push(panel);
     }
 
-    let legend = if runs.len() > 1 {
-        let entries = runs.iter().enumerate();
-        Legend::new(
-            entries
-                .map(|(k, (legend, _))| (legend.clone(), Swatch::Line(figure::colour(k))))
-                .collect(),
-        )
-    } else {
+    let mut entries: Vec<(String, Swatch)> = Vec::new();
+    if runs.len() > 1 {
+        let named = runs.iter().enumerate();
+        entries.extend(
+            named.map(|(k, (legend, _))| (legend.clone(), Swatch::Line(figure::colour(k)))),
+        );
+    }
+    if let Some((panel, lamps)) = lamp_strip(runs, &x) {
+        panels.push(panel);
+        entries.extend(lamps);
+    }
+    for (k, (_, run)) in runs.iter().enumerate() {
+        if let (Some(why), Some(t)) = (&run.stop, run.last_t) {
+            let who = if runs.len() > 1 {
+                format!("{}: ", run_name(runs, k))
+            } else {
+                String::new()
+            };
+            let at = crate::number::format_time(t);
+            entries.push((
+                format!("{who}{why} at t = {at} s"),
+                Swatch::Line(figure::colour(k)),
+            ));
+        }
+    }
+    let legend = if entries.is_empty() {
         Legend::none()
+    } else {
+        Legend::new(entries)
     };
     // Plain runs at time scale 1 have one time; otherwise the axis is the machine's.
     let machine = first.layout.problem_time || !first.layout.segment_modes.is_empty();
@@ -355,6 +447,64 @@ fn prepare(title: &str, runs: &[(String, &Strips)]) -> Result<Panels, String> {
         panels,
     })
 }
+
+/// A thin vertical line at the last row of each run that stopped early.
+fn stop_lines(runs: &[(String, &Strips)], y: &Scale) -> Vec<Layer> {
+    let stopped = runs
+        .iter()
+        .enumerate()
+        .filter(|(_, (_, r))| r.stop.is_some());
+    let at = stopped.filter_map(|(k, (_, r))| r.last_t.map(|t| (k, t)));
+    at.map(|(k, t)| Layer::Thin(vec![(t, y.lo()), (t, y.hi())], figure::colour(k)))
+        .collect()
+}
+
+const LAMP_ROW_H: u32 = 20;
+
+/// The lamp strip under the channels: a row per amplifier that lit in any run (named by its
+/// ID, and the run when several are overlaid), a band over each stretch of recorded rows
+/// beyond the reference; with its legend entries. `None` when no lamp lit.
+fn lamp_strip(runs: &[(String, &Strips)], x: &Scale) -> Option<(Panel, Vec<(String, Swatch)>)> {
+    let several = runs.len() > 1;
+    let mut rows = Vec::new();
+    for (k, (_, run)) in runs.iter().enumerate() {
+        let colour = if several { figure::colour(k) } else { LAMP };
+        for (id, spans) in run.overloads() {
+            let name = if several {
+                format!("{id} ({})", run_name(runs, k))
+            } else {
+                id.to_string()
+            };
+            rows.push((name, spans, colour));
+        }
+    }
+    if rows.is_empty() {
+        return None;
+    }
+    let n = rows.len() as f64;
+    // A stretch of one row is still a visible band: at least a pixel column wide.
+    let min_w = (x.hi() - x.lo()) / 1000.0;
+    let mut layers = Vec::with_capacity(rows.len());
+    let mut names = Vec::with_capacity(rows.len());
+    let mut legend = Vec::with_capacity(rows.len());
+    for (r, (name, spans, colour)) in rows.into_iter().enumerate() {
+        let top = n - r as f64;
+        let bars = spans.iter().map(|&(a, b)| {
+            let pad = (min_w - (b - a)).max(0.0) / 2.0;
+            [(a - pad, top - 0.2), (b + pad, top - 0.8)]
+        });
+        layers.push(Layer::Bars(bars.collect(), colour));
+        names.push((top - 0.5, name.clone()));
+        legend.push((format!("{name} overload"), Swatch::Block(colour)));
+    }
+    let height = CAPTION_H_LAMPS + LAMP_ROW_H * names.len() as u32;
+    let mut panel = Panel::new(height, Scale::between(0.0, n), "overload", layers);
+    panel.y_names = names;
+    Some((panel, legend))
+}
+
+/// Room of a lamp strip beside its rows (its caption band).
+const CAPTION_H_LAMPS: u32 = 40;
 
 fn run_name(runs: &[(String, &Strips)], k: usize) -> String {
     match runs[k].0.trim() {

@@ -18,6 +18,8 @@ pub(crate) enum Swatch {
     Marked(RGBColor),
     /// A marker alone.
     Dot(RGBColor),
+    /// A filled block (a lamp strip's band).
+    Block(RGBColor),
     /// A row of markers shading from the first colour to the second.
     Gradient(RGBColor, RGBColor),
 }
@@ -25,7 +27,9 @@ pub(crate) enum Swatch {
 impl Swatch {
     fn width(&self) -> u32 {
         match self {
-            Swatch::Line(_) | Swatch::Marked(_) | Swatch::Dot(_) => LEGEND_SWATCH,
+            Swatch::Line(_) | Swatch::Marked(_) | Swatch::Dot(_) | Swatch::Block(_) => {
+                LEGEND_SWATCH
+            }
             Swatch::Gradient(..) => 3 * LEGEND_SWATCH,
         }
     }
@@ -94,6 +98,10 @@ impl Legend {
                         if let Swatch::Marked(_) = swatch {
                             root.draw(&Circle::new((x + w / 2, y), MARKER, c.filled()))?;
                         }
+                    }
+                    Swatch::Block(c) => {
+                        let h = MARKER as i32 + 2;
+                        root.draw(&Rectangle::new([(x, y - h), (x + w, y + h)], c.filled()))?;
                     }
                     Swatch::Dot(c) => {
                         root.draw(&Circle::new((x + w / 2, y), MARKER, c.filled()))?;

@@ -17,7 +17,7 @@ mod scale;
 
 pub(crate) use legend::{Legend, Swatch};
 pub(crate) use panels::{Layer, Panel, Panels};
-pub(crate) use paper::{colour, gradient, INK};
+pub(crate) use paper::{colour, gradient, INK, LAMP};
 pub(crate) use pen::Pen;
 pub(crate) use scale::{stretches, tick_labels, tight, Scale};
 

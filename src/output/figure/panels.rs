@@ -34,6 +34,8 @@ pub(crate) struct Panel {
     pub(crate) caption: Option<String>,
     /// Draw the line Re s = 0 (the s-plane's imaginary axis).
     pub(crate) imaginary_axis: bool,
+    /// Names in place of the y axis's numbers, at these heights (a lamp strip's rows).
+    pub(crate) y_names: Vec<(f64, String)>,
     pub(crate) layers: Vec<Layer>,
 }
 
@@ -50,6 +52,8 @@ pub(crate) enum Layer {
     Thin(Vec<(f64, f64)>, RGBColor),
     /// Markers.
     Dots(Vec<(f64, f64)>, RGBColor),
+    /// Filled rectangles, each by two opposite corners.
+    Bars(Vec<[(f64, f64); 2]>, RGBColor),
 }
 
 impl Panel {
@@ -61,6 +65,7 @@ impl Panel {
             y_labels: 6,
             caption: None,
             imaginary_axis: false,
+            y_names: Vec::new(),
             layers,
         }
     }
@@ -114,13 +119,22 @@ impl Panels {
                     )))?;
                 }
                 Layer::Dots(points, colour) => markers(&mut chart, points, *colour)?,
+                Layer::Bars(bars, colour) => {
+                    let style = colour.filled();
+                    chart.draw_series(bars.iter().map(|&b| Rectangle::new(b, style)))?;
+                }
             }
         }
         frame(&mut chart)?;
 
         // Text, in the figure's pixel coordinates.
         let desc_x = band.get_base_pixel().0 + LEFT_MARGIN as i32;
-        let labels = y.labels(&y_ticks);
+        let (y_ticks, labels) = if panel.y_names.is_empty() {
+            let labels = y.labels(&y_ticks);
+            (y_ticks, labels)
+        } else {
+            panel.y_names.iter().cloned().unzip()
+        };
         y_axis_text(root, pen, &chart, &y_ticks, &labels, &panel.y_desc, desc_x)?;
         if bottom {
             let labels = x.labels(&x_ticks);

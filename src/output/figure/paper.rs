@@ -45,6 +45,9 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(115, 75, 40),
 ];
 
+/// A lit overload lamp (on a strip chart of one run; overlaid runs use their own colours).
+pub(crate) const LAMP: RGBColor = RGBColor(230, 120, 0);
+
 pub(crate) fn colour(run: usize) -> RGBColor {
     PALETTE[run % PALETTE.len()]
 }
