@@ -218,3 +218,126 @@ fn empty_and_odd_traces_are_errors_or_drawn_without_panic() {
     );
     assert!(matches!(r, Err(Error::Input(_))), "{r:?}");
 }
+
+/// Figure 13 at loop gain `q15`, recorded into strips with their lamps: (strips, run).
+fn fig13_lamps(
+    q15: f64,
+) -> (
+    analog::output::plot::Strips,
+    analog::simulate::Run<()>,
+    Vec<String>,
+) {
+    use analog::output::plot::Strips;
+    use analog::setup::{PotRange, Request, Setup};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("patches/fig13.patch");
+    let file = analog::SourceFile::load(&path).unwrap();
+    let mut c = analog::compile(&file).unwrap();
+    let request = Request {
+        pots: vec![("Q15".into(), q15)],
+        ..Request::default()
+    };
+    let setup = Setup::new(&c, &request, PotRange::Machine).unwrap();
+    let channels = analog::simulate::channel_meta(&c);
+    let mut strips = Strips::new(&channels).with_lamps(&c.amplifiers);
+    let run = analog::simulate::record(&mut c, &setup, &mut strips, &mut analog::solver::Discard)
+        .unwrap();
+    (strips, run, c.amplifiers.clone())
+}
+
+#[test]
+fn the_lamp_strip_begins_where_the_lamps_first_lit() {
+    let (strips, run, ids) = fig13_lamps(0.5);
+    let interval = run.config.dt * run.config.every as f64;
+    assert_eq!(interval, 1e-3);
+    // The lamps the solver lit (it watches every step), in amplifier order.
+    let lit: Vec<(&str, analog::solver::AmpStats)> = ids
+        .iter()
+        .zip(&run.report.amps)
+        .filter(|(_, a)| a.overloaded())
+        .map(|(id, a)| (id.as_str(), *a))
+        .collect();
+    let shown = strips.overloads();
+    assert_eq!(lit.len(), 5);
+    assert_eq!(
+        shown.iter().map(|s| s.0).collect::<Vec<_>>(),
+        lit.iter().map(|l| l.0).collect::<Vec<_>>()
+    );
+    for ((id, spans), (_, amp)) in shown.iter().zip(&lit) {
+        // The first recorded row beyond the reference is the first on the recording grid at
+        // or after the step that lit the lamp.
+        let first = amp.first_over.unwrap();
+        let start = spans[0].0;
+        assert!(
+            start >= first - 1e-12 && start - first < interval + 1e-12,
+            "{id}: strip from {start} s, lamp at {first} s"
+        );
+        // The stretches hold the time over to within a recording interval at each end.
+        let held: f64 = spans.iter().map(|(a, b)| b - a).sum();
+        let slack = 2.0 * interval * spans.len() as f64;
+        assert!(
+            (held - amp.time_over).abs() <= slack,
+            "{id}: {held} s in {} stretches, {} s over",
+            spans.len(),
+            amp.time_over
+        );
+    }
+}
+
+#[test]
+fn no_lamp_strip_when_nothing_overloads() {
+    let (strips, run, _) = fig13_lamps(0.0231);
+    assert!(run.report.amps.iter().all(|a| !a.overloaded()));
+    assert!(strips.overloads().is_empty());
+}
+
+#[test]
+fn analog_run_marks_the_overloads_and_the_halt_on_its_strip_chart() {
+    use crate::common::{analog, code, stderr};
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let fig13 = concat!(env!("CARGO_MANIFEST_DIR"), "/patches/fig13.patch");
+    let svg = |q: &str, extra: &[&str], name: &str| {
+        let mut a = vec!["run", fig13, "--pot", q, "-q", "--plot"];
+        let plot = d(name);
+        a.push(&plot);
+        a.extend(extra);
+        let o = analog(&a);
+        (
+            code(&o),
+            stderr(&o),
+            std::fs::read_to_string(&plot).unwrap(),
+        )
+    };
+    // The amplifier IDs of the legend's "<ID> overload" entries, in order.
+    let legend = |text: &str| -> Vec<String> {
+        let texts = text.split("<text").skip(1).filter_map(|t| {
+            let body = t.split_once('>')?.1;
+            Some(body[..body.find("</text>")?].trim().to_string())
+        });
+        let ids = texts.filter_map(|t| t.strip_suffix(" overload").map(str::to_string));
+        ids.collect()
+    };
+    let (c, _, text) = svg("Q15=0.5", &[], "over.svg");
+    assert_eq!(c, 0);
+    assert_eq!(legend(&text), ["A19", "A14", "A17", "A15", "A13"]);
+    let (c, _, text) = svg("Q15=0.0231", &[], "calm.svg");
+    assert_eq!(c, 0);
+    assert!(!text.contains("overload"));
+    // The lamps read the amplifiers without changing the run: the CSV is the same bytes.
+    let csv = |plot: bool, name: &str| {
+        let out = d(name);
+        let mut a = vec!["run", fig13, "--pot", "Q15=0.5", "-q", "--csv", &out];
+        let p = d("x.svg");
+        if plot {
+            a.extend(["--plot", &p]);
+        }
+        assert_eq!(code(&analog(&a)), 0);
+        std::fs::read(&out).unwrap()
+    };
+    assert!(csv(true, "a.csv") == csv(false, "b.csv"));
+    // A halted run is marked where it stopped, with the lamp that stopped it.
+    let (c, err, text) = svg("Q15=0.5", &["--overload", "halt"], "halt.svg");
+    assert_eq!(c, 3, "{err}");
+    assert_eq!(legend(&text), ["A19"]);
+    assert!(text.contains("halted at t = "), "{err}");
+}
