@@ -46,12 +46,22 @@ pub enum Verdict {
     },
 }
 
-/// How far along the negative real axis each method is stable: |R(−x)| ≤ 1 for x ≤ this.
-fn real_limit(method: Method) -> f64 {
-    match method {
-        Method::Euler | Method::Heun => 2.0,
-        Method::Rk4 => 2.785_293_563_405_282,
-    }
+/// Whether every z of the closed left half-disc |z| ≤ r, Re z ≤ 0 (where h·λ of a decaying mode
+/// with |λ| ≤ r/h lies) is in the method's stability region. The regions of Euler, Heun and
+/// RK4 are simply connected, so the half-disc's boundary — the arc and the imaginary segment —
+/// decides; it is sampled finely. A modulus bound cannot tell the imaginary axis apart, so
+/// Euler and Heun (unstable on it) never pass.
+fn half_disc_stable(method: Method, r: f64) -> bool {
+    const N: usize = 512;
+    (0..=N).all(|k| {
+        let f = k as f64 / N as f64;
+        let theta = std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * f;
+        let on_arc = Complex::from_polar(r, theta);
+        let on_axis = Complex::new(0.0, r * (2.0 * f - 1.0));
+        [on_arc, on_axis]
+            .iter()
+            .all(|&z| amplification(method, z).norm() <= 1.0 + 1e-12)
+    })
 }
 
 /// Checks `dt` against every decaying mode of `model`; `Stable` above [`MAX_STATES`].
@@ -63,13 +73,13 @@ pub fn check(model: &LinearModel, method: Method, dt: f64) -> Verdict {
         Ok(ev) => ev,
         Err(e) => {
             let bound = gershgorin_radius(&model.a);
-            return if dt * bound > real_limit(method) {
+            return if half_disc_stable(method, dt * bound) {
+                Verdict::Stable
+            } else {
                 Verdict::Unchecked {
                     bound,
                     reason: e.to_string(),
                 }
-            } else {
-                Verdict::Stable
             };
         }
     };
@@ -95,5 +105,21 @@ pub fn check(model: &LinearModel, method: Method, dt: f64) -> Verdict {
     match worst {
         Some((largest, mode)) => Verdict::Unstable { largest, mode },
         None => Verdict::Stable,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::half_disc_stable;
+    use crate::solver::Method;
+
+    #[test]
+    fn a_modulus_bound_proves_stability_only_inside_the_region() {
+        // Euler and Heun are unstable on the imaginary axis; RK4 holds |z| ≤ 1 (its region
+        // reaches 2.78 on the real axis and 2.83 on the imaginary one) but not |z| ≤ 3.
+        assert!(!half_disc_stable(Method::Euler, 0.1));
+        assert!(!half_disc_stable(Method::Heun, 0.1));
+        assert!(half_disc_stable(Method::Rk4, 1.0));
+        assert!(!half_disc_stable(Method::Rk4, 3.0));
     }
 }

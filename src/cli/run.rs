@@ -319,8 +319,8 @@ fn warn_unstable_step(compiled: &mut Compiled, setup: &Setup) -> Result<(), Erro
         ),
         step::Verdict::Unchecked { bound, reason } => errln!(
             "warning: dt = {} s may be unstable for this patch with {}: {reason}; every mode has \
-             |λ| ≤ {bound:.4} 1/s (Gershgorin), and dt·{bound:.4} is beyond the method's stability \
-             interval",
+             |λ| ≤ {bound:.4} 1/s (Gershgorin), and not every step·λ of that size lies in the \
+             method's stability region",
             config.dt, config.method,
         ),
     }
