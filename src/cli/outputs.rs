@@ -100,8 +100,8 @@ pub fn guard(
     atomic::replace_read_only(force);
     let ids: Vec<Identity> = outputs.iter().map(|(_, p)| Identity::of(p)).collect();
     for (i, (flag, p)) in outputs.iter().enumerate() {
-        for (other, q) in &outputs[..i] {
-            if ids[i].same(&Identity::of(q)) {
+        for ((other, q), qid) in outputs[..i].iter().zip(&ids) {
+            if ids[i].same(qid) {
                 return Err(Error::Input(format!(
                     "{other} {} and {flag} {} are the same file: one would overwrite the other; \
                      give each output its own file",

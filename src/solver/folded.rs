@@ -405,7 +405,10 @@ pub(super) fn solve(
                 bad |= out;
             }
             if bad {
-                f.observe(&z, &mut obs);
+                // The rows were skipped under a quiet bound: compute them for the report.
+                if quiet_rows {
+                    f.observe(&z, &mut obs);
+                }
                 let mut amps = lamps.stats(&f.obs_of);
                 for (w, &o) in watched.iter_mut().zip(&f.obs_of) {
                     *w = obs[o];
