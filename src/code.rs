@@ -52,8 +52,15 @@ pub enum Code {
     BadGain,
     /// A value of the wrong type or meaning (`amplitude=big`, `method=rk45`, `op=-2`).
     BadValue,
-    /// A number outside its range on this machine (`pot Q15 1.5`, `ic=150` on the 231R).
+    /// A number outside its range on this machine (`pot Q15 1.5`, `ic=150` on the 231R), or a
+    /// pot expression that gives a setting outside 0..1.
     OutOfRange,
+    /// An expression naming no parameter (with a did-you-mean), or a parameter declared
+    /// only below the line that uses it.
+    UnknownParam,
+    /// An expression that cannot be evaluated: a division by zero, a result that is not a
+    /// finite number (`sqrt(-1)`, `ln(0)`), an unknown function or a wrong argument count.
+    BadExpression,
     /// A `dfg` table that is not a function the machine can set up: x not increasing, y of
     /// another length, a breakpoint beyond the reference, too many segments.
     BadTable,

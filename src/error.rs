@@ -51,9 +51,29 @@ pub enum Error {
     /// An analysis argument the patch cannot serve (the CLI names it by its flag).
     #[error("{0}")]
     Arg(#[from] crate::analysis::ArgError),
+    /// A parameter the caller set (`compiler::Options::params`) that the patch does not
+    /// declare (the CLI names the flag).
+    #[error("the patch declares no parameter `{name}`{}", unknown_param_hint(.suggestion, .declared))]
+    UnknownParam {
+        /// The name given.
+        name: String,
+        /// The declared name it is closest to, if any.
+        suggestion: Option<String>,
+        /// Every parameter the patch declares, sorted.
+        declared: Vec<String>,
+    },
     /// The simulation went non-finite or diverged.
     #[error("{0}")]
     Diverged(String),
+}
+
+/// The end of an unknown-parameter message: a did-you-mean, else what is declared.
+fn unknown_param_hint(suggestion: &Option<String>, declared: &[String]) -> String {
+    match (suggestion, declared) {
+        (Some(s), _) => format!("; did you mean `{s}`?"),
+        (None, []) => " (it declares none)".to_string(),
+        (None, d) => format!(" (it declares {})", d.join(", ")),
+    }
 }
 
 /// What is wrong with an input file.
@@ -175,6 +195,7 @@ impl Error {
             | Error::Input(_)
             | Error::File { .. }
             | Error::Setup(_)
+            | Error::UnknownParam { .. }
             | Error::Arg(_) => 2,
             Error::Diverged(_) => 3,
             Error::Output { .. } => 4,

@@ -66,6 +66,8 @@ pub struct Compiled {
     pub(super) timescale: f64,
     /// Every file the patch read and every subcircuit instance, by the file ids of the spans.
     pub files: SourceMap,
+    /// The patch's parameters and the values it was compiled with, in declaration order.
+    pub params: Vec<super::params::Param>,
 }
 
 impl Compiled {

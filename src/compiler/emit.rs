@@ -260,6 +260,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
         timescale: 1.0,
         // `compile` puts in the files it read.
         files: Default::default(),
+        params: Vec::new(),
     };
     if let Err(e) = compiled.program.prepare() {
         let path = &compiled.loops[e.block].path;

@@ -8,6 +8,7 @@ pub mod graph;
 pub mod include;
 mod lower;
 mod order;
+pub mod params;
 mod resolve;
 mod sniff;
 
@@ -31,6 +32,9 @@ pub struct Options {
     /// Compile past the errors `check` reports and still analyses: gains the machine lacks
     /// (kept as patched) and recorder channels with no source (dropped).
     pub lenient: bool,
+    /// Parameter values that replace the patch's declared ones (`--param`), by name; each
+    /// must name a `param` of the patch.
+    pub params: Vec<(String, f64)>,
 }
 
 /// Parses and compiles a patch: reads its includes (relative to `file.name`), expands its
@@ -64,8 +68,16 @@ pub fn compile_lenient(
 fn build(file: &SourceFile, opts: &Options) -> Result<(Compiled, Vec<Diagnostic>), Error> {
     let mut files = SourceMap::new(file);
     let (ast, mut diagnostics) = include::load(&mut files);
-    let (ast, expand_diags, blocking) = expand::expand(ast, &mut files);
+    let (mut ast, expand_diags, mut blocking) = expand::expand(ast, &mut files);
     diagnostics.extend(expand_diags);
+    // Expressions become numbers before resolving; one that fails leaves a value the
+    // resolver would only misreport.
+    let (params, param_diags) = match params::evaluate(&mut ast, &opts.params, &files) {
+        Ok(p) => p,
+        Err(e) => return Err(e),
+    };
+    blocking |= param_diags.iter().any(Diagnostic::is_error);
+    diagnostics.extend(param_diags);
     // A file whose every line failed to parse is not also "empty".
     let parse_failed = diagnostics.iter().any(|d| d.is_error());
     // Profile files named in the patch are found relative to it.
@@ -103,6 +115,7 @@ fn build(file: &SourceFile, opts: &Options) -> Result<(Compiled, Vec<Diagnostic>
     expand::locate(&files, &mut compiled.warnings);
     expand::locate(&files, &mut recovered);
     compiled.files = files;
+    compiled.params = params;
     // The patch's own time scale is part of the machine as patched, for every command.
     let k = compiled.graph.run.timescale;
     if k != 1.0 {

@@ -1,5 +1,6 @@
 //! The patch as written: names are still strings, every node carries its span.
 
+pub use super::expr::Expr;
 use crate::span::{Span, Spanned};
 
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -72,7 +73,10 @@ pub enum Statement {
 }
 
 /// The keywords of lines that configure the patch rather than declare an element.
-pub const DIRECTIVES: &[&str] = &["modes", "repop", "include", "check"];
+pub const DIRECTIVES: &[&str] = &["modes", "repop", "include", "check", "param"];
+
+/// The keyword of parameter lines, `param NAME = EXPR ["meaning, unit"]`.
+pub const PARAM: &str = "param";
 
 /// The keyword of recorder channel lines, which have an element line's shape.
 pub const RECORD: &str = "record";
@@ -127,6 +131,10 @@ pub enum Value {
     List(Vec<Spanned<f64>>),
     /// `$k`: a subcircuit parameter, replaced by its value when the subcircuit is expanded.
     Param(String),
+    /// An arithmetic expression (`0.5*K_M`); `compiler::params` turns it into a `Number`.
+    Expr(Expr),
+    /// A list with an expression in it; `compiler::params` turns it into a `List`.
+    Exprs(Vec<Expr>),
 }
 
 /// One patch cord into an element: `A22` or `Q06*10`.
@@ -157,6 +165,8 @@ impl Value {
             Value::Text(t) => format!("the text \"{t}\""),
             Value::List(l) => format!("a list of {} numbers", l.len()),
             Value::Param(p) => format!("the parameter `${p}`"),
+            Value::Expr(_) => "an expression".into(),
+            Value::Exprs(l) => format!("a list of {} numbers", l.len()),
         }
     }
 }
@@ -197,8 +207,11 @@ impl Refile for Arg {
     fn refile(&mut self, file: crate::span::FileId) {
         self.key.refile(file);
         self.value.refile(file);
-        if let Value::List(items) = &mut self.value.node {
-            items.refile(file);
+        match &mut self.value.node {
+            Value::List(items) => items.refile(file),
+            Value::Expr(e) => e.refile(file),
+            Value::Exprs(items) => items.iter_mut().for_each(|e| e.refile(file)),
+            _ => {}
         }
     }
 }

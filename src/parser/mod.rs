@@ -5,6 +5,7 @@
 //! subcircuit definition, `subcircuit ...` to `end`, whose lines become its body.
 
 pub mod ast;
+pub mod expr;
 mod statement;
 mod token;
 

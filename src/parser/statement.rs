@@ -1,6 +1,7 @@
 //! One line's tokens → one statement.
 
 use super::ast::*;
+use super::expr::ExprKind;
 use super::token::{Tok, Token};
 use crate::code::Code;
 use crate::diagnostic::Diagnostic;
@@ -53,6 +54,7 @@ impl<'a> Cursor<'a> {
             Tok::Word(w) => Value::Word(w.clone()),
             Tok::Text(s) => Value::Text(s.clone()),
             Tok::Param(p) => Value::Param(p.clone()),
+            Tok::Expr(e) => Value::Expr(e.clone()),
             Tok::Open => return self.list(t.span),
             _ => return Err(unexpected(t, "a value (a number, a name or \"text\")")),
         };
@@ -61,18 +63,40 @@ impl<'a> Cursor<'a> {
 }
 
 impl Cursor<'_> {
-    /// The rest of a list after its `[`: numbers separated by commas or spaces, then `]`.
+    /// The rest of a list after its `[`: numbers (or expressions) separated by commas or
+    /// spaces, then `]`. A list of plain numbers is a `List`, one with an expression `Exprs`.
     fn list(&mut self, open: Span) -> Result<Spanned<Value>, Diagnostic> {
-        let mut items = Vec::new();
+        let mut items: Vec<Expr> = Vec::new();
         loop {
             let t = self.next().ok_or_else(|| {
                 self.missing("`]` to close the list")
                     .with_label(open, "the list opens here")
             })?;
-            match t.tok {
-                Tok::Number(n) => items.push(Spanned::new(n, t.span)),
+            let span = t.span;
+            match &t.tok {
+                Tok::Number(n) => items.push(Expr {
+                    kind: ExprKind::Num(*n),
+                    span,
+                }),
+                // In a list a word can only be a parameter or an expression of them.
+                Tok::Word(w) => items.push(super::expr::parse(w, span)?),
+                Tok::Expr(e) => items.push(e.clone()),
                 Tok::Comma => {}
-                Tok::Close => return Ok(Spanned::new(Value::List(items), open.to(t.span))),
+                Tok::Close => {
+                    let span = open.to(span);
+                    let numbers: Option<Vec<Spanned<f64>>> = items
+                        .iter()
+                        .map(|e| match e.kind {
+                            ExprKind::Num(n) => Some(Spanned::new(n, e.span)),
+                            _ => None,
+                        })
+                        .collect();
+                    let value = match numbers {
+                        Some(list) => Value::List(list),
+                        None => Value::Exprs(items),
+                    };
+                    return Ok(Spanned::new(value, span));
+                }
                 _ => return Err(unexpected(t, "a number or `]` in the list")),
             }
         }
@@ -345,7 +369,9 @@ fn element(c: &mut Cursor, kind: &Token, span: Span) -> Result<ElementDecl, Diag
                 return Err(unexpected(t, "a source such as `A22` or `Q06*10`")
                     .with_hint("input gains follow the source: `Q06*10`"))
             }
-            Tok::Number(_) | Tok::Word(_) | Tok::Open | Tok::Param(_) if !after_arrow => {
+            Tok::Number(_) | Tok::Word(_) | Tok::Open | Tok::Param(_) | Tok::Expr(_)
+                if !after_arrow =>
+            {
                 let value = c.value()?;
                 decl.args.push(Arg { key: None, value });
             }

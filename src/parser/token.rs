@@ -1,5 +1,6 @@
 //! The lexer: one line of patch text into tokens (nom), each with its span.
 
+use super::expr::{self, Expr};
 use crate::code::Code;
 use crate::diagnostic::Diagnostic;
 use crate::span::Span;
@@ -25,6 +26,9 @@ pub enum Tok {
     /// `[` and `]` around a list of numbers (a function generator's table).
     Open,
     Close,
+    /// An arithmetic expression that is neither one number nor one word (`0.5*K_M`,
+    /// `sqrt(K_M)`, `(K_M / 900)`); a word such as `K_M/900` stays a [`Tok::Word`].
+    Expr(Expr),
 }
 
 impl Tok {
@@ -41,6 +45,7 @@ impl Tok {
             Tok::Star => "`*`".into(),
             Tok::Open => "`[`".into(),
             Tok::Close => "`]`".into(),
+            Tok::Expr(_) => "an expression".into(),
         }
     }
 }
@@ -95,9 +100,51 @@ fn punct(i: &str) -> IResult<&str, &str> {
     .parse(i)
 }
 
+/// The characters of an expression outside parentheses.
+fn is_expr_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '+' | '-' | '*' | '/' | '^' | '(' | ')')
+}
+
+/// The length of the expression that may start `s`: expression characters, and inside
+/// parentheses also spaces and commas (`(K_M / 900)`, `min(a, b)`); 0 if there is none.
+fn expr_extent(s: &str) -> usize {
+    let mut depth = 0usize;
+    for (i, c) in s.char_indices() {
+        match c {
+            '(' => depth += 1,
+            ')' if depth == 0 => return i,
+            ')' => depth -= 1,
+            ' ' | '\t' | ',' if depth > 0 => {}
+            c if is_expr_char(c) => {}
+            _ => return i,
+        }
+    }
+    s.len()
+}
+
+/// An expression token at the start of `rest`, if one is there: a run that is not one
+/// number or one word and holds an operator or a parenthesis (`10x` stays a bad number).
+fn expression(rest: &str, start: usize) -> Option<Result<(Tok, usize), Diagnostic>> {
+    let len = expr_extent(rest);
+    let text = &rest[..len];
+    let whole = |r: IResult<&str, &str>| r.is_ok_and(|(_, m)| m.len() == len);
+    if len == 0
+        || rest.starts_with("->")
+        || whole(word(rest))
+        || whole(number(rest))
+        || !text.contains(['+', '-', '*', '/', '^', '(', ')'])
+    {
+        return None;
+    }
+    Some(expr::parse(text, Span::new(start, start)).map(|e| (Tok::Expr(e), len)))
+}
+
 /// Tokenises `line`, which starts at byte `base` of the file. Stops at a `#` comment.
+///
+/// Values may be expressions before the line's `<-` and right after a `=` (a record line's
+/// `scale=`); elsewhere after `<-` `Q06*10` is a source and its gain.
 pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
-    let mut out = Vec::new();
+    let mut out: Vec<Token> = Vec::new();
     let mut rest = line;
     loop {
         rest = rest.trim_start_matches([' ', '\t', '\r']);
@@ -106,7 +153,25 @@ pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
         if c == '#' {
             break;
         }
-        let (tok, len) = if c == '"' {
+        let sources = out.iter().any(|t| t.tok == Tok::Arrow)
+            && out.last().is_none_or(|t| t.tok != Tok::Eq);
+        // A `param` line's value runs to its meaning or its comment, spaces and all.
+        let declared = matches!(out.as_slice(), [Token { tok: Tok::Word(k), .. }, _, Token { tok: Tok::Eq, .. }] if k == super::ast::PARAM);
+        let expression = if sources {
+            None
+        } else if declared && c != '"' {
+            let len = rest.find(['"', '#']).unwrap_or(rest.len());
+            let text = rest[..len].trim_end();
+            let plain = |r: IResult<&str, &str>| r.is_ok_and(|(_, m)| m.len() == text.len());
+            (!plain(word(text)) && !plain(number(text))).then(|| {
+                expr::parse(text, Span::new(start, start)).map(|e| (Tok::Expr(e), text.len()))
+            })
+        } else {
+            expression(rest, start)
+        };
+        let (tok, len) = if let Some(e) = expression {
+            e?
+        } else if c == '"' {
             match rest[1..].find('"') {
                 Some(close) => (Tok::Text(rest[1..1 + close].to_string()), close + 2),
                 None => return Err(Diagnostic::error(

@@ -72,6 +72,8 @@ fn arg(key: Option<&str>, v: &Value) -> String {
             format!("[{}]", items.join(" "))
         }
         Value::Param(p) => format!("${p}"),
+        Value::Expr(_) => "<expr>".into(),
+        Value::Exprs(l) => format!("[{} items]", l.len()),
     };
     match key {
         Some(k) => format!("{k}={v}"),
