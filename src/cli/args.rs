@@ -16,6 +16,17 @@ pub struct Cli {
     /// profile file (a path containing `/` or ending in .toml); replaces the patch's `machine` line.
     #[arg(long, global = true, value_name = "NAME|FILE")]
     pub machine: Option<String>,
+    /// Set a parameter of the patch, for every command: NAME=VALUE (repeatable), in place of
+    /// its `param` line's value, before the pots and values that use it are computed. One
+    /// parameter may take a list NAME=V1,V2,... or a range NAME=FROM:TO:STEP where a --pot
+    /// list may (run, linear: one run or model per value, overlaid).
+    #[arg(
+        long = "param",
+        global = true,
+        value_name = "NAME=VALUE",
+        allow_hyphen_values = true
+    )]
+    pub params: Vec<String>,
 }
 
 #[derive(Debug, Subcommand)]

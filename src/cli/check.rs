@@ -4,17 +4,17 @@ use super::args::CheckArgs;
 use crate::check::{self, Report};
 use crate::diagnostic;
 use crate::error::{Error, OutputProblem};
-use crate::machine::Machine;
 use crate::number::g;
 use crate::source::SourceFile;
 use std::fmt::Write as _;
 use std::io::IsTerminal;
 
-pub fn check(a: &CheckArgs, machine: Option<&Machine>) -> Result<i32, Error> {
+pub fn check(a: &CheckArgs, env: &super::Env) -> Result<i32, Error> {
     let file = SourceFile::load(&a.patch)?;
     let pots = super::pots::fixed("--pot", &a.pots)?;
+    let options = env.options(env.params()?);
     let color = std::io::stdout().is_terminal() && !a.json;
-    let report = match check::check(&file, &super::options(machine), &pots) {
+    let report = match check::check(&file, &options, &pots) {
         Ok(r) => r,
         // Errors the check cannot compile past: reported like the report's own, exit 1.
         Err(Error::Patch {

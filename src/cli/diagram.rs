@@ -4,7 +4,6 @@
 use super::args::{DiagramArgs, DiagramFormat};
 use crate::diagram::{self, Options};
 use crate::error::Error;
-use crate::machine::Machine;
 use crate::output::atomic;
 use crate::setup::{PotRange, Request};
 use std::path::Path;
@@ -48,11 +47,11 @@ fn choose(a: &DiagramArgs, path: &Path) -> Result<DiagramFormat, Error> {
     }
 }
 
-pub fn diagram(a: &DiagramArgs, machine: Option<&Machine>) -> Result<i32, Error> {
+pub fn diagram(a: &DiagramArgs, env: &super::Env) -> Result<i32, Error> {
     let path = a.output.as_deref().unwrap_or(Path::new("-"));
     let format = choose(a, path)?;
     let pots = super::pots::fixed("--pot", &a.pots)?;
-    let (_file, mut compiled) = super::load(&a.patch, machine)?;
+    let (_file, mut compiled) = super::load(&a.patch, env)?;
     let request = Request {
         pots,
         ..Request::default()

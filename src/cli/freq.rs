@@ -4,16 +4,15 @@ use super::args::FreqArgs;
 use crate::analysis::sweep::{self, Plan, Point};
 use crate::analysis::unwrap_degrees;
 use crate::error::Error;
-use crate::machine::Machine;
 use crate::number::g;
 use crate::output::{chart, csv};
 use crate::setup::{PotRange, Request};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 
-pub fn freq(a: &FreqArgs, machine: Option<&Machine>) -> Result<i32, Error> {
+pub fn freq(a: &FreqArgs, env: &super::Env) -> Result<i32, Error> {
     let pots = super::pots::fixed("--pot", &a.pots)?;
-    let (file, compiled) = super::load(&a.patch, machine)?;
+    let (file, compiled) = super::load(&a.patch, env)?;
     // The step obeys the rules of `run --dt` (positive, at most half of any delay); each
     // point runs for its own time, so the patch's run length does not bound it.
     let request = Request {

@@ -1,11 +1,11 @@
 //! `analog linear`: eigenvalues, stability, the exact frequency response.
 
 use super::args::LinearArgs;
+use super::sweep::Runs;
 use crate::analysis::linear::{abscissa, linearise, stability, Eigenvalue, LinearModel, Stability};
 use crate::analysis::{gain_phase, sweep, unwrap_degrees, Arg, FreqPoint};
 use crate::compiler::Compiled;
 use crate::error::Error;
-use crate::machine::Machine;
 use crate::output::{chart, csv};
 use crate::setup::{PotRange, Pots, Request};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressFinish, ProgressStyle};
@@ -43,32 +43,45 @@ fn progress(compiled: &Compiled, a: &LinearArgs, models: usize) -> ProgressBar {
     bar
 }
 
-pub fn linear(a: &LinearArgs, machine: Option<&Machine>) -> Result<i32, Error> {
-    let plan = super::pots::plan("--pot", &a.pots)?;
-    let (file, mut compiled) = super::load(&a.patch, machine)?;
-    // Every model's settings are checked before the first is computed.
+pub fn linear(a: &LinearArgs, env: &super::Env) -> Result<i32, Error> {
+    let plan = Runs::new(super::pots::plan("--pot", &a.pots)?, &env.params)?;
     let settings = plan.values();
+    // One compile, or one per value of a swept parameter (its warnings shown once).
+    let mut variants = Vec::new();
+    let mut file = None;
+    for (i, v) in settings.iter().enumerate() {
+        if i == 0 || plan.by_param() {
+            let (f, c) = super::load_with(&a.patch, env, plan.params_at(*v), i == 0)?;
+            file.get_or_insert(f);
+            variants.push(c);
+        }
+    }
+    let file = file.expect("one value at least");
+    let at = |i: usize| if plan.by_param() { i } else { 0 };
+    // Every model's settings are checked before the first is computed.
     let pots = settings
         .iter()
-        .map(|v| {
+        .enumerate()
+        .map(|(i, v)| {
             let request = Request {
-                pots: plan.at(*v),
+                pots: plan.pots_at(*v),
                 ..Request::default()
             };
-            super::setup::pots(&compiled, &request, PotRange::Machine)
+            super::setup::pots(&variants[at(i)], &request, PotRange::Machine)
         })
         .collect::<Result<Vec<Pots>, Error>>()?;
     let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
-    super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
-    let swept = &plan.swept;
-    let bar = progress(&compiled, a, settings.len());
+    super::outputs::guard(&a.patch, &variants[0], None, &outputs, a.force)?;
+    let swept = plan.name();
+    let bar = progress(&variants[0], a, settings.len());
     let mut curves = Vec::new();
     let mut json = Vec::new();
-    for (v, pots) in settings.iter().zip(&pots) {
-        pots.apply(&mut compiled)?;
-        if let (Some((id, _)), Some(v)) = (swept, v) {
+    for (i, (v, pots)) in settings.iter().zip(&pots).enumerate() {
+        let compiled = &mut variants[at(i)];
+        pots.apply(compiled)?;
+        if let (Some(_), Some(_)) = (swept, v) {
             if !a.json && !a.quiet {
-                bar.suspend(|| outln!("── {id} = {v:.4} ──"));
+                bar.suspend(|| outln!("── {} ──", plan.legend(*v, "")));
             }
         }
         let model = linearise(&compiled)?;
@@ -82,7 +95,7 @@ pub fn linear(a: &LinearArgs, machine: Option<&Machine>) -> Result<i32, Error> {
         if a.json {
             json.push(serde_json::json!({ "eigenvalues": ev, "stable": stable }));
         } else if !a.quiet {
-            bar.suspend(|| print_model(&compiled, &file.name, &model, &ev));
+            bar.suspend(|| print_model(compiled, &file.name, &model, &ev));
         }
     }
     bar.finish_and_clear();
@@ -97,7 +110,7 @@ pub fn linear(a: &LinearArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     if let Some(path) = &a.csv {
         match swept {
             None => csv::write_response(path, &curves[0].1)?,
-            Some((id, _)) => {
+            Some(id) => {
                 let rows: Vec<(f64, &[FreqPoint])> = curves
                     .iter()
                     .map(|(v, r)| (v.unwrap_or(0.0), r.as_slice()))
@@ -124,7 +137,7 @@ pub fn linear(a: &LinearArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     if let Some(path) = &a.plot {
         let series: Vec<(String, Vec<FreqPoint>)> =
             curves.iter().map(|(v, r)| (legend(v), r.clone())).collect();
-        let title = compiled
+        let title = variants[0]
             .graph
             .title
             .clone()

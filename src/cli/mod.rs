@@ -44,6 +44,7 @@ mod run;
 mod schedule;
 mod setup;
 mod signals;
+mod sweep;
 
 use crate::compiler::{Compiled, Options};
 use crate::diagnostic;
@@ -73,15 +74,22 @@ pub fn main() -> i32 {
             return 2;
         }
     };
-    let machine = machine.as_ref();
+    let params = match pots::plan(pots::PARAM, &cli.params) {
+        Ok(p) => p,
+        Err(e) => {
+            report(&e);
+            return 2;
+        }
+    };
+    let env = Env { machine, params };
     let _ = signals::install();
     let result = match cli.command {
-        args::Command::Run(a) => run::run(&a, machine),
-        args::Command::Freq(a) => freq::freq(&a, machine),
-        args::Command::Linear(a) => linear::linear(&a, machine),
-        args::Command::Roots(a) => roots::roots(&a, machine),
-        args::Command::Check(a) => check::check(&a, machine),
-        args::Command::Diagram(a) => diagram::diagram(&a, machine),
+        args::Command::Run(a) => run::run(&a, &env),
+        args::Command::Freq(a) => freq::freq(&a, &env),
+        args::Command::Linear(a) => linear::linear(&a, &env),
+        args::Command::Roots(a) => roots::roots(&a, &env),
+        args::Command::Check(a) => check::check(&a, &env),
+        args::Command::Diagram(a) => diagram::diagram(&a, &env),
     };
     // A report that could not be shown (other than to a closed pipe) is an output failure,
     // unless the command failed already.
@@ -107,6 +115,7 @@ pub fn report(e: &Error) {
         }
         Error::Setup(s) => errln!("error: {}", setup::message(s)),
         Error::Arg(a) => errln!("error: {}", setup::arg_message(a)),
+        Error::UnknownParam { name, .. } => errln!("error: {} {name}: {e}", pots::PARAM),
         Error::Output {
             problem: crate::error::OutputProblem::ReadOnly { .. },
             ..
@@ -126,27 +135,64 @@ fn machine(value: &str) -> Result<Machine, Error> {
     })
 }
 
-/// How every command compiles: on the `--machine` machine when one was given.
-pub fn options(machine: Option<&Machine>) -> Options {
-    Options {
-        machine: machine.cloned(),
-        ..Options::default()
+/// What every command takes besides its own arguments: the `--machine` and the `--param`s.
+pub struct Env {
+    /// The `--machine` machine, if one was given.
+    pub machine: Option<Machine>,
+    /// The `--param` values (at most one a list).
+    pub params: pots::PotPlan,
+}
+
+impl Env {
+    /// How the command compiles with `params` for the patch's parameters: on the
+    /// `--machine` machine when one was given.
+    pub fn options(&self, params: Vec<(String, f64)>) -> Options {
+        Options {
+            machine: self.machine.clone(),
+            params,
+            ..Options::default()
+        }
+    }
+
+    /// The `--param` values of a command that takes one value of each.
+    pub fn params(&self) -> Result<Vec<(String, f64)>, Error> {
+        match &self.params.swept {
+            None => Ok(self.params.fixed.clone()),
+            Some((name, values)) => {
+                let list: Vec<String> = values.iter().map(|v| crate::number::g(*v)).collect();
+                Err(Error::Input(format!(
+                    "{} {name}={}: this command takes one value of each parameter, e.g. {} {name}={}",
+                    pots::PARAM,
+                    list.join(","),
+                    pots::PARAM,
+                    list[0]
+                )))
+            }
+        }
     }
 }
 
+/// Loads and compiles a patch with one value of each `--param` (see [`load_with`]).
+pub fn load(path: &std::path::Path, env: &Env) -> Result<(SourceFile, Compiled), Error> {
+    load_with(path, env, env.params()?, true)
+}
+
 /// Loads and compiles a patch (the files it includes are read relative to it, see
-/// `compiler::include`), printing its warnings with their source lines — in whichever file
-/// each lies — on stderr; its errors come back for `report`.
-pub fn load(
+/// `compiler::include`) with `params` for its parameters, printing its warnings (when
+/// `warn`) with their source lines — in whichever file each lies — on stderr; its errors
+/// come back for `report`.
+pub fn load_with(
     path: &std::path::Path,
-    machine: Option<&Machine>,
+    env: &Env,
+    params: Vec<(String, f64)>,
+    warn: bool,
 ) -> Result<(SourceFile, Compiled), Error> {
     let file = SourceFile::load(path)?;
     let color = std::io::stderr().is_terminal();
-    let options = options(machine);
+    let options = env.options(params);
     match crate::compiler::compile_with(&file, &options) {
         Ok(c) => {
-            if !c.warnings.is_empty() {
+            if warn && !c.warnings.is_empty() {
                 err!("{}", diagnostic::render(&c.files, &c.warnings, color));
             }
             Ok((file, c))

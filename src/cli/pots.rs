@@ -1,9 +1,22 @@
 //! The one grammar of pot values, for every command and flag that sets a pot:
 //! `ID=V`, a list `ID=V1,V2,…`, or a range `ID=FROM:TO:STEP` (TO included when on the grid).
-//! The values are only parsed here; `setup::Pots` checks them against the patch.
+//! The values are only parsed here; `setup::Pots` checks them against the patch. `--param`
+//! values (`NAME=V`, lists, ranges) take the same grammar.
 
 use crate::error::Error;
 use crate::number::g;
+
+/// The flag of parameter values, which share this grammar.
+pub const PARAM: &str = "--param";
+
+/// What `flag` sets, for messages.
+fn noun(flag: &str) -> &'static str {
+    if flag == PARAM {
+        "parameter"
+    } else {
+        "pot"
+    }
+}
 
 /// The most settings a range may expand to.
 const MAX_SETTINGS: usize = 1_000_000;
@@ -11,9 +24,11 @@ const MAX_SETTINGS: usize = 1_000_000;
 /// Parses one pot argument of `flag` into its ID and its values (one or more).
 pub fn parse(flag: &str, s: &str) -> Result<(String, Vec<f64>), Error> {
     let Some((id, values)) = s.split_once('=') else {
-        return Err(Error::Input(format!(
-            "{flag} {s}: write it as ID=VALUE, e.g. {flag} Q15=0.231"
-        )));
+        return Err(Error::Input(if flag == PARAM {
+            format!("{flag} {s}: write it as NAME=VALUE, e.g. {flag} K_M=1600")
+        } else {
+            format!("{flag} {s}: write it as ID=VALUE, e.g. {flag} Q15=0.231")
+        }));
     };
     let values = if values.contains(':') {
         range(flag, s, values)?
@@ -30,11 +45,20 @@ fn list(flag: &str, s: &str, values: &str) -> Result<Vec<f64>, Error> {
         .map(|value| {
             let v: f64 = value.trim().parse().map_err(|_| {
                 Error::Input(format!(
-                    "{flag} {s}: `{value}` is not a number; a pot setting is 0.0000 to 1.0000"
+                    "{flag} {s}: `{value}` is not a number; {}",
+                    if flag == PARAM {
+                        "a parameter's value is a number such as 1600 or 2.5e-3"
+                    } else {
+                        "a pot setting is 0.0000 to 1.0000"
+                    }
                 ))
             })?;
             if v.is_finite() {
                 Ok(v)
+            } else if flag == PARAM {
+                Err(Error::Input(format!(
+                    "{flag} {s}: a parameter's value must be a finite number"
+                )))
             } else {
                 Err(Error::Input(format!(
                     "{flag} {s}: a pot setting must be a finite number from 0 to 1"
@@ -100,7 +124,8 @@ pub fn set_once(flag: &str, pots: &[String]) -> Result<(), Error> {
         let Some(this) = id(s) else { continue };
         if let Some(first) = pots[..i].iter().find(|p| id(p).as_ref() == Some(&this)) {
             return Err(Error::Input(format!(
-                "{flag} {s}: pot {this} is already set by {flag} {first}; give each pot once"
+                "{flag} {s}: {n} {this} is already set by {flag} {first}; give each {n} once",
+                n = noun(flag)
             )));
         }
     }
@@ -118,7 +143,8 @@ pub fn fixed(flag: &str, pots: &[String]) -> Result<Vec<(String, f64)>, Error> {
                 .find(|p| p.split_once('=').map(|(i, _)| i.trim()) == Some(id.as_str()))
                 .map_or(id.as_str(), String::as_str);
             Err(Error::Input(format!(
-                "{flag} {s}: give one value here, e.g. {flag} {id}=0.5"
+                "{flag} {s}: give one value here, e.g. {flag} {id}={}",
+                if flag == PARAM { "1600" } else { "0.5" }
             )))
         }
     }
@@ -137,14 +163,6 @@ impl PotPlan {
         match &self.swept {
             Some((_, v)) => v.iter().copied().map(Some).collect(),
             None => vec![None],
-        }
-    }
-
-    /// The legend of the run at `value`: `Q15 = 0.0231`, or `single` for an unswept run.
-    pub fn legend(&self, value: Option<f64>, single: &str) -> String {
-        match (&self.swept, value) {
-            (Some((id, _)), Some(v)) => format!("{id} = {v:.4}"),
-            _ => single.to_string(),
         }
     }
 
@@ -170,7 +188,8 @@ pub fn plan(flag: &str, pots: &[String]) -> Result<PotPlan, Error> {
             fixed.push((id, values[0]));
         } else if let Some((other, _)) = &swept {
             return Err(Error::Input(format!(
-                "{flag} {s}: only one pot can take a list of values (already sweeping {other})"
+                "{flag} {s}: only one {} can take a list of values (already sweeping {other})",
+                noun(flag)
             )));
         } else {
             swept = Some((id, values));

@@ -3,11 +3,10 @@
 use super::args::RootsArgs;
 use crate::analysis::roots::{locus, stability_limit};
 use crate::error::Error;
-use crate::machine::Machine;
 use crate::output::csv;
 use crate::setup::{PotRange, PotSlot, Request, SetupError};
 
-pub fn roots(a: &RootsArgs, machine: Option<&Machine>) -> Result<i32, Error> {
+pub fn roots(a: &RootsArgs, env: &super::Env) -> Result<i32, Error> {
     let (id, values) = super::pots::parse("--pot", &a.pot)?;
     let set = super::pots::fixed("--set", &a.set)?;
     if let Some(s) = a
@@ -20,7 +19,7 @@ pub fn roots(a: &RootsArgs, machine: Option<&Machine>) -> Result<i32, Error> {
             a.pot
         )));
     }
-    let (_file, compiled) = super::load(&a.patch, machine)?;
+    let (_file, compiled) = super::load(&a.patch, env)?;
     let range = if a.unbounded {
         PotRange::Unbounded
     } else {

@@ -4,11 +4,11 @@ use super::args::{MethodArg, RunArgs};
 use super::pots::plan;
 use super::schedule;
 use super::setup::setup;
+use super::sweep::Runs;
 use crate::analysis::measure::{measure, Measures};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::golden::{Comparator, Comparison};
-use crate::machine::Machine;
 use crate::modes::Schedule;
 use crate::output::{chart, csv, plot, summary};
 use crate::realtime::Pacer;
@@ -30,8 +30,18 @@ impl From<MethodArg> for Method {
     }
 }
 
-pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
-    let (file, mut compiled) = super::load(&a.patch, machine)?;
+pub fn run(a: &RunArgs, env: &super::Env) -> Result<i32, Error> {
+    let pot_plan = Runs::new(plan("--pot", &a.pots)?, &env.params)?;
+    let values = pot_plan.values();
+    // One compile, or one per value of a swept parameter (its warnings shown once).
+    let (file, mut compiled) =
+        super::load_with(&a.patch, env, pot_plan.params_at(values[0]), true)?;
+    let mut variants = Vec::new();
+    if pot_plan.by_param() {
+        for v in &values[1..] {
+            variants.push(super::load_with(&a.patch, env, pot_plan.params_at(*v), false)?.1);
+        }
+    }
     let outputs = super::outputs::asked(&[
         ("--csv", &a.csv),
         ("--plot", &a.plot),
@@ -45,12 +55,13 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
             crate::number::g(a.tol)
         )));
     }
-    let pot_plan = plan("--pot", &a.pots)?;
-    let swept = &pot_plan.swept;
+    let swept = pot_plan.name();
     if swept.is_some() && a.expect.is_some() {
-        return Err(Error::Input(
-            "--expect compares one run; give every --pot a single value".into(),
-        ));
+        return Err(Error::Input(if pot_plan.by_param() {
+            "--expect compares one run; give every --param a single value".into()
+        } else {
+            "--expect compares one run; give every --pot a single value".into()
+        }));
     }
     if a.measure_plot.is_some() && swept.is_none() {
         return Err(Error::Input(
@@ -71,20 +82,24 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
             )));
         }
     }
-    let base = request(a, pot_plan.fixed.clone())?;
+    let base = request(a, pot_plan.pots.fixed.clone())?;
     check_schedule(&compiled, &base, swept.is_some(), a)?;
     let first = setup(&compiled, &base, PotRange::Machine)?;
     warn_unstable_step(&mut compiled, &first)?;
     // Every run's settings are checked before the first one starts.
-    let values = pot_plan.values();
     let setups = values
         .iter()
-        .map(|v| {
+        .enumerate()
+        .map(|(i, v)| {
             let request = Request {
-                pots: pot_plan.at(*v),
+                pots: pot_plan.pots_at(*v),
                 ..base.clone()
             };
-            setup(&compiled, &request, PotRange::Machine)
+            let c = match i {
+                0 => &compiled,
+                _ => variants.get(i - 1).unwrap_or(&compiled),
+            };
+            setup(c, &request, PotRange::Machine)
         })
         .collect::<Result<Vec<Setup>, Error>>()?;
     let stop = match a.realtime {
@@ -104,11 +119,7 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     // golden comparison and the measured columns as they are computed, and nowhere else.
     let channels = simulate::channel_meta(&compiled);
     let mut csv_out = match &a.csv {
-        Some(p) => Some(csv::Stream::create(
-            p,
-            &channels,
-            swept.as_ref().map(|s| s.0.as_str()),
-        )?),
+        Some(p) => Some(csv::Stream::create(p, &channels, swept)?),
         None => None,
     };
     let mut golden = match &a.expect {
@@ -124,7 +135,11 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     let mut runs = Vec::with_capacity(values.len());
     let mut strips = Vec::new();
     let mut columns = Vec::new();
-    for (v, setup) in values.iter().zip(&setups) {
+    for (i, (v, setup)) in values.iter().zip(&setups).enumerate() {
+        // A swept parameter's run takes its own compile; `compiled` stays the first.
+        if let Some(next) = i.checked_sub(1).and_then(|k| variants.get_mut(k)) {
+            std::mem::swap(&mut compiled, next);
+        }
         if let (Some(c), Some(v)) = (&mut csv_out, v) {
             c.setting(*v);
         }
@@ -144,8 +159,8 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
             }
         }
         if !a.quiet {
-            if let (Some((id, _)), Some(v)) = (swept, v) {
-                outln!("── {id} = {v:.4} ──");
+            if let (Some(_), Some(_)) = (swept, v) {
+                outln!("── {} ──", pot_plan.legend(*v, ""));
             }
             out!("{}", summary::summary(&compiled, &file.name, &run));
         }
@@ -159,6 +174,9 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
         runs.push(run);
         strips.extend(plot_run);
         columns.extend(kept);
+        if let Some(next) = i.checked_sub(1).and_then(|k| variants.get_mut(k)) {
+            std::mem::swap(&mut compiled, next);
+        }
     }
     let title = compiled
         .graph
@@ -330,7 +348,7 @@ fn warn_unstable_step(compiled: &mut Compiled, setup: &Setup) -> Result<(), Erro
 fn report_measures(
     a: &RunArgs,
     compiled: &Compiled,
-    swept: &Option<(String, Vec<f64>)>,
+    swept: Option<&str>,
     values: &[Option<f64>],
     runs: &[simulate::Run<()>],
     columns: &[Columns],
@@ -345,7 +363,7 @@ fn report_measures(
         .map(|c| c.name.as_str())
         .filter(|c| a.measure_channel.as_deref().is_none_or(|m| m == *c))
         .collect();
-    let pot = swept.as_ref().map_or("setting", |s| s.0.as_str());
+    let pot = swept.unwrap_or("setting");
     // measures[channel][run]
     let mut table: Vec<Vec<Option<Measures>>> = Vec::new();
     for ch in &channels {

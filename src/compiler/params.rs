@@ -161,7 +161,10 @@ impl Cx<'_> {
                 Diagnostic::error(
                     Code::Syntax,
                     first.value.span,
-                    format!("expected `NAME = VALUE`, found {}", first.value.node.describe()),
+                    format!(
+                        "expected `NAME = VALUE`, found {}",
+                        first.value.node.describe()
+                    ),
                 )
                 .with_hint(SHAPE),
             );
@@ -269,7 +272,10 @@ impl Cx<'_> {
                         Diagnostic::error(
                             Code::BadValue,
                             v.span,
-                            format!("a parameter's value is a number or an expression, not {}", other.describe()),
+                            format!(
+                                "a parameter's value is a number or an expression, not {}",
+                                other.describe()
+                            ),
                         )
                         .with_hint(SHAPE),
                     );
@@ -313,8 +319,7 @@ impl Cx<'_> {
                     let before = self.errors.len();
                     match self.number(&a.value, false) {
                         Some(x) => {
-                            let setting =
-                                a.key.as_ref().is_none_or(|k| k.node == "setting");
+                            let setting = a.key.as_ref().is_none_or(|k| k.node == "setting");
                             if let (Some(id), true) = (pot, setting) {
                                 self.pot_range(id, x, span);
                             }
@@ -452,7 +457,9 @@ impl Cx<'_> {
                 format!("parameter `{n}` is used before it is declared"),
             )
             .with_label(at, "declared here")
-            .with_hint("a parameter may use only those declared above it; move its `param` line up"));
+            .with_hint(
+                "a parameter may use only those declared above it; move its `param` line up",
+            ));
         }
         let known: Vec<&str> = self
             .params
@@ -467,25 +474,21 @@ impl Cx<'_> {
                 format!("the parameters: {}", known.join(", "))
             }
         });
-        Err(Diagnostic::error(
-            Code::UnknownParam,
-            span,
-            format!("no parameter `{n}`"),
+        Err(
+            Diagnostic::error(Code::UnknownParam, span, format!("no parameter `{n}`"))
+                .with_hint(hint),
         )
-        .with_hint(hint))
     }
 
     fn call(&self, f: &str, args: &[Expr], span: Span) -> Result<f64, Diagnostic> {
         let Some((_, arity)) = FUNCTIONS.iter().find(|(name, _)| *name == f) else {
             let names = FUNCTIONS.iter().map(|(n, _)| *n);
-            return Err(Diagnostic::error(
-                Code::BadExpression,
-                span,
-                format!("no function `{f}`"),
-            )
-            .with_hint(did_you_mean(f, names.clone()).unwrap_or_else(|| {
-                format!("the functions: {}", names.collect::<Vec<_>>().join(", "))
-            })));
+            return Err(
+                Diagnostic::error(Code::BadExpression, span, format!("no function `{f}`"))
+                    .with_hint(did_you_mean(f, names.clone()).unwrap_or_else(|| {
+                        format!("the functions: {}", names.collect::<Vec<_>>().join(", "))
+                    })),
+            );
         };
         let ok = match arity {
             Some(n) => args.len() == *n,

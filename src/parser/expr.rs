@@ -144,10 +144,12 @@ pub fn parse(text: &str, at: Span) -> Result<Expr, Diagnostic> {
             .with_label(whole, "in this expression")
             .with_hint(HINT))
         }
-        Err(_) => Err(
-            Diagnostic::error(Code::Syntax, whole, format!("`{text}` is not an expression"))
-                .with_hint(HINT),
-        ),
+        Err(_) => Err(Diagnostic::error(
+            Code::Syntax,
+            whole,
+            format!("`{text}` is not an expression"),
+        )
+        .with_hint(HINT)),
     }
 }
 

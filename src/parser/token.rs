@@ -153,8 +153,8 @@ pub fn lex(line: &str, base: usize) -> Result<Vec<Token>, Diagnostic> {
         if c == '#' {
             break;
         }
-        let sources = out.iter().any(|t| t.tok == Tok::Arrow)
-            && out.last().is_none_or(|t| t.tok != Tok::Eq);
+        let sources =
+            out.iter().any(|t| t.tok == Tok::Arrow) && out.last().is_none_or(|t| t.tok != Tok::Eq);
         // A `param` line's value runs to its meaning or its comment, spaces and all.
         let declared = matches!(out.as_slice(), [Token { tok: Tok::Word(k), .. }, _, Token { tok: Tok::Eq, .. }] if k == super::ast::PARAM);
         let expression = if sources {
