@@ -84,7 +84,7 @@ pub fn linear(a: &LinearArgs, env: &super::Env) -> Result<i32, Error> {
                 bar.suspend(|| outln!("── {} ──", plan.legend(*v, "")));
             }
         }
-        let model = linearise(&compiled)?;
+        let model = linearise(compiled)?;
         let ev = model.eigenvalues()?;
         bar.inc(1);
         let stable = stability(&ev) == Stability::Stable;

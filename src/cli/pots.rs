@@ -158,14 +158,6 @@ pub struct PotPlan {
 }
 
 impl PotPlan {
-    /// One entry per run: `Some(value)` of the swept pot, or `None` for the single run.
-    pub fn values(&self) -> Vec<Option<f64>> {
-        match &self.swept {
-            Some((_, v)) => v.iter().copied().map(Some).collect(),
-            None => vec![None],
-        }
-    }
-
     /// The settings of one run: the fixed pots and the swept one at `value`.
     pub fn at(&self, value: Option<f64>) -> Vec<(String, f64)> {
         let mut pots = self.fixed.clone();
@@ -261,7 +253,7 @@ mod tests {
             p.at(Some(0.2)),
             vec![("Q1".into(), 0.1), ("Q2".into(), 0.2)]
         );
-        assert_eq!(p.values().len(), 3);
+        assert_eq!(p.swept.as_ref().map(|s| s.1.len()), Some(3));
         assert_eq!(
             fixed("--set", &args(&["Q1=0.1,0.2"]))
                 .unwrap_err()

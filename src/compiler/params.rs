@@ -35,6 +35,8 @@ pub struct Param {
     pub span: Span,
     /// Where its value is written (the whole expression).
     pub value_span: Span,
+    /// The parameters its expression uses.
+    pub uses: Vec<String>,
 }
 
 /// Evaluates the `param` lines of `patch` (with `overrides` in place of declared values) and
@@ -241,6 +243,13 @@ impl Cx<'_> {
             .rev()
             .find(|(o, _)| o == n)
             .map_or(declared, |(_, v)| *v);
+        let uses = match &first.value.node {
+            Value::Expr(e) => e.names().iter().map(|(n, _)| n.to_string()).collect(),
+            Value::Word(w) => expr::parse(w, first.value.span)
+                .map(|e| e.names().iter().map(|(n, _)| n.to_string()).collect())
+                .unwrap_or_default(),
+            _ => Vec::new(),
+        };
         self.params.push(Param {
             name: n.to_string(),
             value,
@@ -248,6 +257,7 @@ impl Cx<'_> {
             meaning,
             span: name.span,
             value_span: first.value.span,
+            uses,
         });
     }
 
@@ -292,11 +302,13 @@ impl Cx<'_> {
         }
     }
 
-    /// Whether a word's expression names a parameter (a unit such as `in/s` names none).
+    /// Whether a word's expression names a parameter, or only constants (`pi/4`); a unit
+    /// such as `in/s` names neither.
     fn of_params(&self, e: &Expr) -> bool {
-        e.names()
-            .iter()
-            .any(|(n, _)| self.declared.contains_key(*n))
+        let names = e.names();
+        let constant = |n: &str| CONSTANTS.iter().any(|(c, _)| *c == n);
+        names.iter().any(|(n, _)| self.declared.contains_key(*n))
+            || names.iter().all(|(n, _)| constant(n))
     }
 
     /// Turns every expression among `args` into a number; `pot`: the pot whose setting these
@@ -343,25 +355,28 @@ impl Cx<'_> {
             return;
         }
         let text = self.text(span).to_string();
-        let used = match expr::parse(&text, span) {
-            Ok(e) => {
-                let mut names: Vec<String> = Vec::new();
-                for (n, _) in e.names() {
-                    if let Some(p) = self.value_of(n) {
-                        let s = if p.value == p.declared {
-                            format!("{n} = {}", g(p.value))
-                        } else {
-                            format!("{n} = {} (in place of {})", g(p.value), g(p.declared))
-                        };
-                        if !names.contains(&s) {
-                            names.push(s);
-                        }
-                    }
-                }
-                names
-            }
+        // The parameters it uses, and those they are computed from.
+        let mut queue: Vec<String> = match expr::parse(&text, span) {
+            Ok(e) => e.names().iter().map(|(n, _)| n.to_string()).collect(),
             Err(_) => Vec::new(),
         };
+        let mut used: Vec<String> = Vec::new();
+        let mut seen: Vec<String> = Vec::new();
+        let mut i = 0;
+        while let Some(n) = queue.get(i).cloned() {
+            i += 1;
+            let Some(p) = self.value_of(&n) else { continue };
+            if seen.contains(&n) {
+                continue;
+            }
+            seen.push(n.clone());
+            used.push(if p.value == p.declared {
+                format!("{n} = {}", g(p.value))
+            } else {
+                format!("{n} = {} (in place of {})", g(p.value), g(p.declared))
+            });
+            queue.extend(p.uses.iter().cloned());
+        }
         let with = if used.is_empty() {
             String::new()
         } else {

@@ -144,6 +144,12 @@ pub fn parse(text: &str, at: Span) -> Result<Expr, Diagnostic> {
             .with_label(whole, "in this expression")
             .with_hint(HINT))
         }
+        Err(_) if text.matches('(').count() > text.matches(')').count() => Err(Diagnostic::error(
+            Code::Syntax,
+            whole,
+            format!("`{text}` has no closing parenthesis"),
+        )
+        .with_hint(HINT)),
         Err(_) => Err(Diagnostic::error(
             Code::Syntax,
             whole,

@@ -109,17 +109,25 @@ fn is_expr_char(c: char) -> bool {
 /// parentheses also spaces and commas (`(K_M / 900)`, `min(a, b)`); 0 if there is none.
 fn expr_extent(s: &str) -> usize {
     let mut depth = 0usize;
+    let mut end = s.len();
     for (i, c) in s.char_indices() {
         match c {
             '(' => depth += 1,
-            ')' if depth == 0 => return i,
+            ')' if depth == 0 => {
+                end = i;
+                break;
+            }
             ')' => depth -= 1,
             ' ' | '\t' | ',' if depth > 0 => {}
             c if is_expr_char(c) => {}
-            _ => return i,
+            _ => {
+                end = i;
+                break;
+            }
         }
     }
-    s.len()
+    // An unclosed `(` ran on over spaces: they are not part of it.
+    s[..end].trim_end().len()
 }
 
 /// An expression token at the start of `rest`, if one is there: a run that is not one

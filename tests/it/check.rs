@@ -363,8 +363,8 @@ fn the_thesis_patches_are_clean() {
     // a real algebraic loop, reported. fig13: Q08 (the optional steady acceleration) is 0,
     // so integrator A08 has only a dead input — on purpose, and said so.
     let want: &[(&str, &[(&str, usize)])] = &[
-        ("patches/fig12.patch", &[("algebraic-loop", 59)]),
-        ("patches/fig13.patch", &[("dead-input", 86)]),
+        ("patches/fig12.patch", &[("algebraic-loop", 83)]),
+        ("patches/fig13.patch", &[("dead-input", 111)]),
         ("patches/fig17.patch", &[]),
         ("patches/mode1.patch", &[]),
         ("patches/examples/oscillator.patch", &[]),
@@ -450,7 +450,7 @@ fn json_report() {
     assert_eq!(v["errors"], 0);
     assert_eq!(v["warnings"], 1);
     assert_eq!(v["findings"][0]["code"], "dead-input");
-    assert_eq!(v["findings"][0]["line"], 86);
+    assert_eq!(v["findings"][0]["line"], 111);
     assert_eq!(v["static"]["amplifiers"].as_array().unwrap().len(), 14);
     assert_eq!(v["static"]["amplifiers"][0]["id"], "A05");
     assert_eq!(v["static"]["amplifiers"][0]["rate"], 0.0);

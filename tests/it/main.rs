@@ -22,6 +22,7 @@ mod machine;
 mod modes;
 mod nonlinear;
 mod overload;
+mod params;
 mod parser;
 mod plot;
 mod realtime;

@@ -166,7 +166,7 @@ errors! {
     "machine pace231r extra" => "syntax", "extra";
     "dfg G01 x=[1, 2 <- A01" => "syntax", "<-";
     "dfg G01 x=[1, 2" => "syntax", "";
-    "dfg G01 x=[1, a] <- A01" => "syntax", "a";
+    "dfg G01 x=[1, \"a\"] <- A01" => "syntax", "\"a\"";
 }
 
 #[test]
