@@ -42,5 +42,5 @@ for p in fig12 fig13 fig17 mode1; do
   run diagram "patches/$p.patch" -o "$out/$p-circuit.svg"
 done
 # Numbers for the table of results.
-run linear patches/mode1.patch --pot Q15=0.00115 | tail -n 8
+run linear patches/mode1.patch --pot Q15=0.00115 --exact-pots | tail -n 8
 run linear patches/fig17.patch --pot Q15=0 --json

@@ -108,6 +108,9 @@ pub enum Code {
     PotOne,
     /// An initial condition at ± the reference (a warning).
     IcAtReference,
+    /// A pot setting written with more digits than the machine's dials hold: set to the
+    /// dial's digits (a warning; `--exact-pots` keeps every digit).
+    PotDigits,
 }
 
 impl Code {

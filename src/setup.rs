@@ -321,6 +321,8 @@ impl PotSlot {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Pots {
     slots: Vec<(PotSlot, f64)>,
+    /// The settings asked for that the machine's dials rounded (`Compiled::dial`).
+    asked: Vec<(PotSlot, f64)>,
     range: PotRange,
     timescale: f64,
 }
@@ -334,11 +336,22 @@ impl Pots {
     ) -> Result<Pots, SetupError> {
         let mut pots = Pots {
             slots: Vec::with_capacity(request.pots.len()),
+            asked: Vec::new(),
             range,
             timescale: 1.0,
         };
+        // A requested setting is set as the dial holds it (an analysis varying one setting
+        // through `with` keeps its values whole).
         for (id, v) in &request.pots {
-            pots = pots.with(PotSlot::find(compiled, id)?, *v, compiled)?;
+            let slot = PotSlot::find(compiled, id)?;
+            pots = pots.with(slot, *v, compiled)?;
+            let set = compiled.dial(*v);
+            if set != *v {
+                if let Some(last) = pots.slots.last_mut() {
+                    last.1 = set;
+                }
+                pots.asked.push((slot, *v));
+            }
         }
         let k = request.timescale.unwrap_or(compiled.graph.run.timescale);
         if !(k.is_finite() && k > 0.0) {
@@ -368,8 +381,27 @@ impl Pots {
         }
         let mut pots = self.clone();
         pots.slots.retain(|(s, _)| *s != slot);
+        pots.asked.retain(|(s, _)| *s != slot);
         pots.slots.push((slot, value));
         Ok(pots)
+    }
+
+    /// Each pot whose dial rounded the setting asked for, and that setting: from these
+    /// settings, or the patch's own for a pot they leave as patched.
+    pub fn asked(&self, compiled: &Compiled) -> Vec<(String, f64)> {
+        compiled
+            .pots
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| {
+                let given = self.slots.iter().any(|(s, _)| s.0 == i);
+                let asked = match given {
+                    true => self.asked.iter().find(|(s, _)| s.0 == i).map(|a| a.1),
+                    false => p.asked,
+                };
+                asked.map(|a| (p.id.clone(), a))
+            })
+            .collect()
     }
 
     /// Writes the settings into the program's parameter slots, applies the time scale and

@@ -25,6 +25,8 @@ pub struct Run<T = Trace> {
     pub report: RunReport,
     /// Pot settings in effect, in patch order.
     pub pots: Vec<(String, f64)>,
+    /// The pots whose setting the machine's dials rounded, with the setting asked for.
+    pub asked: Vec<(String, f64)>,
     /// Warnings about the settings (from the `Setup`), for the caller to show.
     pub warnings: Vec<String>,
     /// The mode schedule the run followed, if the patch or the request gave one.
@@ -125,6 +127,7 @@ pub fn record(
         tally,
         report,
         pots,
+        asked: setup.pots().asked(compiled),
         warnings: setup.warnings().to_vec(),
         schedule,
         timescale: timing.timescale,
@@ -141,6 +144,7 @@ impl Run<()> {
             tally: self.tally,
             report: self.report,
             pots: self.pots,
+            asked: self.asked,
             warnings: self.warnings,
             schedule: self.schedule,
             timescale: self.timescale,

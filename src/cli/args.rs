@@ -27,6 +27,11 @@ pub struct Cli {
         allow_hyphen_values = true
     )]
     pub params: Vec<String>,
+    /// Keep every digit of every pot setting, for every command; by default each setting
+    /// (written, computed, --pot, --param) is set as the machine's dials hold it (pace231r:
+    /// four digits, 0.0000 to 1.0000).
+    #[arg(long, global = true)]
+    pub exact_pots: bool,
 }
 
 #[derive(Debug, Subcommand)]

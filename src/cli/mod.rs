@@ -81,7 +81,11 @@ pub fn main() -> i32 {
             return 2;
         }
     };
-    let env = Env { machine, params };
+    let env = Env {
+        machine,
+        params,
+        exact_pots: cli.exact_pots,
+    };
     let _ = signals::install();
     let result = match cli.command {
         args::Command::Run(a) => run::run(&a, &env),
@@ -141,6 +145,8 @@ pub struct Env {
     pub machine: Option<Machine>,
     /// The `--param` values (at most one a list).
     pub params: pots::PotPlan,
+    /// `--exact-pots`: every digit of every pot setting kept.
+    pub exact_pots: bool,
 }
 
 impl Env {
@@ -150,6 +156,7 @@ impl Env {
         Options {
             machine: self.machine.clone(),
             params,
+            exact_pots: self.exact_pots,
             ..Options::default()
         }
     }

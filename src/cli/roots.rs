@@ -20,6 +20,10 @@ pub fn roots(a: &RootsArgs, env: &super::Env) -> Result<i32, Error> {
         )));
     }
     let (_file, compiled) = super::load(&a.patch, env)?;
+    // The locus is drawn at settings the dials hold (each once); the stability limit is
+    // searched over exact settings between them.
+    let mut values: Vec<f64> = values.iter().map(|v| compiled.dial(*v)).collect();
+    values.dedup();
     let range = if a.unbounded {
         PotRange::Unbounded
     } else {

@@ -33,6 +33,9 @@ pub struct PotInfo {
     pub setting: f64,
     /// Where it is declared.
     pub span: Span,
+    /// The setting the patch asked for, when the machine's dial rounded it (`setting` is
+    /// what the dial holds).
+    pub asked: Option<f64>,
 }
 
 /// An algebraic loop the compiler solves exactly; `path` is the cycle in signal order.
@@ -68,12 +71,24 @@ pub struct Compiled {
     pub files: SourceMap,
     /// The patch's parameters and the values it was compiled with, in declaration order.
     pub params: Vec<super::params::Param>,
+    /// Whether pot settings keep every digit (`Options::exact_pots`).
+    pub exact_pots: bool,
 }
 
 impl Compiled {
     /// The pot of this ID.
     pub fn pot(&self, id: &str) -> Option<&PotInfo> {
         self.pots.iter().find(|p| p.id == id)
+    }
+
+    /// A pot setting as this compile's machine sets it: rounded to its dial's digits, or
+    /// kept whole with `exact_pots`.
+    pub fn dial(&self, v: f64) -> f64 {
+        if self.exact_pots {
+            v
+        } else {
+            self.graph.machine.dial(v)
+        }
     }
 
     /// The global time scale in effect: every integrator runs `k` times faster.

@@ -196,6 +196,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
                 param,
                 setting: el.param("setting"),
                 span: graph.spans[i],
+                asked: graph.asked.get(&el.id).copied(),
             }
         })
         .collect();
@@ -261,6 +262,7 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
         // `compile` puts in the files it read.
         files: Default::default(),
         params: Vec::new(),
+        exact_pots: false,
     };
     if let Err(e) = compiled.program.prepare() {
         let path = &compiled.loops[e.block].path;

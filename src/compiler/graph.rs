@@ -25,6 +25,8 @@ pub struct Graph {
     pub checks: Vec<Expect>,
     /// Where the run's timing is set: the `run` line, else the `modes`/`repop` line, if any.
     pub timing_span: Option<Span>,
+    /// Pot settings the machine's dials rounded: pot ID → the value asked for.
+    pub asked: std::collections::HashMap<String, f64>,
 }
 
 /// One expected value of a `check` line (`check A22=-50 A06.rate=0 tol=0.01`).

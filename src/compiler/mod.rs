@@ -35,6 +35,9 @@ pub struct Options {
     /// Parameter values that replace the patch's declared ones (`--param`), by name; each
     /// must name a `param` of the patch.
     pub params: Vec<(String, f64)>,
+    /// Keep every digit of a pot setting (`--exact-pots`); otherwise each setting, written,
+    /// computed or given (`setup::Pots::new`), is rounded to the machine's `pot_digits`.
+    pub exact_pots: bool,
 }
 
 /// Parses and compiles a patch: reads its includes (relative to `file.name`), expands its
@@ -72,7 +75,7 @@ fn build(file: &SourceFile, opts: &Options) -> Result<(Compiled, Vec<Diagnostic>
     diagnostics.extend(expand_diags);
     // Expressions become numbers before resolving; one that fails leaves a value the
     // resolver would only misreport.
-    let (params, param_diags) = params::evaluate(&mut ast, &opts.params, &files)?;
+    let (params, computed, param_diags) = params::evaluate(&mut ast, &opts.params, &files)?;
     blocking |= param_diags.iter().any(Diagnostic::is_error);
     diagnostics.extend(param_diags);
     // A file whose every line failed to parse is not also "empty".
@@ -86,7 +89,7 @@ fn build(file: &SourceFile, opts: &Options) -> Result<(Compiled, Vec<Diagnostic>
     let graph = if blocking || not_patch {
         None
     } else {
-        let (graph, resolve_diags) = resolve::resolve(&ast, opts, base);
+        let (graph, resolve_diags) = resolve::resolve(&ast, opts, base, &computed);
         diagnostics.extend(
             resolve_diags
                 .into_iter()
@@ -113,6 +116,7 @@ fn build(file: &SourceFile, opts: &Options) -> Result<(Compiled, Vec<Diagnostic>
     expand::locate(&files, &mut recovered);
     compiled.files = files;
     compiled.params = params;
+    compiled.exact_pots = opts.exact_pots;
     // The patch's own time scale is part of the machine as patched, for every command.
     let k = compiled.graph.run.timescale;
     if k != 1.0 {

@@ -18,7 +18,7 @@ use crate::parser::{Arg, Patch, Statement, Value, PARAM};
 use crate::source::SourceMap;
 use crate::span::{Span, Spanned};
 use crate::suggest::did_you_mean;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 /// A parameter of the patch and the value it was compiled with.
 #[derive(Clone, Debug, PartialEq)]
@@ -40,17 +40,19 @@ pub struct Param {
 }
 
 /// Evaluates the `param` lines of `patch` (with `overrides` in place of declared values) and
-/// every expression in it; removes the `param` lines. Returns the parameters and the
-/// diagnostics; an override naming no parameter is an [`Error::UnknownParam`].
+/// every expression in it; removes the `param` lines. Returns the parameters, the spans of
+/// the values that were computed (not written as one number) and the diagnostics; an
+/// override naming no parameter is an [`Error::UnknownParam`].
 pub fn evaluate(
     patch: &mut Patch,
     overrides: &[(String, f64)],
     files: &SourceMap,
-) -> Result<(Vec<Param>, Vec<Diagnostic>), Error> {
+) -> Result<(Vec<Param>, HashSet<Span>, Vec<Diagnostic>), Error> {
     let mut cx = Cx {
         params: Vec::new(),
         declared: HashMap::new(),
         errors: Vec::new(),
+        computed: HashSet::new(),
         files,
     };
     // Every name first, so a use before the declaration can point at it.
@@ -94,7 +96,7 @@ pub fn evaluate(
             }
         }
     }
-    Ok((cx.params, cx.errors))
+    Ok((cx.params, cx.computed, cx.errors))
 }
 
 /// A `param` line's name, value and meaning, if `s` is one with a name.
@@ -134,6 +136,8 @@ struct Cx<'f> {
     /// Every declared name and where (the first declaration).
     declared: HashMap<String, Span>,
     errors: Vec<Diagnostic>,
+    /// The values computed from expressions.
+    computed: HashSet<Span>,
     files: &'f SourceMap,
 }
 
@@ -331,6 +335,7 @@ impl Cx<'_> {
                     let before = self.errors.len();
                     match self.number(&a.value, false) {
                         Some(x) => {
+                            self.computed.insert(span);
                             let setting = a.key.as_ref().is_none_or(|k| k.node == "setting");
                             if let (Some(id), true) = (pot, setting) {
                                 self.pot_range(id, x, span);

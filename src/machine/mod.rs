@@ -29,6 +29,9 @@ pub struct Machine {
     pub time_scales: Cow<'static, [f64]>,
     /// Largest number of straight segments of a diode function generator.
     pub dfg_segments: usize,
+    /// The digits a pot's dial holds after the point: settings are rounded to them
+    /// (`compiler::Options::exact_pots` keeps every digit).
+    pub pot_digits: u32,
     /// How many of each unit the machine has; a unit not listed is one it lacks, except
     /// summers and inverters on a machine with an amplifier pool (they come from the pool).
     pub capacity: Cow<'static, [(Unit, usize)]>,
@@ -53,6 +56,9 @@ pub const PACE_231R: Machine = Machine {
     overload: 100.0,
     time_scales: Cow::Borrowed(&[1.0, 10.0]),
     dfg_segments: 10,
+    // Its pots are set to four digits, 0.0000 to 1.0000 (issue 13; the summary and `check`
+    // have always shown four).
+    pot_digits: 4,
     capacity: Cow::Borrowed(&[
         (Unit::Integrator, 20),
         (Unit::Pot, 90),
@@ -82,6 +88,9 @@ pub const THE_ANALOG_THING: Machine = Machine {
     overload: 10.0,
     time_scales: Cow::Borrowed(&[1.0, 100.0]),
     dfg_segments: 0,
+    // (chosen) Its coefficient pots are ten-turn dials set while reading the panel
+    // voltmeter, which shows three digits: 0.000 to 1.000.
+    pot_digits: 3,
     capacity: Cow::Borrowed(&[
         (Unit::Integrator, 5),
         (Unit::Summer, 4),
@@ -94,6 +103,19 @@ pub const THE_ANALOG_THING: Machine = Machine {
     amplifier_pool: None,
     file: None,
 };
+
+/// The most digits a profile's `pot_digits` may give (a double holds about 15).
+pub const MAX_POT_DIGITS: u32 = 9;
+
+impl Machine {
+    /// `v` as this machine's dials set it: rounded to `pot_digits` after the point (half away
+    /// from zero). A value of at most that many digits, as a literal, comes back as the same
+    /// double.
+    pub fn dial(&self, v: f64) -> f64 {
+        let scale = 10f64.powi(self.pot_digits as i32);
+        (v * scale).round() / scale
+    }
+}
 
 /// The built-in machines.
 pub const MACHINES: &[&Machine] = &[&PACE_231R, &THE_ANALOG_THING];

@@ -44,6 +44,7 @@ struct RawProfile {
     overload: Option<Spanned<f64>>,
     time_scales: Option<Spanned<Vec<Spanned<f64>>>>,
     dfg_segments: Option<Spanned<i64>>,
+    pot_digits: Option<Spanned<i64>>,
     capacity: Spanned<RawCapacity>,
     amplifier_pool: Option<Spanned<i64>>,
 }
@@ -178,6 +179,22 @@ pub fn parse(file: &SourceFile) -> Result<Machine, ProfileError> {
         None => 0,
         Some(v) => count(v, "dfg_segments")?,
     };
+    let pot_digits = match &raw.pot_digits {
+        None => 4,
+        Some(v) => match u32::try_from(*v.get_ref()) {
+            Ok(d) if (1..=super::MAX_POT_DIGITS).contains(&d) => d,
+            _ => {
+                return Err(fail(
+                    Some(v.span()),
+                    format!(
+                        "`pot_digits` must be a whole number from 1 to {}, not {}",
+                        super::MAX_POT_DIGITS,
+                        v.get_ref()
+                    ),
+                ))
+            }
+        },
+    };
     let amplifier_pool = match &raw.amplifier_pool {
         None => None,
         Some(v) => match count(v, "amplifier_pool")? {
@@ -216,6 +233,7 @@ pub fn parse(file: &SourceFile) -> Result<Machine, ProfileError> {
         overload,
         time_scales: Cow::Owned(time_scales),
         dfg_segments,
+        pot_digits,
         capacity: Cow::Owned(capacity),
         amplifier_pool,
         file: Some(file.name.clone()),

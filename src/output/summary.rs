@@ -39,7 +39,21 @@ pub fn summary<T>(compiled: &Compiled, file: &str, run: &Run<T>) -> String {
                 .pot(id)
                 .and_then(|p| p.label.clone())
                 .unwrap_or_default();
-            let _ = writeln!(s, "  {id:<6} {v:.4}  {label}");
+            // The setting used, every digit of it beyond the dial's (`exact_pots`); beside it
+            // the one asked for when the dial rounded it.
+            let used = if g.machine.dial(*v) == *v {
+                format!("{v:.4}")
+            } else {
+                format!("{v}")
+            };
+            match run.asked.iter().find(|(a, _)| a == id) {
+                Some((_, asked)) => {
+                    let _ = writeln!(s, "  {id:<6} {used}  {label} (asked {asked})");
+                }
+                None => {
+                    let _ = writeln!(s, "  {id:<6} {used}  {label}");
+                }
+            }
         }
     }
     let channels = &compiled.graph.channels;

@@ -128,7 +128,10 @@ impl Resolver {
                     }
                 },
                 (ParamType::Number { range, .. }, Some(v)) => {
-                    let n = self.number_in(&v.node, v.span, p.name, range);
+                    let mut n = self.number_in(&v.node, v.span, p.name, range);
+                    if let (Kind::Pot, Some(x)) = (kind, n) {
+                        n = Some(self.dial(decl, x, v.span));
+                    }
                     params.push(n.unwrap_or(f64::NAN));
                 }
                 (
@@ -431,6 +434,34 @@ impl Resolver {
         if kind == Kind::Dfg && data.tables.len() == 2 {
             self.check_table(&given);
         }
+    }
+
+    /// A pot's setting as the machine's dial holds it (see `Machine::dial`); a written
+    /// number with more digits than the dial is set to it with a warning.
+    fn dial(&mut self, decl: &ElementDecl, x: f64, span: Span) -> f64 {
+        if self.exact_pots {
+            return x;
+        }
+        let set = self.machine.dial(x);
+        if set == x {
+            return x;
+        }
+        self.asked.insert(decl.id.node.clone(), x);
+        if !self.computed.contains(&span) {
+            let d = self.machine.pot_digits as usize;
+            self.warnings.push(
+                Diagnostic::warning(
+                    Code::PotDigits,
+                    span,
+                    format!(
+                        "pot {} is set to {set:.d$}: a {} pot holds {d} digits, not {x}",
+                        decl.id.node, self.machine.name
+                    ),
+                )
+                .with_hint("--exact-pots keeps every digit"),
+            );
+        }
+        set
     }
 
     pub(super) fn number_in(

@@ -17,7 +17,7 @@ use crate::parser::{Directive, ElementDecl, Patch, Statement, Value, RECORD};
 use crate::span::{Span, Spanned};
 use crate::suggest::did_you_mean;
 use element::{params_of, parse_id};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 /// The CSV columns of traces (time, problem time, mode segments, rep-op repetitions), which
@@ -28,6 +28,13 @@ const RESERVED_COLUMNS: &[&str] = &["t", "t_problem", "segment", "mode", "rep"];
 pub const CHECK_TOL: f64 = 0.01;
 
 struct Resolver {
+    /// Keep pot settings whole (`Options::exact_pots`).
+    exact_pots: bool,
+    /// Values computed from expressions.
+    computed: HashSet<Span>,
+    /// Pot settings the dials rounded, by the pot's ID: the value asked for.
+    asked: HashMap<String, f64>,
+    warnings: Vec<Diagnostic>,
     errors: Vec<Diagnostic>,
     /// Errors `check` reports but compiles past (`Options::lenient`): gains the machine lacks,
     /// recorder channels with no source. Counted so that they do not drop their element.
@@ -53,8 +60,19 @@ struct Resolver {
 const SUGGEST_BUDGET: usize = 1_000_000;
 
 /// Resolves `patch`; profile files named on its `machine` line are read relative to `base`.
-pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Vec<Diagnostic>) {
+/// `computed`: the spans of values computed from expressions (rounded to the dials without a
+/// warning).
+pub fn resolve(
+    patch: &Patch,
+    opts: &Options,
+    base: &Path,
+    computed: &HashSet<Span>,
+) -> (Option<Graph>, Vec<Diagnostic>) {
     let mut r = Resolver {
+        exact_pots: opts.exact_pots,
+        computed: computed.clone(),
+        asked: HashMap::new(),
+        warnings: Vec::new(),
         errors: Vec::new(),
         recoverable: 0,
         lenient: opts.lenient,
@@ -242,8 +260,11 @@ pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Ve
             .with_hint("declare elements like `integrator A01 <- A02` or `pot Q01 0.5 <- +REF`"),
         );
     }
-    if r.fatal() > 0 || (!r.lenient && !r.errors.is_empty()) {
-        return (None, r.errors);
+    let fail = r.fatal() > 0 || (!r.lenient && !r.errors.is_empty());
+    let mut errors = std::mem::take(&mut r.errors);
+    errors.append(&mut r.warnings);
+    if fail {
+        return (None, errors);
     }
     let graph = Graph {
         title,
@@ -254,8 +275,9 @@ pub fn resolve(patch: &Patch, opts: &Options, base: &Path) -> (Option<Graph>, Ve
         channels,
         checks,
         timing_span: run_seen.or(schedule_seen),
+        asked: r.asked,
     };
-    (Some(graph), r.errors)
+    (Some(graph), errors)
 }
 
 impl Resolver {
