@@ -75,7 +75,11 @@ fn build(file: &SourceFile, opts: &Options) -> Result<(Compiled, Vec<Diagnostic>
     diagnostics.extend(expand_diags);
     // Expressions become numbers before resolving; one that fails leaves a value the
     // resolver would only misreport.
-    let (params, computed, param_diags) = params::evaluate(&mut ast, &opts.params, &files)?;
+    let params::Evaluated {
+        params,
+        computed,
+        diagnostics: param_diags,
+    } = params::evaluate(&mut ast, &opts.params, &files)?;
     blocking |= param_diags.iter().any(Diagnostic::is_error);
     diagnostics.extend(param_diags);
     // A file whose every line failed to parse is not also "empty".

@@ -39,15 +39,24 @@ pub struct Param {
     pub uses: Vec<String>,
 }
 
+/// What [`evaluate`] found.
+pub struct Evaluated {
+    /// The parameters, in declaration order.
+    pub params: Vec<Param>,
+    /// The spans of the values computed from expressions (not written as one number).
+    pub computed: HashSet<Span>,
+    /// Its errors.
+    pub diagnostics: Vec<Diagnostic>,
+}
+
 /// Evaluates the `param` lines of `patch` (with `overrides` in place of declared values) and
-/// every expression in it; removes the `param` lines. Returns the parameters, the spans of
-/// the values that were computed (not written as one number) and the diagnostics; an
-/// override naming no parameter is an [`Error::UnknownParam`].
+/// every expression in it; removes the `param` lines. An override naming no parameter is an
+/// [`Error::UnknownParam`].
 pub fn evaluate(
     patch: &mut Patch,
     overrides: &[(String, f64)],
     files: &SourceMap,
-) -> Result<(Vec<Param>, HashSet<Span>, Vec<Diagnostic>), Error> {
+) -> Result<Evaluated, Error> {
     let mut cx = Cx {
         params: Vec::new(),
         declared: HashMap::new(),
@@ -96,7 +105,11 @@ pub fn evaluate(
             }
         }
     }
-    Ok((cx.params, cx.computed, cx.errors))
+    Ok(Evaluated {
+        params: cx.params,
+        computed: cx.computed,
+        diagnostics: cx.errors,
+    })
 }
 
 /// A `param` line's name, value and meaning, if `s` is one with a name.
