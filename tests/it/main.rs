@@ -25,6 +25,7 @@ mod overload;
 mod params;
 mod parser;
 mod plot;
+mod pots_rounding;
 mod realtime;
 mod scale;
 mod subcircuit;

@@ -9,8 +9,10 @@ use analog::error::Error;
 use analog::source::SourceFile;
 
 fn build_with(src: &str, params: &[(&str, f64)]) -> Result<Compiled, Error> {
+    // Every digit: these tests are about the arithmetic (tests/it/pots_rounding.rs rounds).
     let opts = Options {
         params: params.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
+        exact_pots: true,
         ..Options::default()
     };
     compile_with(&SourceFile::new("t.patch", src), &opts)

@@ -38,18 +38,18 @@ fn patch_text(name: &str) -> String {
         .text
 }
 
-/// `text` with `from` replaced by `to`, which must occur exactly once.
-fn edit(text: &str, from: &str, to: &str) -> String {
-    assert_eq!(
-        text.matches(from).count(),
-        1,
-        "`{from}` should occur once in the patch"
-    );
-    text.replacen(from, to, 1)
-}
-
 fn build(name: &str, text: &str) -> Compiled {
     compile(&SourceFile::new(name, text)).unwrap_or_else(|e| panic!("{name} does not compile: {e}"))
+}
+
+/// The patch with some of its parameters set (as `--param` does).
+fn build_with(name: &str, params: &[(&str, f64)]) -> Compiled {
+    let opts = analog::compiler::Options {
+        params: params.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
+        ..Default::default()
+    };
+    analog::compiler::compile_with(&SourceFile::new(name, patch_text(name)), &opts)
+        .unwrap_or_else(|e| panic!("{name} does not compile: {e}"))
 }
 
 /// Runs a compiled patch and checks that it completed with every amplifier within the reference.
@@ -111,13 +111,8 @@ struct SineCase {
 fn check_sine(case: &SineCase) -> f64 {
     let omega = case.ratio * OMEGA_M;
     let hz = omega / (2.0 * PI);
-    let text = edit(
-        &patch_text(case.file),
-        "freq=4.775",
-        &format!("freq={hz:.12}"),
-    );
     let what = format!("{} Q15={} at {} ω_m", case.file, case.q15, case.ratio);
-    let mut c = build(case.file, &text);
+    let mut c = build_with(case.file, &[("F_HZ", hz)]);
     // Control off rings at ω_m for tens of seconds: give it longer, the Hann window does the rest.
     let time = if case.q15 == 0.0 { 40.0 } else { 20.0 };
     let r = run_checked(&mut c, &what, &[("Q15", case.q15)], Some(time));
@@ -355,10 +350,10 @@ fn fig17_step_matches_reference() {
 /// The sinusoidal case of figure 18: the step off, F01 on at 1 g (77.218 V), from rest.
 #[test]
 fn fig17_sine_input_matches_reference() {
-    let text = patch_text("fig17.patch");
-    let text = edit(&text, "time=0.1 level=77.218", "time=0.1 level=0");
-    let text = edit(&text, "amplitude=0 freq=5.0", "amplitude=77.218 freq=2.0");
-    let mut c = build("fig17.patch (sine)", &text);
+    // The step off (Z_G = 0), F01 at 1 g (A_G = 1: 77.218 V) and 2 Hz.
+    let mut c = build_with("fig17.patch", &[("Z_G", 0.0), ("A_G", 1.0), ("F_HZ", 2.0)]);
+    let f01 = c.graph.elements.iter().find(|e| e.id == "F01").unwrap();
+    assert!(f01.params.contains(&77.218) && f01.params.contains(&2.0));
     for q15 in [0.0231, 0.231] {
         let what = format!("fig17 Q15={q15} 1 g at 2 Hz");
         let r = run_checked(&mut c, &what, &[("Q15", q15)], None);
