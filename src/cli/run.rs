@@ -200,7 +200,7 @@ pub fn run(a: &RunArgs, env: &super::Env) -> Result<i32, Error> {
         }
     }
     if a.measure {
-        report_measures(a, &compiled, swept, &values, &runs, &columns, &title)?;
+        report_measures(a, &compiled, &pot_plan, &values, &runs, &columns, &title)?;
     }
     // Stopped by a signal: the outputs hold the run so far; a comparison of it would mislead.
     if super::signals::stopped() {
@@ -348,7 +348,7 @@ fn warn_unstable_step(compiled: &mut Compiled, setup: &Setup) -> Result<(), Erro
 fn report_measures(
     a: &RunArgs,
     compiled: &Compiled,
-    swept: Option<&str>,
+    plan: &Runs,
     values: &[Option<f64>],
     runs: &[simulate::Run<()>],
     columns: &[Columns],
@@ -363,7 +363,8 @@ fn report_measures(
         .map(|c| c.name.as_str())
         .filter(|c| a.measure_channel.as_deref().is_none_or(|m| m == *c))
         .collect();
-    let pot = swept.unwrap_or("setting");
+    let pot = plan.name().unwrap_or("setting");
+    let by_param = plan.by_param();
     // measures[channel][run]
     let mut table: Vec<Vec<Option<Measures>>> = Vec::new();
     for ch in &channels {
@@ -419,7 +420,10 @@ fn report_measures(
             outln!(
                 "  {:<12}{:>9}{:>12.5}{:>12}{:>11}{:>13}{:>9}{:>12}",
                 ch,
-                v.map_or("—".into(), |v| format!("{v:.4}")),
+                v.map_or("—".into(), |v| match by_param {
+                    true => crate::number::g(v),
+                    false => format!("{v:.4}"),
+                }),
                 m.peak,
                 m.steady.map_or("not settled".into(), |l| format!("{l:.5}")),
                 fmt(m.overshoot, 4),
