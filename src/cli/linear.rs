@@ -93,7 +93,7 @@ pub fn linear(a: &LinearArgs, machine: Option<&Machine>) -> Result<i32, Error> {
             many => outln!("{}", serde_json::Value::Array(many.to_vec())),
         }
     }
-    let legend = |v: &Option<f64>| plan.legend(*v, "exact (linear model)");
+    let legend = |v: &Option<f64>| plan.legend(&compiled, *v, "exact (linear model)");
     if let Some(path) = &a.csv {
         match swept {
             None => csv::write_response(path, &curves[0].1)?,

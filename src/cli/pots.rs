@@ -2,6 +2,7 @@
 //! `ID=V`, a list `ID=V1,V2,…`, or a range `ID=FROM:TO:STEP` (TO included when on the grid).
 //! The values are only parsed here; `setup::Pots` checks them against the patch.
 
+use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::number::g;
 
@@ -140,10 +141,11 @@ impl PotPlan {
         }
     }
 
-    /// The legend of the run at `value`: `Q15 = 0.0231`, or `single` for an unswept run.
-    pub fn legend(&self, value: Option<f64>, single: &str) -> String {
+    /// The legend of the run at `value` (`output::legend::label`: `Q15 = 0.0231`, or
+    /// `k_c = 2.31` for a pot the patch names), or `single` for an unswept run.
+    pub fn legend(&self, compiled: &Compiled, value: Option<f64>, single: &str) -> String {
         match (&self.swept, value) {
-            (Some((id, _)), Some(v)) => format!("{id} = {v:.4}"),
+            (Some((id, _)), Some(v)) => crate::output::legend::pot_label(compiled, id, v),
             _ => single.to_string(),
         }
     }

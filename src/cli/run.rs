@@ -172,7 +172,7 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
         let overlay: Vec<(String, &plot::Strips)> = values
             .iter()
             .zip(&strips)
-            .map(|(v, s)| (pot_plan.legend(*v, ""), s))
+            .map(|(v, s)| (pot_plan.legend(&compiled, *v, ""), s))
             .collect();
         plot::write_strips(p, &title, &overlay)?;
     }

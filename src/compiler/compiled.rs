@@ -27,6 +27,10 @@ pub struct PotInfo {
     pub id: String,
     /// Its label, if the patch gives one.
     pub label: Option<String>,
+    /// What legends call its setting (`name=k_c`), if the patch says.
+    pub name: Option<String>,
+    /// The named quantity per unit of setting (`factor=100`; 1 when not given).
+    pub factor: f64,
     /// Its parameter slot in the program.
     pub param: usize,
     /// The setting the patch gives it.

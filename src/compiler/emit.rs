@@ -193,6 +193,8 @@ pub fn emit(graph: Graph, mut diagnostics: Vec<Diagnostic>) -> Result<Compiled, 
             PotInfo {
                 id: el.id.clone(),
                 label: el.label.clone(),
+                name: el.data.name.clone(),
+                factor: el.param("factor"),
                 param,
                 setting: el.param("setting"),
                 span: graph.spans[i],

@@ -51,6 +51,8 @@ pub enum ParamType {
     Table,
     /// The ID of a comparator that drives the element, kept in `Element::data.control`.
     Control,
+    /// A display name (a word or quoted text), kept in `Element::data.name`.
+    Name,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -354,6 +356,8 @@ pub struct Data {
     pub tables: Vec<Vec<f64>>,
     /// The element index of the comparator named by `control=`.
     pub control: Option<usize>,
+    /// A `Name` parameter's text (a pot's `name=k_c`: what legends call it).
+    pub name: Option<String>,
 }
 
 impl Element {

@@ -9,12 +9,25 @@ pub const SPEC: Spec = Spec::new(
     lower,
 )
 .id(IdForm::Pot)
-.params(&[num(
-    "setting",
-    None,
-    Range::Unit,
-    "dial setting, 0.0000 to 1.0000 (four digits on the machine)",
-)])
+.params(&[
+    num(
+        "setting",
+        None,
+        Range::Unit,
+        "dial setting, 0.0000 to 1.0000 (four digits on the machine)",
+    ),
+    ParamSpec {
+        name: "name",
+        ty: ParamType::Name,
+        doc: "what the setting stands for in legends (`k_c`); none: the pot's ID",
+    },
+    num(
+        "factor",
+        Some(1.0),
+        Range::Any,
+        "the named quantity per unit of setting (`k_c` = 100 · setting: 100)",
+    ),
+])
 .positional("setting")
 .uses(&[Unit::Pot]);
 

@@ -8,6 +8,7 @@ pub mod chart;
 pub mod csv;
 pub mod diagram;
 mod figure;
+pub mod legend;
 pub mod plot;
 pub mod stdout;
 pub mod summary;

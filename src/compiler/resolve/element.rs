@@ -131,6 +131,27 @@ impl Resolver {
                     let n = self.number_in(&v.node, v.span, p.name, range);
                     params.push(n.unwrap_or(f64::NAN));
                 }
+                // A name is optional: without it the element is called by its ID.
+                (ParamType::Name, None) => params.push(f64::NAN),
+                (ParamType::Name, Some(v)) => {
+                    match &v.node {
+                        Value::Word(w) | Value::Text(w) if !w.trim().is_empty() => {
+                            data.name = Some(w.trim().to_string())
+                        }
+                        other => self.errors.push(
+                            Diagnostic::error(
+                                Code::BadValue,
+                                v.span,
+                                format!("`{}` must be a name, not {}", p.name, other.describe()),
+                            )
+                            .with_hint(format!(
+                                "e.g. `{}=k_c` or `{}=\"k_c\"` (what legends call the setting)",
+                                p.name, p.name
+                            )),
+                        ),
+                    }
+                    params.push(f64::NAN);
+                }
                 (
                     ty @ (ParamType::Amplifier
                     | ParamType::Choice(_)

@@ -1,0 +1,83 @@
+//! The text that says which setting a curve or run is: the one place legends are worded, so
+//! every plot (and any later kind of setting) labels its curves the same way.
+
+use crate::compiler::{Compiled, PotInfo};
+
+/// The legend of a pot at `value`: `Q15 = 0.2310` (the dial's four digits), or, when the
+/// patch gives the pot a `name=` and `factor=`, the quantity it stands for, `k_c = 23.1`
+/// (value × factor, to the dial's resolution, trailing zeros dropped).
+pub fn label(id: &str, pot: Option<&PotInfo>, value: f64) -> String {
+    match pot.and_then(|p| Some((p.name.as_deref()?, p.factor))) {
+        Some((name, factor)) => format!("{name} = {}", scaled(value, factor)),
+        None => format!("{id} = {value:.4}"),
+    }
+}
+
+/// The legend of a pot in a patch: [`label`] with the pot's meaning looked up by its ID.
+pub fn pot_label(compiled: &Compiled, id: &str, value: f64) -> String {
+    label(id, compiled.pot(id), value)
+}
+
+/// What an axis over the pot's settings is called: its name when it has one (`k_c`), else
+/// its ID.
+pub fn axis_name(compiled: &Compiled, id: &str) -> String {
+    match compiled.pot(id).and_then(|p| p.name.as_deref()) {
+        Some(name) => name.to_string(),
+        None => id.to_string(),
+    }
+}
+
+/// `value × factor` to the resolution of a four-digit dial (1e-4 × |factor|), shortest form.
+fn scaled(value: f64, factor: f64) -> String {
+    let v = value * factor;
+    let resolution = (1e-4 * factor.abs()).log10();
+    let decimals = if resolution.is_finite() {
+        (-resolution.floor()).max(0.0) as usize
+    } else {
+        4
+    };
+    let text = format!("{v:.decimals$}");
+    let text = if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    };
+    if text == "-0" {
+        "0".into()
+    } else {
+        text
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pot(name: Option<&str>, factor: f64) -> PotInfo {
+        PotInfo {
+            id: "Q15".into(),
+            label: None,
+            name: name.map(String::from),
+            factor,
+            param: 0,
+            setting: 0.0,
+            span: crate::span::Span::new(0, 0),
+        }
+    }
+
+    #[test]
+    fn legends_name_the_quantity_when_the_patch_gives_one() {
+        assert_eq!(label("Q15", None, 0.231), "Q15 = 0.2310");
+        assert_eq!(label("Q15", Some(&pot(None, 100.0)), 0.231), "Q15 = 0.2310");
+        let kc = pot(Some("k_c"), 100.0);
+        assert_eq!(label("Q15", Some(&kc), 0.231), "k_c = 23.1");
+        assert_eq!(label("Q15", Some(&kc), 0.0231), "k_c = 2.31");
+        assert_eq!(label("Q15", Some(&kc), 0.0), "k_c = 0");
+        assert_eq!(label("Q15", Some(&kc), 0.5), "k_c = 50");
+        assert_eq!(
+            label("Q15", Some(&pot(Some("g"), 1.0)), 0.12345),
+            "g = 0.1235"
+        );
+        assert_eq!(label("Q15", Some(&pot(Some("g"), -2.0)), 0.25), "g = -0.5");
+    }
+}
