@@ -78,6 +78,35 @@ pub struct CheckArgs {
     pub quiet: bool,
 }
 
+/// The gain axis of a frequency plot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum GainAxisArg {
+    /// The gain ratio on a linear axis.
+    Lin,
+    /// The gain ratio on a logarithmic axis.
+    Log,
+    /// 20·log10 of the gain ratio, in decibels.
+    Db,
+}
+
+/// How `freq` and `linear` draw a frequency response (`--plot`).
+#[derive(Debug, Args)]
+pub struct ResponsePlotArgs {
+    /// The plot's gain axis: lin, log or db (20·log10 gain). Default: log with --log, else
+    /// lin. Independent of the frequency spacing.
+    #[arg(long, value_enum, value_name = "AXIS", requires = "plot")]
+    pub gain_axis: Option<GainAxisArg>,
+    /// Plot against ω/ω_m, the frequency relative to ω_m = RAD_S (in rad/s, e.g. 30 for the
+    /// thesis patches), instead of hertz. --from/--to and the CSV stay in hertz.
+    #[arg(
+        long,
+        value_name = "RAD_S",
+        allow_hyphen_values = true,
+        requires = "plot"
+    )]
+    pub omega: Option<f64>,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum MethodArg {
     Rk4,
@@ -226,6 +255,8 @@ pub struct FreqArgs {
     /// Plot gain and phase against frequency (.png or .svg).
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub axes: ResponsePlotArgs,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -284,6 +315,8 @@ pub struct LinearArgs {
     /// Plot gain and phase against frequency, one curve per pot value (.png or .svg).
     #[arg(long, value_name = "FILE", requires = "input")]
     pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub axes: ResponsePlotArgs,
     /// Replace an output file even if it is read-only (its mode is kept).
     #[arg(long)]
     pub force: bool,

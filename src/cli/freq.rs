@@ -1,12 +1,13 @@
 //! `analog freq`: a sine sweep, the way the analog computer did it.
 
-use super::args::FreqArgs;
+use super::args::{FreqArgs, GainAxisArg, ResponsePlotArgs};
 use crate::analysis::sweep::{self, Plan, Point};
 use crate::analysis::unwrap_degrees;
 use crate::error::Error;
 use crate::machine::Machine;
 use crate::number::g;
-use crate::output::{chart, csv};
+use crate::output::chart::{Axes, GainAxis};
+use crate::output::{chart, csv, legend};
 use crate::setup::{PotRange, Request};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -24,6 +25,8 @@ pub fn freq(a: &FreqArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     let setup = super::setup::stepping(&compiled, &request, PotRange::Machine)?;
     let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
     super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
+    let (title, ratio) = legend::response_title(&compiled, &a.input, &a.output);
+    let axes = axes(&a.axes, a.log, ratio)?;
     let freqs = sweep::frequencies(a.from, a.to, a.points, a.log)?;
     let plan = Plan::new(&compiled, &setup, &a.input, &a.output, a.source.as_deref())?;
     plan.check(&freqs)?;
@@ -96,12 +99,6 @@ pub fn freq(a: &FreqArgs, machine: Option<&Machine>) -> Result<i32, Error> {
             let shift = 360.0 * ((m0 - e0) / 360.0).round();
             exact.iter_mut().for_each(|r| r.2 += shift);
         }
-        let title = format!(
-            "{}: {} / {}",
-            compiled.graph.title.as_deref().unwrap_or(&file.name),
-            a.output,
-            a.input
-        );
         // A nonlinear patch's model is its linearisation about the start, not the answer.
         let model = if plan.is_exact() {
             "exact (linear model)"
@@ -109,9 +106,32 @@ pub fn freq(a: &FreqArgs, machine: Option<&Machine>) -> Result<i32, Error> {
             "linearised at t = 0"
         };
         let series = [("simulated".to_string(), rows), (model.to_string(), exact)];
-        chart::sweep_response(path, &title, &series, a.log)?;
+        chart::sweep_response(path, &title, &series, &axes)?;
     }
     Ok(0)
+}
+
+/// The plot's axes from `--gain-axis` and `--omega` (checked before anything runs).
+pub(super) fn axes(a: &ResponsePlotArgs, log: bool, ratio: String) -> Result<Axes, Error> {
+    let mut axes = Axes::new(log);
+    if let Some(g) = a.gain_axis {
+        axes.gain = match g {
+            GainAxisArg::Lin => GainAxis::Linear,
+            GainAxisArg::Log => GainAxis::Log,
+            GainAxisArg::Db => GainAxis::Db,
+        };
+    }
+    if let Some(w) = a.omega {
+        if !(w.is_finite() && w > 0.0) {
+            return Err(Error::Input(format!(
+                "--omega {}: ω_m must be a positive number of rad/s, e.g. --omega 30",
+                g(w)
+            )));
+        }
+        axes.omega = Some(w);
+    }
+    axes.ratio = ratio;
+    Ok(axes)
 }
 
 fn warn_unsettled(plan: &Plan, points: &[Point]) {

@@ -6,7 +6,7 @@ use crate::analysis::{gain_phase, sweep, unwrap_degrees, Arg, FreqPoint};
 use crate::compiler::Compiled;
 use crate::error::Error;
 use crate::machine::Machine;
-use crate::output::{chart, csv};
+use crate::output::{chart, csv, legend};
 use crate::setup::{PotRange, Pots, Request};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressFinish, ProgressStyle};
 use std::io::IsTerminal;
@@ -58,6 +58,12 @@ pub fn linear(a: &LinearArgs, machine: Option<&Machine>) -> Result<i32, Error> {
             super::setup::pots(&compiled, &request, PotRange::Machine)
         })
         .collect::<Result<Vec<Pots>, Error>>()?;
+    let (title, ratio) = legend::response_title(
+        &compiled,
+        a.input.as_deref().unwrap_or(""),
+        a.output.as_deref().unwrap_or(""),
+    );
+    let axes = super::freq::axes(&a.axes, a.log, ratio)?;
     let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
     super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
     let swept = &plan.swept;
@@ -124,21 +130,7 @@ pub fn linear(a: &LinearArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     if let Some(path) = &a.plot {
         let series: Vec<(String, Vec<FreqPoint>)> =
             curves.iter().map(|(v, r)| (legend(v), r.clone())).collect();
-        let title = compiled
-            .graph
-            .title
-            .clone()
-            .unwrap_or_else(|| file.name.clone());
-        chart::response(
-            path,
-            &format!(
-                "{title}: {} / {}",
-                a.output.as_deref().unwrap_or(""),
-                a.input.as_deref().unwrap_or("")
-            ),
-            &series,
-            a.log,
-        )?;
+        chart::response(path, &title, &series, &axes)?;
     }
     Ok(0)
 }

@@ -31,21 +31,96 @@ pub fn measures(
     figure::render(path, format, &chart)
 }
 
-/// Gain and phase against frequency; several series (e.g. simulated and exact) overlaid.
+/// How a frequency response is put on paper.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axes {
+    /// A logarithmic frequency axis (as the sweep's spacing, `--log`).
+    pub log_freq: bool,
+    /// The gain axis: linear, logarithmic or in decibels.
+    pub gain: GainAxis,
+    /// The reference frequency ω_m in rad/s: the frequency axis is then ω/ω_m (2πf/ω_m), as
+    /// the thesis plots it; `None`: hertz.
+    pub omega: Option<f64>,
+    /// What the gain is the ratio of (`ẋ/ż`), for the gain axis's description.
+    pub ratio: String,
+}
+
+/// The gain axis of a frequency response.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GainAxis {
+    /// The ratio on a linear axis.
+    Linear,
+    /// The ratio on a logarithmic axis.
+    Log,
+    /// 20·log10 of the ratio, in dB, on a linear axis.
+    Db,
+}
+
+impl Axes {
+    /// Hertz, the gain logarithmic with a logarithmic frequency axis and linear otherwise.
+    pub fn new(log_freq: bool) -> Self {
+        Axes {
+            log_freq,
+            gain: if log_freq {
+                GainAxis::Log
+            } else {
+                GainAxis::Linear
+            },
+            omega: None,
+            ratio: String::new(),
+        }
+    }
+
+    /// A row (Hz, gain, degrees) as drawn: the frequency in Hz or ω/ω_m, the gain as a
+    /// ratio or in dB (a gain of 0 is −∞ dB: off the paper).
+    fn place(&self, (f, g, p): (f64, f64, f64)) -> (f64, f64, f64) {
+        let x = match self.omega {
+            Some(w) => std::f64::consts::TAU * f / w,
+            None => f,
+        };
+        let y = match self.gain {
+            GainAxis::Db => 20.0 * g.log10(),
+            _ => g,
+        };
+        (x, y, p)
+    }
+
+    fn x_desc(&self) -> String {
+        match self.omega {
+            Some(w) => format!("ω/ω_m (ω_m = {} rad/s)", crate::number::g(w)),
+            None => "frequency (Hz)".into(),
+        }
+    }
+
+    fn gain_desc(&self) -> String {
+        let ratio = if self.ratio.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.ratio)
+        };
+        match self.gain {
+            GainAxis::Db => format!("gain{ratio} (dB)"),
+            _ => format!("gain{ratio}"),
+        }
+    }
+}
+
+/// Gain and phase against frequency; several series (e.g. one per pot setting) overlaid.
 ///
-/// Two panels over a shared frequency axis: gain above, phase in degrees below. With `log`
-/// the frequency and gain axes are logarithmic (points at or below zero are left out). The
-/// first series is drawn as points joined by a line, the others as lines beneath it, with a
-/// legend when there are several. PNG or SVG by the extension; written atomically.
+/// Two panels over a shared frequency axis (hertz, or ω/ω_m): gain above (linear, log or dB
+/// as `axes` say; points a log axis cannot take are left out), phase in degrees below, as
+/// given (unwrapped by the caller). The first series is drawn as points joined by a line, the
+/// others as lines beneath it, with a legend when there are several. PNG or SVG by the
+/// extension; written atomically.
 #[allow(clippy::type_complexity)] // the rows as `analog freq` makes them: (Hz, gain, degrees)
 pub fn response(
     path: &Path,
     title: &str,
     series: &[(String, Vec<(f64, f64, f64)>)],
-    log: bool,
+    axes: &Axes,
 ) -> Result<(), Error> {
     let format = Format::of(path)?;
-    let chart = response_chart(title, series, log, false).map_err(|e| nothing(path, e))?;
+    let chart = response_chart(title, series, axes, false).map_err(|e| nothing(path, e))?;
     figure::render(path, format, &chart)
 }
 
@@ -57,10 +132,10 @@ pub fn sweep_response(
     path: &Path,
     title: &str,
     series: &[(String, Vec<(f64, f64, f64)>)],
-    log: bool,
+    axes: &Axes,
 ) -> Result<(), Error> {
     let format = Format::of(path)?;
-    let chart = response_chart(title, series, log, true).map_err(|e| nothing(path, e))?;
+    let chart = response_chart(title, series, axes, true).map_err(|e| nothing(path, e))?;
     figure::render(path, format, &chart)
 }
 
@@ -85,14 +160,20 @@ type Measures = (f64, Option<f64>, Option<f64>);
 fn response_chart(
     title: &str,
     series: &[Series],
-    log: bool,
+    axes: &Axes,
     dots_only: bool,
 ) -> Result<Panels, String> {
     if series.iter().all(|(_, rows)| rows.is_empty()) {
         return Err("the frequency response has no points".into());
     }
+    let placed: Vec<Series> = series
+        .iter()
+        .map(|(name, rows)| (name.clone(), rows.iter().map(|&r| axes.place(r)).collect()))
+        .collect();
+    let series = &placed[..];
+    let log = axes.gain == GainAxis::Log;
     let all = || series.iter().flat_map(|(_, rows)| rows.iter().copied());
-    let x = axis(all().map(|r| r.0), log)
+    let x = axis(all().map(|r| r.0), axes.log_freq)
         .ok_or("the frequency response has no positive finite frequencies")?;
     let in_x = |r: &(f64, f64, f64)| x.admits(r.0);
     let gain = axis(all().filter(in_x).map(|r| r.1), log);
@@ -149,14 +230,14 @@ fn response_chart(
         Legend::none()
     };
     let panels = vec![
-        Panel::new(300, gain, "gain", gain_layers),
+        Panel::new(300, gain, &axes.gain_desc(), gain_layers),
         Panel::new(240, phase, "phase (deg)", phase_layers),
     ];
     Ok(Panels {
         title: title.to_string(),
         legend,
         x,
-        x_desc: "frequency (Hz)".into(),
+        x_desc: axes.x_desc(),
         panels,
     })
 }

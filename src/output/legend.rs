@@ -27,6 +27,39 @@ pub fn axis_name(compiled: &Compiled, id: &str) -> String {
     }
 }
 
+/// What a frequency response of channel `output` to channel `input` shows: its title and
+/// the ratio the gain axis is of. A channel whose label ends in a symbol (`payload velocity
+/// ẋ`) is called by it: `frequency response ẋ/ż: payload velocity over vehicle velocity`
+/// and `ẋ/ż`; otherwise by its label or name.
+pub fn response_title(compiled: &Compiled, input: &str, output: &str) -> (String, String) {
+    let channel = |name: &str| {
+        let label = compiled
+            .graph
+            .channels
+            .iter()
+            .find(|c| c.name == name)
+            .and_then(|c| c.label.clone());
+        match label.as_deref().and_then(|l| l.trim().rsplit_once(' ')) {
+            Some((what, sym)) if sym.chars().count() <= 3 => {
+                (sym.to_string(), Some(what.trim().to_string()))
+            }
+            _ => (name.to_string(), label),
+        }
+    };
+    let ((o, o_what), (i, i_what)) = (channel(output), channel(input));
+    let sep = if o.chars().count() <= 3 && i.chars().count() <= 3 {
+        "/"
+    } else {
+        " / "
+    };
+    let ratio = format!("{o}{sep}{i}");
+    let title = match (o_what, i_what) {
+        (Some(a), Some(b)) => format!("frequency response {ratio}: {a} over {b}"),
+        _ => format!("frequency response {ratio}"),
+    };
+    (title, ratio)
+}
+
 /// `value × factor` to the resolution of a four-digit dial (1e-4 × |factor|), shortest form.
 fn scaled(value: f64, factor: f64) -> String {
     let v = value * factor;

@@ -5,7 +5,7 @@
 use analog::analysis::linear::Eigenvalue;
 use analog::analysis::roots::LocusPoint;
 use analog::error::Error;
-use analog::output::chart::{locus, measures, response};
+use analog::output::chart::{locus, measures, response, Axes};
 use nalgebra::{Complex, DMatrix};
 use std::path::Path;
 
@@ -122,13 +122,25 @@ fn response_on_log_axes_overlays_simulated_and_exact() {
     let dir = tempfile::tempdir().unwrap();
     let series = bode_series();
     let png = dir.path().join("fig8.png");
-    response(&png, "Figure 8: transmissibility", &series, true).unwrap();
+    response(
+        &png,
+        "Figure 8: transmissibility",
+        &series,
+        &Axes::new(true),
+    )
+    .unwrap();
     let (w, h) = png_size(&png);
     assert!((900..=1100).contains(&w), "width {w}");
     assert!((500..=800).contains(&h), "height {h}");
 
     let svg = dir.path().join("fig8.svg");
-    response(&svg, "Figure 8: transmissibility", &series, true).unwrap();
+    response(
+        &svg,
+        "Figure 8: transmissibility",
+        &series,
+        &Axes::new(true),
+    )
+    .unwrap();
     let text = svg_text(&svg);
     assert!(text.contains(&format!("width=\"{w}\"")) && text.contains(&format!("height=\"{h}\"")));
     for label in [
@@ -166,7 +178,7 @@ fn response_on_linear_axes_with_one_series_has_no_legend() {
     rows.iter_mut().for_each(|r| r.0 *= 5.0);
     let series = [("only".to_string(), rows)];
     let svg = dir.path().join("lin.svg");
-    response(&svg, "linear", &series, false).unwrap();
+    response(&svg, "linear", &series, &Axes::new(false)).unwrap();
     let text = svg_text(&svg);
     assert!(!text.contains("only"));
     let shown = labels(&text);
@@ -176,7 +188,7 @@ fn response_on_linear_axes_with_one_series_has_no_legend() {
         "{shown:?}"
     );
     let png = dir.path().join("lin.png");
-    response(&png, "linear", &series, false).unwrap();
+    response(&png, "linear", &series, &Axes::new(false)).unwrap();
     png_size(&png);
 }
 
@@ -253,7 +265,7 @@ fn other_extensions_are_refused_and_leave_no_file() {
     for name in ["fig.jpg", "fig", "fig.png.txt"] {
         let path = dir.path().join(name);
         let results = [
-            response(&path, "t", &series, true),
+            response(&path, "t", &series, &Axes::new(true)),
             locus(&path, "t", "P01", &points),
             measures(&path, "t", "P01", &rows),
         ];
@@ -278,26 +290,31 @@ fn empty_and_unusable_data_are_errors_that_leave_no_file() {
         let nan = f64::NAN;
         let input = |r: Result<(), Error>| assert!(matches!(r, Err(Error::Input(_))), "{r:?}");
 
-        input(response(&path, "t", &[], true));
-        input(response(&path, "t", &[("a".into(), vec![])], false));
+        input(response(&path, "t", &[], &Axes::new(true)));
+        input(response(
+            &path,
+            "t",
+            &[("a".into(), vec![])],
+            &Axes::new(false),
+        ));
         input(response(
             &path,
             "t",
             &[("a".into(), vec![(nan, 1.0, 2.0), (1.0, nan, nan)])],
-            false,
+            &Axes::new(false),
         ));
         // On log axes nothing at or below zero can be placed.
         input(response(
             &path,
             "t",
             &[("a".into(), vec![(0.0, 1.0, 0.0), (-1.0, 1.0, 0.0)])],
-            true,
+            &Axes::new(true),
         ));
         input(response(
             &path,
             "t",
             &[("a".into(), vec![(1.0, 0.0, nan), (2.0, -1.0, nan)])],
-            true,
+            &Axes::new(true),
         ));
 
         input(locus(&path, "t", "P01", &[]));
@@ -350,11 +367,23 @@ fn odd_values_are_skipped_not_fatal() {
         (100.0, 0.01, -170.0),
     ];
     let path = dir.path().join("odd.png");
-    response(&path, "odd", &[("a".into(), rows.clone())], true).unwrap();
+    response(
+        &path,
+        "odd",
+        &[("a".into(), rows.clone())],
+        &Axes::new(true),
+    )
+    .unwrap();
     png_size(&path);
-    response(&path, "odd", &[("a".into(), rows)], false).unwrap();
+    response(&path, "odd", &[("a".into(), rows)], &Axes::new(false)).unwrap();
     // A single point and a constant phase.
-    response(&path, "one", &[("a".into(), vec![(1.0, 1.0, 0.0)])], true).unwrap();
+    response(
+        &path,
+        "one",
+        &[("a".into(), vec![(1.0, 1.0, 0.0)])],
+        &Axes::new(true),
+    )
+    .unwrap();
     measures(&path, "one", "P01", &[(0.5, Some(0.3), None)]).unwrap();
     let huge: Vec<LocusPoint> = cubic_locus([1.0, 2.0].into_iter())
         .into_iter()
