@@ -347,9 +347,26 @@ pub struct RootsArgs {
     /// Write `pot,re,im` as CSV (`-`: standard output).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
-    /// Plot the locus in the s-plane (.png or .svg).
+    /// Plot the locus in the s-plane (.png or .svg); framed around the imaginary axis and
+    /// the dominant roots unless --xlim/--ylim say otherwise.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    /// The plot's range of Re s, in 1/s: LO,HI (e.g. -3,0.5).
+    #[arg(
+        long,
+        value_name = "LO,HI",
+        allow_hyphen_values = true,
+        requires = "plot"
+    )]
+    pub xlim: Option<String>,
+    /// The plot's range of Im s, in 1/s: LO,HI (e.g. -4,4).
+    #[arg(
+        long,
+        value_name = "LO,HI",
+        allow_hyphen_values = true,
+        requires = "plot"
+    )]
+    pub ylim: Option<String>,
     /// Replace an output file even if it is read-only (its mode is kept).
     #[arg(long)]
     pub force: bool,

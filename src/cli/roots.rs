@@ -4,7 +4,8 @@ use super::args::RootsArgs;
 use crate::analysis::roots::{locus, stability_limit};
 use crate::error::Error;
 use crate::machine::Machine;
-use crate::output::csv;
+use crate::output::chart::LocusView;
+use crate::output::{csv, legend};
 use crate::setup::{PotRange, PotSlot, Request, SetupError};
 
 pub fn roots(a: &RootsArgs, machine: Option<&Machine>) -> Result<i32, Error> {
@@ -53,6 +54,8 @@ pub fn roots(a: &RootsArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     if a.unbounded && values.iter().any(|v| !(0.0..=1.0).contains(v)) {
         errln!("warning: --unbounded: settings of {id} outside 0..1 are analysed, but no real pot reaches them");
     }
+    let xlim = a.xlim.as_deref().map(|s| lim("--xlim", s)).transpose()?;
+    let ylim = a.ylim.as_deref().map(|s| lim("--ylim", s)).transpose()?;
     let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
     super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
     let points = locus(&compiled, &pots, pot, &values)?;
@@ -94,7 +97,46 @@ pub fn roots(a: &RootsArgs, machine: Option<&Machine>) -> Result<i32, Error> {
         csv::write_locus(path, &id, &rows)?;
     }
     if let Some(path) = &a.plot {
-        crate::output::chart::locus(path, &format!("root locus over {id}"), &id, &points)?;
+        // Where the rightmost root meets the imaginary axis: the roots at the limit (a locus
+        // unstable from its first setting has no crossing to mark).
+        let crossing = match limit {
+            Some(v) if v != values[0] => {
+                let at = locus(&compiled, &pots, pot, &[v])?;
+                let rightmost = at[0]
+                    .eigenvalues
+                    .iter()
+                    .max_by(|x, y| x.re.total_cmp(&y.re));
+                rightmost.map(|e| (v, e.im.abs()))
+            }
+            _ => None,
+        };
+        let view = LocusView {
+            meaning: legend::meaning(compiled.pot(&id)).map(|(n, f)| (n.to_string(), f)),
+            xlim,
+            ylim,
+            crossing,
+        };
+        let name = legend::axis_name(&compiled, &id);
+        crate::output::chart::locus(
+            path,
+            &format!("root locus over {name}"),
+            &id,
+            &points,
+            &view,
+        )?;
     }
     Ok(0)
+}
+
+/// A plot range `LO,HI` of `flag`: two finite numbers, LO < HI.
+fn lim(flag: &str, s: &str) -> Result<(f64, f64), Error> {
+    let parsed = s.split_once(',').and_then(|(lo, hi)| {
+        let (lo, hi): (f64, f64) = (lo.trim().parse().ok()?, hi.trim().parse().ok()?);
+        (lo.is_finite() && hi.is_finite() && lo < hi).then_some((lo, hi))
+    });
+    parsed.ok_or_else(|| {
+        Error::Input(format!(
+            "{flag} {s}: give the range as LO,HI, two numbers with LO < HI, e.g. {flag} -3,0.5"
+        ))
+    })
 }

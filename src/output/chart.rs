@@ -2,18 +2,42 @@
 //! measures against a pot setting. PNG or SVG, rendered in memory and then written whole,
 //! on the same chart paper as the strip charts (see `figure`).
 
-use super::figure::{self, stretches, Format, Layer, Legend, Panel, Panels, Scale, Swatch};
+use super::figure::{self, stretches, Format, Layer, Legend, Mark, Panel, Panels, Scale, Swatch};
 use crate::analysis::roots::LocusPoint;
 use crate::error::Error;
 use std::path::Path;
 
+/// How a root locus is framed and labelled.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LocusView {
+    /// The pot's meaning as the patch declares it (display name, factor), for the legend
+    /// (`k_c = 23.1`, see `output::legend::label`); `None`: `Q15 = 0.2310`.
+    pub meaning: Option<(String, f64)>,
+    /// The Re s range shown; `None`: automatic (the dominant roots and the imaginary axis).
+    pub xlim: Option<(f64, f64)>,
+    /// The Im s range shown; `None`: automatic.
+    pub ylim: Option<(f64, f64)>,
+    /// Where the locus crosses into the right half-plane: the setting and ω (rad/s, ≥ 0).
+    pub crossing: Option<(f64, f64)>,
+}
+
 /// Writes the s-plane of a root locus: every finite eigenvalue of every setting of `pot` as a
 /// marker shaded from blue (the first setting) to red (the last), the roots joined in setting
-/// order where they can be followed from one setting to the next, and the imaginary axis
-/// drawn. PNG or SVG by the extension; written atomically.
-pub fn locus(path: &Path, title: &str, pot: &str, points: &[LocusPoint]) -> Result<(), Error> {
+/// order where they can be followed from one setting to the next with arrowheads pointing
+/// the way the setting grows, the first setting's roots marked × and the last's ○, the
+/// crossing into the right half-plane marked with its setting and frequency, and the
+/// imaginary axis drawn. Framed as `view` says: by default around the imaginary axis and the
+/// dominant roots, leaving out far ones (counted in a caption). PNG or SVG by the
+/// extension; written atomically.
+pub fn locus(
+    path: &Path,
+    title: &str,
+    pot: &str,
+    points: &[LocusPoint],
+    view: &LocusView,
+) -> Result<(), Error> {
     let format = Format::of(path)?;
-    let chart = locus_chart(title, pot, points).map_err(|e| nothing(path, e))?;
+    let chart = locus_chart(title, pot, points, view).map_err(|e| nothing(path, e))?;
     figure::render(path, format, &chart)
 }
 
@@ -302,7 +326,18 @@ fn measures_chart(title: &str, pot: &str, points: &[Measures]) -> Result<Panels,
     })
 }
 
-fn locus_chart(title: &str, pot: &str, points: &[LocusPoint]) -> Result<Panels, String> {
+/// Roots further from the origin than this many times the dominant roots' typical modulus
+/// are left out of the automatic view.
+const FAR: f64 = 10.0;
+/// Arrowheads along each followed root.
+const ARROWS: usize = 5;
+
+fn locus_chart(
+    title: &str,
+    pot: &str,
+    points: &[LocusPoint],
+    view: &LocusView,
+) -> Result<Panels, String> {
     // Settings evenly chosen when there are very many; first and last always kept.
     let picked: Vec<&LocusPoint> = if points.len() > MAX_SETTINGS {
         let last = points.len() - 1;
@@ -329,17 +364,14 @@ fn locus_chart(title: &str, pot: &str, points: &[LocusPoint]) -> Result<Panels, 
             format!("the locus over {pot} has no finite eigenvalues")
         });
     }
-
-    // The whole plane, always with the imaginary axis in view.
-    let all = || roots.iter().flatten();
-    let x = Scale::linear(all().map(|r| r.0).chain([0.0]));
-    let y = if all().any(|r| r.1 != 0.0) {
-        Scale::linear(all().flat_map(|r| [r.1, -r.1]))
-    } else {
-        // Real roots only: a strip of plane around the real axis, a quarter as tall as wide.
-        let h = (x.hi() - x.lo()) / 4.0;
-        Scale::between(-h, h)
-    };
+    let crossing: Vec<(f64, f64)> = view
+        .crossing
+        .iter()
+        .filter(|c| c.1.is_finite())
+        .flat_map(|c| [(0.0, c.1.abs()), (0.0, -c.1.abs())])
+        .collect();
+    let (x, y) = frame(&roots, &crossing, view);
+    let shown = |p: &(f64, f64)| x.lo() <= p.0 && p.0 <= x.hi() && y.lo() <= p.1 && p.1 <= y.hi();
 
     // Where each setting lies along the gradient: by value, or by position if that fails.
     let (first, last) = (picked[0].setting, picked[picked.len() - 1].setting);
@@ -358,35 +390,147 @@ fn locus_chart(title: &str, pot: &str, points: &[LocusPoint]) -> Result<Panels, 
 
     let mut layers = Vec::new();
     let (sx, sy) = (x.hi() - x.lo(), y.hi() - y.lo());
+    // Arrowheads at a few settings along the way, on the moves that show.
+    let n = roots.len();
+    let arrow_at: Vec<usize> = (1..=ARROWS).map(|k| k * n / (ARROWS + 1)).collect();
+    let mut arrows: Vec<((f64, f64), (f64, f64))> = Vec::new();
     for (i, w) in roots.windows(2).enumerate() {
         let colour = figure::gradient((along(i) + along(i + 1)) / 2.0);
         for (a, b) in track(&w[0], &w[1], sx, sy) {
-            layers.push(Layer::Thin(vec![w[0][a], w[1][b]], colour));
+            let (p, q) = (w[0][a], w[1][b]);
+            if shown(&p) && shown(&q) {
+                layers.push(Layer::Thin(vec![p, q], colour));
+                if arrow_at.contains(&i) {
+                    arrows.push((p, q));
+                }
+            }
         }
     }
     for (i, r) in roots.iter().enumerate() {
-        layers.push(Layer::Dots(r.clone(), shade(i)));
+        let dots: Vec<(f64, f64)> = r.iter().copied().filter(shown).collect();
+        layers.push(Layer::Dots(dots, shade(i)));
+    }
+    // In ink: on a root's own colour an arrowhead would vanish among its markers.
+    layers.push(Layer::Arrows(arrows.clone(), figure::INK));
+    let hidden = roots.iter().flatten().filter(|p| !shown(p)).count();
+    let total: usize = roots.iter().map(Vec::len).sum();
+
+    let meaning = view.meaning.as_ref().map(|(n, f)| (n.as_str(), *f));
+    let label = |v: f64| crate::output::legend::label(pot, meaning, v);
+    let name = meaning.map_or(pot, |m| m.0);
+    let mut legend = Vec::new();
+    let swatch = Swatch::Gradient(shade(0), shade(picked.len() - 1));
+    if picked.len() > 1 {
+        let [a, b] = [label(first), label(last)];
+        legend.push((format!("{a} … {b}"), swatch));
+        layers.push(Layer::Marks(roots[0].clone(), Mark::Cross, figure::INK));
+        layers.push(Layer::Marks(roots[n - 1].clone(), Mark::Ring, figure::INK));
+        let open = if first == 0.0 {
+            "open-loop poles"
+        } else {
+            "roots at the first setting"
+        };
+        legend.push((
+            format!("{open} ({a})"),
+            Swatch::Mark(Mark::Cross, figure::INK),
+        ));
+        legend.push((
+            format!("roots at the last setting ({b}): towards the loop's zeros"),
+            Swatch::Mark(Mark::Ring, figure::INK),
+        ));
+        if !arrows.is_empty() {
+            legend.push((format!("increasing {name}"), Swatch::Arrow(figure::INK)));
+        }
+    } else {
+        legend.push((label(first), swatch));
+    }
+    if let Some((setting, omega)) = view.crossing {
+        let text = format!(
+            "crossing: {}, ω = {} rad/s ({} Hz)",
+            label(setting),
+            crate::number::g(round_sig(omega.abs(), 4)),
+            crate::number::g(round_sig(omega.abs() / std::f64::consts::TAU, 4))
+        );
+        layers.push(Layer::Marks(crossing.clone(), Mark::Ring, figure::CROSSING));
+        layers.push(Layer::Dots(crossing.clone(), figure::CROSSING));
+        if let Some(top) = crossing.first() {
+            layers.push(Layer::Note(*top, text.clone(), figure::CROSSING));
+        }
+        legend.push((text, Swatch::Dot(figure::CROSSING)));
     }
 
-    let [a, b]: [String; 2] = figure::tick_labels(&[first, last])
-        .try_into()
-        .unwrap_or_default();
-    let text = if picked.len() > 1 {
-        format!("{pot} from {a} to {b}")
-    } else {
-        format!("{pot} = {a}")
-    };
-    let swatch = Swatch::Gradient(shade(0), shade(picked.len() - 1));
     let mut panel = Panel::new(560, y, "Im s (1/s)", layers);
     panel.y_labels = 10;
     panel.imaginary_axis = true;
+    if hidden > 0 {
+        panel.caption = Some(format!(
+            "{hidden} of {total} roots lie outside this view (--xlim, --ylim to widen it)"
+        ));
+    }
     Ok(Panels {
         title: title.to_string(),
-        legend: Legend::new(vec![(text, swatch)]),
+        legend: Legend::new(legend),
         x,
         x_desc: "Re s (1/s)".into(),
         panels: vec![panel],
     })
+}
+
+/// `v` to `digits` significant digits.
+fn round_sig(v: f64, digits: i32) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    let p = 10f64.powi(digits - 1 - v.abs().log10().floor() as i32);
+    (v * p).round() / p
+}
+
+/// The view of a locus: the limits given, else the imaginary axis, the crossing and every
+/// root within [`FAR`] times the dominant roots' typical modulus (the median over the
+/// settings of the modulus of each setting's rightmost root), padded by 5 %.
+fn frame(roots: &[Vec<(f64, f64)>], crossing: &[(f64, f64)], view: &LocusView) -> (Scale, Scale) {
+    let mut dominant: Vec<f64> = roots
+        .iter()
+        .filter_map(|r| r.iter().max_by(|a, b| a.0.total_cmp(&b.0)))
+        .map(|r| r.0.hypot(r.1))
+        .collect();
+    dominant.sort_by(f64::total_cmp);
+    let typical = dominant.get(dominant.len() / 2).copied().unwrap_or(0.0);
+    let reach = if typical > 0.0 {
+        FAR * typical
+    } else {
+        f64::INFINITY
+    };
+    let near: Vec<(f64, f64)> = roots
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|r| r.0.hypot(r.1) <= reach)
+        .chain(crossing.iter().copied())
+        .collect();
+    // Nothing near (every root far from a root at the origin): the whole plane.
+    let near = if near.is_empty() {
+        roots.iter().flatten().copied().collect()
+    } else {
+        near
+    };
+    let x = match view.xlim {
+        Some((lo, hi)) => Scale::between(lo, hi),
+        None => Scale::linear(near.iter().map(|r| r.0).chain([0.0])),
+    };
+    let in_x = |r: &&(f64, f64)| x.lo() <= r.0 && r.0 <= x.hi();
+    let y = match view.ylim {
+        Some((lo, hi)) => Scale::between(lo, hi),
+        None if near.iter().filter(in_x).any(|r| r.1 != 0.0) => {
+            Scale::linear(near.iter().filter(in_x).flat_map(|r| [r.1, -r.1]))
+        }
+        None => {
+            // Real roots only: a strip of plane around the real axis, a quarter as tall as wide.
+            let h = (x.hi() - x.lo()) / 4.0;
+            Scale::between(-h, h)
+        }
+    };
+    (x, y)
 }
 
 /// Pairs each root of one setting with the nearest still unpaired root of the next (the

@@ -4,18 +4,23 @@
 use crate::compiler::{Compiled, PotInfo};
 
 /// The legend of a pot at `value`: `Q15 = 0.2310` (the dial's four digits), or, when the
-/// patch gives the pot a `name=` and `factor=`, the quantity it stands for, `k_c = 23.1`
-/// (value × factor, to the dial's resolution, trailing zeros dropped).
-pub fn label(id: &str, pot: Option<&PotInfo>, value: f64) -> String {
-    match pot.and_then(|p| Some((p.name.as_deref()?, p.factor))) {
+/// patch gives the pot a meaning (`name=`, `factor=`: see [`meaning`]), the quantity it
+/// stands for, `k_c = 23.1` (value × factor, to the dial's resolution, trailing zeros dropped).
+pub fn label(id: &str, meaning: Option<(&str, f64)>, value: f64) -> String {
+    match meaning {
         Some((name, factor)) => format!("{name} = {}", scaled(value, factor)),
         None => format!("{id} = {value:.4}"),
     }
 }
 
+/// A pot's meaning as the patch declares it: its display name and factor.
+pub fn meaning(pot: Option<&PotInfo>) -> Option<(&str, f64)> {
+    pot.and_then(|p| Some((p.name.as_deref()?, p.factor)))
+}
+
 /// The legend of a pot in a patch: [`label`] with the pot's meaning looked up by its ID.
 pub fn pot_label(compiled: &Compiled, id: &str, value: f64) -> String {
-    label(id, compiled.pot(id), value)
+    label(id, meaning(compiled.pot(id)), value)
 }
 
 /// What an axis over the pot's settings is called: its name when it has one (`k_c`), else
@@ -100,17 +105,16 @@ mod tests {
 
     #[test]
     fn legends_name_the_quantity_when_the_patch_gives_one() {
+        let of = |p: &PotInfo, v| label("Q15", meaning(Some(p)), v);
         assert_eq!(label("Q15", None, 0.231), "Q15 = 0.2310");
-        assert_eq!(label("Q15", Some(&pot(None, 100.0)), 0.231), "Q15 = 0.2310");
+        assert_eq!(of(&pot(None, 100.0), 0.231), "Q15 = 0.2310");
         let kc = pot(Some("k_c"), 100.0);
-        assert_eq!(label("Q15", Some(&kc), 0.231), "k_c = 23.1");
-        assert_eq!(label("Q15", Some(&kc), 0.0231), "k_c = 2.31");
-        assert_eq!(label("Q15", Some(&kc), 0.0), "k_c = 0");
-        assert_eq!(label("Q15", Some(&kc), 0.5), "k_c = 50");
-        assert_eq!(
-            label("Q15", Some(&pot(Some("g"), 1.0)), 0.12345),
-            "g = 0.1235"
-        );
-        assert_eq!(label("Q15", Some(&pot(Some("g"), -2.0)), 0.25), "g = -0.5");
+        assert_eq!(of(&kc, 0.231), "k_c = 23.1");
+        assert_eq!(of(&kc, 0.0231), "k_c = 2.31");
+        assert_eq!(of(&kc, 0.0), "k_c = 0");
+        assert_eq!(of(&kc, 0.5), "k_c = 50");
+        assert_eq!(of(&pot(Some("g"), 1.0), 0.12345), "g = 0.1235");
+        assert_eq!(of(&pot(Some("g"), -2.0), 0.25), "g = -0.5");
+        assert_eq!(of(&pot(Some("k_c"), 1000.0), 0.924), "k_c = 924");
     }
 }

@@ -5,7 +5,7 @@
 use analog::analysis::linear::Eigenvalue;
 use analog::analysis::roots::LocusPoint;
 use analog::error::Error;
-use analog::output::chart::{locus, measures, response, Axes};
+use analog::output::chart::{locus, measures, response, Axes, LocusView};
 use nalgebra::{Complex, DMatrix};
 use std::path::Path;
 
@@ -197,12 +197,26 @@ fn locus_draws_the_s_plane() {
     let dir = tempfile::tempdir().unwrap();
     let points = cubic_locus((1..=40).map(|i| i as f64 * 0.25));
     let png = dir.path().join("fig9.png");
-    locus(&png, "root locus over P03", "P03", &points).unwrap();
+    locus(
+        &png,
+        "root locus over P03",
+        "P03",
+        &points,
+        &LocusView::default(),
+    )
+    .unwrap();
     let (w, h) = png_size(&png);
     assert!((900..=1100).contains(&w) && h > 500, "{w}×{h}");
 
     let svg = dir.path().join("fig9.svg");
-    locus(&svg, "root locus over P03", "P03", &points).unwrap();
+    locus(
+        &svg,
+        "root locus over P03",
+        "P03",
+        &points,
+        &LocusView::default(),
+    )
+    .unwrap();
     let text = svg_text(&svg);
     for label in [
         "root locus over P03",
@@ -224,7 +238,7 @@ fn locus_draws_the_s_plane() {
         damping: f64::NAN,
     });
     let svg = dir.path().join("one.svg");
-    locus(&svg, "one", "P03", &odd).unwrap();
+    locus(&svg, "one", "P03", &odd, &LocusView::default()).unwrap();
     assert!(svg_text(&svg).contains("P03 = 0.2"));
 }
 
@@ -266,7 +280,7 @@ fn other_extensions_are_refused_and_leave_no_file() {
         let path = dir.path().join(name);
         let results = [
             response(&path, "t", &series, &Axes::new(true)),
-            locus(&path, "t", "P01", &points),
+            locus(&path, "t", "P01", &points, &LocusView::default()),
             measures(&path, "t", "P01", &rows),
         ];
         for r in results {
@@ -317,12 +331,12 @@ fn empty_and_unusable_data_are_errors_that_leave_no_file() {
             &Axes::new(true),
         ));
 
-        input(locus(&path, "t", "P01", &[]));
+        input(locus(&path, "t", "P01", &[], &LocusView::default()));
         let blank = LocusPoint {
             setting: 0.5,
             eigenvalues: vec![],
         };
-        input(locus(&path, "t", "P01", &[blank]));
+        input(locus(&path, "t", "P01", &[blank], &LocusView::default()));
         let lost = Eigenvalue {
             re: nan,
             im: 0.0,
@@ -337,6 +351,7 @@ fn empty_and_unusable_data_are_errors_that_leave_no_file() {
                 setting: 0.5,
                 eigenvalues: vec![lost],
             }],
+            &LocusView::default(),
         ));
 
         input(measures(&path, "t", "P01", &[]));
@@ -397,6 +412,6 @@ fn odd_values_are_skipped_not_fatal() {
             }],
         }])
         .collect();
-    locus(&path, "huge", "P01", &huge).unwrap();
+    locus(&path, "huge", "P01", &huge, &LocusView::default()).unwrap();
     png_size(&path);
 }

@@ -1,5 +1,6 @@
 //! Legends: entries laid out left to right under the title.
 
+use super::panels::{arrowhead, draw_mark, Mark};
 use super::paper::{
     INK, LEFT_MARGIN, LEGEND_PX, LEGEND_ROW_H, MARKER, RIGHT_MARGIN, TITLE_H, WIDTH, Y_LABEL_W,
 };
@@ -22,14 +23,21 @@ pub(crate) enum Swatch {
     Block(RGBColor),
     /// A row of markers shading from the first colour to the second.
     Gradient(RGBColor, RGBColor),
+    /// A × or ○ marker.
+    Mark(Mark, RGBColor),
+    /// An arrowhead pointing right.
+    Arrow(RGBColor),
 }
 
 impl Swatch {
     fn width(&self) -> u32 {
         match self {
-            Swatch::Line(_) | Swatch::Marked(_) | Swatch::Dot(_) | Swatch::Block(_) => {
-                LEGEND_SWATCH
-            }
+            Swatch::Line(_)
+            | Swatch::Marked(_)
+            | Swatch::Dot(_)
+            | Swatch::Block(_)
+            | Swatch::Mark(..)
+            | Swatch::Arrow(_) => LEGEND_SWATCH,
             Swatch::Gradient(..) => 3 * LEGEND_SWATCH,
         }
     }
@@ -106,6 +114,8 @@ impl Legend {
                     Swatch::Dot(c) => {
                         root.draw(&Circle::new((x + w / 2, y), MARKER, c.filled()))?;
                     }
+                    Swatch::Mark(m, c) => draw_mark(root, (x + w / 2, y), m, c)?,
+                    Swatch::Arrow(c) => arrowhead(root, (x + w / 2, y), (x + w, y), c)?,
                     Swatch::Gradient(a, b) => {
                         let n = 6;
                         for i in 0..n {

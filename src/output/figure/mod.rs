@@ -16,10 +16,10 @@ mod png;
 mod scale;
 
 pub(crate) use legend::{Legend, Swatch};
-pub(crate) use panels::{Layer, Panel, Panels};
-pub(crate) use paper::{colour, gradient, INK, LAMP};
+pub(crate) use panels::{Layer, Mark, Panel, Panels};
+pub(crate) use paper::{colour, gradient, CROSSING, INK, LAMP};
 pub(crate) use pen::Pen;
-pub(crate) use scale::{stretches, tick_labels, tight, Scale};
+pub(crate) use scale::{stretches, tight, Scale};
 
 use crate::error::{Error, OutputProblem};
 use crate::output::atomic::write_bytes;

@@ -12,6 +12,7 @@ use super::scale::Scale;
 use super::{Drawing, Drawn};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, VPos};
 
 /// A figure of panels over a shared x axis, under a title and an optional legend; everything
 /// needed to draw, checked and measured before any backend exists.
@@ -54,6 +55,19 @@ pub(crate) enum Layer {
     Dots(Vec<(f64, f64)>, RGBColor),
     /// Filled rectangles, each by two opposite corners.
     Bars(Vec<[(f64, f64); 2]>, RGBColor),
+    /// Points marked ×, or ○, as a root locus marks its first and last settings' roots.
+    Marks(Vec<(f64, f64)>, Mark, RGBColor),
+    /// Arrowheads at the first point of each pair, pointing towards the second.
+    Arrows(Vec<((f64, f64), (f64, f64))>, RGBColor),
+    /// Text beside a point (to its right, or to its left when it would leave the paper).
+    Note((f64, f64), String, RGBColor),
+}
+
+/// The shape of a [`Layer::Marks`] marker.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Mark {
+    Cross,
+    Ring,
 }
 
 impl Panel {
@@ -123,6 +137,30 @@ impl Panels {
                     let style = colour.filled();
                     chart.draw_series(bars.iter().map(|&b| Rectangle::new(b, style)))?;
                 }
+                Layer::Marks(points, mark, colour) => {
+                    for p in points.iter().filter(|p| in_view(x, y, p)) {
+                        let c = chart.backend_coord(p);
+                        draw_mark(root, c, *mark, *colour)?;
+                    }
+                }
+                Layer::Arrows(pairs, colour) => {
+                    for (a, b) in pairs.iter().filter(|(a, _)| in_view(x, y, a)) {
+                        let (p, q) = (chart.backend_coord(a), chart.backend_coord(b));
+                        arrowhead(root, p, q, *colour)?;
+                    }
+                }
+                Layer::Note(at, text, colour) if in_view(x, y, at) => {
+                    let (px, py) = chart.backend_coord(at);
+                    let right = chart.plotting_area().get_pixel_range().0.end;
+                    let w = super::pen::text_width(text, TICK_PX_NOTE) as i32;
+                    let (tx, h) = if px + 10 + w < right {
+                        (px + 10, HPos::Left)
+                    } else {
+                        (px - 10, HPos::Right)
+                    };
+                    pen.text(root, text, (tx, py), TICK_PX_NOTE, *colour, h, VPos::Center)?;
+                }
+                Layer::Note(..) => {}
             }
         }
         frame(&mut chart)?;
@@ -145,6 +183,76 @@ impl Panels {
         }
         Ok(())
     }
+}
+
+/// Size of a note's text.
+const TICK_PX_NOTE: f64 = 14.0;
+/// Half the size of a × or ○ marker, and an arrowhead's length, in pixels.
+const MARK_R: i32 = 6;
+const ARROW_LEN: f64 = 11.0;
+
+fn in_view(x: &Scale, y: &Scale, p: &(f64, f64)) -> bool {
+    let within = |s: &Scale, v: f64| s.lo() <= v && v <= s.hi();
+    within(x, p.0) && within(y, p.1)
+}
+
+/// A × or ○ of two pixels' pen at pixel `c`.
+pub(crate) fn draw_mark<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: (i32, i32),
+    mark: Mark,
+    colour: RGBColor,
+) -> Drawn<DB> {
+    let style = colour.stroke_width(2);
+    let r = MARK_R;
+    match mark {
+        Mark::Cross => {
+            root.draw(&PathElement::new(
+                vec![(c.0 - r, c.1 - r), (c.0 + r, c.1 + r)],
+                style,
+            ))?;
+            root.draw(&PathElement::new(
+                vec![(c.0 - r, c.1 + r), (c.0 + r, c.1 - r)],
+                style,
+            ))
+        }
+        Mark::Ring => {
+            root.draw(&Circle::new(c, r as u32, style))?;
+            root.draw(&Circle::new(c, r as u32 - 1, colour.stroke_width(1)))
+        }
+    }
+}
+
+/// A filled arrowhead with its tip just beyond pixel `p`, pointing from `p` towards `q`
+/// (nothing when they are the same pixel).
+pub(crate) fn arrowhead<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    p: (i32, i32),
+    q: (i32, i32),
+    colour: RGBColor,
+) -> Drawn<DB> {
+    let (dx, dy) = ((q.0 - p.0) as f64, (q.1 - p.1) as f64);
+    let n = dx.hypot(dy);
+    if n < 0.5 {
+        return Ok(());
+    }
+    let (ux, uy) = (dx / n, dy / n);
+    let tip = (
+        p.0 as f64 + ux * ARROW_LEN / 2.0,
+        p.1 as f64 + uy * ARROW_LEN / 2.0,
+    );
+    let back = (tip.0 - ux * ARROW_LEN, tip.1 - uy * ARROW_LEN);
+    let half = ARROW_LEN * 0.45;
+    let pts = [
+        tip,
+        (back.0 - uy * half, back.1 + ux * half),
+        (back.0 + uy * half, back.1 - ux * half),
+    ];
+    let pts: Vec<(i32, i32)> = pts
+        .iter()
+        .map(|&(a, b)| (a.round() as i32, b.round() as i32))
+        .collect();
+    root.draw(&Polygon::new(pts, colour.filled()))
 }
 
 impl Drawing for Panels {

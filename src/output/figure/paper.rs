@@ -45,6 +45,9 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(115, 75, 40),
 ];
 
+/// A root locus's crossing into the right half-plane.
+pub(crate) const CROSSING: RGBColor = RGBColor(200, 0, 120);
+
 /// A lit overload lamp (on a strip chart of one run; overlaid runs use their own colours).
 pub(crate) const LAMP: RGBColor = RGBColor(230, 120, 0);
 
