@@ -182,6 +182,10 @@ pub struct RunArgs {
     /// Draw the recorder channels as a strip chart (.png or .svg).
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    /// Draw channel Y against channel X in the --plot file instead (the X–Y recorder: phase
+    /// portraits, Lissajous figures), one curve per pot value.
+    #[arg(long, value_name = "CH_X,CH_Y", requires = "plot")]
+    pub xy: Option<String>,
     /// Compare the run with a golden CSV trace; exit 1 beyond the tolerance.
     #[arg(long, value_name = "GOLDEN.csv")]
     pub expect: Option<PathBuf>,

@@ -10,7 +10,7 @@ use crate::error::Error;
 use crate::golden::{Comparator, Comparison};
 use crate::machine::Machine;
 use crate::modes::Schedule;
-use crate::output::{chart, csv, plot, summary};
+use crate::output::{chart, csv, plot, summary, xy};
 use crate::realtime::Pacer;
 use crate::setup::{PotRange, Request, Setup};
 use crate::simulate;
@@ -71,6 +71,7 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
             )));
         }
     }
+    let xy_channels = a.xy.as_deref().map(|s| xy_pair(&compiled, s)).transpose()?;
     let base = request(a, pot_plan.fixed.clone())?;
     check_schedule(&compiled, &base, swept.is_some(), a)?;
     let first = setup(&compiled, &base, PotRange::Machine)?;
@@ -123,17 +124,20 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
         .collect();
     let mut runs = Vec::with_capacity(values.len());
     let mut strips = Vec::new();
+    let mut xys = Vec::new();
     let mut columns = Vec::new();
     for (v, setup) in values.iter().zip(&setups) {
         if let (Some(c), Some(v)) = (&mut csv_out, v) {
             c.setting(*v);
         }
-        let mut plot_run = a
-            .plot
-            .is_some()
+        let mut plot_run = (a.plot.is_some() && xy_channels.is_none())
             .then(|| plot::Strips::new(&channels).with_lamps(&compiled.amplifiers));
+        let mut xy_run = xy_channels.map(|(x, y)| xy::Xy::new(&channels, x, y));
         let mut kept = a.measure.then(|| Columns::new(measured.clone()));
-        let mut rec = (&mut csv_out, (&mut plot_run, (&mut golden, &mut kept)));
+        let mut rec = (
+            &mut csv_out,
+            ((&mut plot_run, &mut xy_run), (&mut golden, &mut kept)),
+        );
         let run = match a.realtime {
             None => simulate::record(&mut compiled, setup, &mut rec, &mut Discard)?,
             Some(speed) => realtime(&mut compiled, setup, speed, a.quiet, &stop, &mut rec)?,
@@ -158,6 +162,7 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
         }
         runs.push(run);
         strips.extend(plot_run);
+        xys.extend(xy_run);
         columns.extend(kept);
     }
     let title = compiled
@@ -168,7 +173,16 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     if let Some(out) = csv_out {
         out.commit()?;
     }
-    if let Some(p) = &a.plot {
+    if let (Some(p), Some((x, y))) = (&a.plot, xy_channels) {
+        let overlay: Vec<(String, &xy::Xy)> = values
+            .iter()
+            .zip(&xys)
+            .map(|(v, s)| (pot_plan.legend(&compiled, *v, ""), s))
+            .collect();
+        let name = |i: usize| channels[i].name.as_str();
+        let xy_title = format!("{title}: {} against {}", name(y), name(x));
+        xy::write_xy(p, &xy_title, &overlay)?;
+    } else if let Some(p) = &a.plot {
         let overlay: Vec<(String, &plot::Strips)> = values
             .iter()
             .zip(&strips)
@@ -192,6 +206,40 @@ pub fn run(a: &RunArgs, machine: Option<&Machine>) -> Result<i32, Error> {
         return expect(g, cmp.finish(), a.tol);
     }
     Ok(0)
+}
+
+/// The channels `--xy CH_X,CH_Y` names, as indices into the recorder channels: exactly two,
+/// different, each one of the patch's.
+fn xy_pair(compiled: &Compiled, s: &str) -> Result<(usize, usize), Error> {
+    let names: Vec<&str> = compiled
+        .graph
+        .channels
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let [x, y] = parts[..] else {
+        return Err(Error::Input(format!(
+            "--xy {s}: give two recorder channels, X then Y, e.g. --xy {}",
+            names.get(..2).map_or("X,Y".into(), |n| n.join(","))
+        )));
+    };
+    if x == y {
+        return Err(Error::Input(format!(
+            "--xy {s}: X and Y are the same channel; give two different ones"
+        )));
+    }
+    let find = |ch: &str| {
+        names.iter().position(|n| *n == ch).ok_or_else(|| {
+            let hint = crate::suggest::did_you_mean(ch, names.iter().copied())
+                .map_or(String::new(), |h| format!(" {h}"));
+            Error::Input(format!(
+                "--xy {s}: the patch has no recorder channel `{ch}`;{hint} its channels are: {}",
+                names.join(", ")
+            ))
+        })
+    };
+    Ok((find(x)?, find(y)?))
 }
 
 /// One run paced to the wall clock, streaming the channels to stdout (unless quiet).

@@ -12,3 +12,4 @@ pub mod legend;
 pub mod plot;
 pub mod stdout;
 pub mod summary;
+pub mod xy;

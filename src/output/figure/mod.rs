@@ -17,7 +17,7 @@ mod scale;
 
 pub(crate) use legend::{Legend, Swatch};
 pub(crate) use panels::{Layer, Mark, Panel, Panels};
-pub(crate) use paper::{colour, gradient, CROSSING, INK, LAMP};
+pub(crate) use paper::{colour, gradient, CAPTION_H, CROSSING, INK, LAMP};
 pub(crate) use pen::Pen;
 pub(crate) use scale::{stretches, tight, Scale};
 
