@@ -63,12 +63,12 @@ impl Record for Xy {
         let (x, y) = (row.values[self.at.0], row.values[self.at.1]);
         if !(x.is_finite() && y.is_finite()) {
             self.lift();
-        } else if n % self.stride == 0 {
+        } else if n.is_multiple_of(self.stride) {
             self.points.push((n, x, y));
             if self.points.len() > MAX_POINTS {
                 self.stride *= 2;
                 let s = self.stride;
-                self.points.retain(|p| !p.1.is_finite() || p.0 % s == 0);
+                self.points.retain(|p| !p.1.is_finite() || p.0.is_multiple_of(s));
             }
         }
         self.rows += 1;
@@ -212,7 +212,7 @@ mod tests {
         assert!(xy.points.len() > MAX_POINTS / 2);
         // Every point kept is a row of the stride, with its own values.
         for &(r, a, b) in &xy.points {
-            assert_eq!(r % xy.stride, 0);
+            assert!(r.is_multiple_of(xy.stride));
             let t = r as f64 * 1e-3;
             assert_eq!((a, b), (t.cos(), t.sin()));
         }
