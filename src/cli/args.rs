@@ -80,12 +80,10 @@ pub struct CheckArgs {
 
 /// The gain axis of a frequency plot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+// Undocumented variants: documented ones would turn `--help` into the long layout.
 pub enum GainAxisArg {
-    /// The gain ratio on a linear axis.
     Lin,
-    /// The gain ratio on a logarithmic axis.
     Log,
-    /// 20·log10 of the gain ratio, in decibels.
     Db,
 }
 

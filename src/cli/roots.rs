@@ -11,6 +11,9 @@ use crate::setup::{PotRange, PotSlot, Request, SetupError};
 pub fn roots(a: &RootsArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     let (id, values) = super::pots::parse("--pot", &a.pot)?;
     let set = super::pots::fixed("--set", &a.set)?;
+    let xlim = a.xlim.as_deref().map(|s| lim("--xlim", s)).transpose()?;
+    let ylim = a.ylim.as_deref().map(|s| lim("--ylim", s)).transpose()?;
+
     if let Some(s) = a
         .set
         .iter()
@@ -54,8 +57,6 @@ pub fn roots(a: &RootsArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     if a.unbounded && values.iter().any(|v| !(0.0..=1.0).contains(v)) {
         errln!("warning: --unbounded: settings of {id} outside 0..1 are analysed, but no real pot reaches them");
     }
-    let xlim = a.xlim.as_deref().map(|s| lim("--xlim", s)).transpose()?;
-    let ylim = a.ylim.as_deref().map(|s| lim("--ylim", s)).transpose()?;
     let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
     super::outputs::guard(&a.patch, &compiled, None, &outputs, a.force)?;
     let points = locus(&compiled, &pots, pot, &values)?;

@@ -473,15 +473,21 @@ fn report_measures(
     }
     if let Some(p) = &a.measure_plot {
         let ch = channels[0];
+        // Against what the pot stands for when the patch says (k_c = 100 · Q15).
+        let meaning = crate::output::legend::meaning(compiled.pot(pot));
+        let (axis, factor) = match meaning {
+            Some((name, f)) => (format!("{name} (= {} · {pot})", crate::number::g(f)), f),
+            None => (pot.to_string(), 1.0),
+        };
         let pts: Vec<(f64, Option<f64>, Option<f64>)> = rows
             .iter()
             .filter(|r| r.0 == ch)
-            .filter_map(|r| r.1.map(|v| (v, r.2.overshoot, r.3)))
+            .filter_map(|r| r.1.map(|v| (v * factor, r.2.overshoot, r.3)))
             .collect();
         chart::measures(
             p,
             &format!("{title}: transient measures of {ch}"),
-            pot,
+            &axis,
             &pts,
         )?;
     }

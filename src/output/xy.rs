@@ -68,7 +68,8 @@ impl Record for Xy {
             if self.points.len() > MAX_POINTS {
                 self.stride *= 2;
                 let s = self.stride;
-                self.points.retain(|p| !p.1.is_finite() || p.0.is_multiple_of(s));
+                self.points
+                    .retain(|p| !p.1.is_finite() || p.0.is_multiple_of(s));
             }
         }
         self.rows += 1;

@@ -222,7 +222,7 @@ fn locus_draws_the_s_plane() {
         "root locus over P03",
         "Re s (1/s)",
         "Im s (1/s)",
-        "P03 from 0.25 to 10.00",
+        "P03 = 0.2500 … P03 = 10.0000",
     ] {
         assert!(text.contains(label), "{label}");
     }
