@@ -564,6 +564,46 @@ mod tests {
     use super::*;
 
     #[test]
+    fn responses_are_placed_in_decibels_and_frequency_ratios() {
+        let mut axes = Axes::new(true);
+        assert_eq!(axes.place((2.0, 10.0, -90.0)), (2.0, 10.0, -90.0));
+        axes.gain = GainAxis::Db;
+        axes.omega = Some(30.0);
+        let (x, y, p) = axes.place((30.0 / std::f64::consts::TAU, 0.01, -720.0));
+        assert!((x - 1.0).abs() < 1e-15 && (y + 40.0).abs() < 1e-12 && p == -720.0);
+        // A gain of 0 is off the paper, not a number on it.
+        assert_eq!(axes.place((1.0, 0.0, 0.0)).1, f64::NEG_INFINITY);
+        assert_eq!(axes.x_desc(), "ω/ω_m (ω_m = 30 rad/s)");
+        axes.ratio = "ẋ/ż".into();
+        assert_eq!(axes.gain_desc(), "gain ẋ/ż (dB)");
+    }
+
+    #[test]
+    fn the_view_leaves_out_far_roots_but_keeps_the_crossing() {
+        // A pair near the axis and a root running off to −1000 over ten settings.
+        let roots: Vec<Vec<(f64, f64)>> = (0..10)
+            .map(|i| {
+                let k = i as f64;
+                vec![
+                    (-1.0 + 0.1 * k, 2.0),
+                    (-1.0 + 0.1 * k, -2.0),
+                    (-100.0 * (k + 1.0), 0.0),
+                ]
+            })
+            .collect();
+        let (x, y) = frame(&roots, &[(0.0, 3.0), (0.0, -3.0)], &LocusView::default());
+        assert!(x.lo() > -2.0 && x.lo() < -1.0 && x.hi() > 0.0, "{x:?}");
+        assert!(y.hi() > 3.0 && y.hi() < 3.5 && y.lo() < -3.0, "{y:?}");
+        let given = LocusView {
+            xlim: Some((-5.0, 1.0)),
+            ylim: Some((-1.0, 1.0)),
+            ..LocusView::default()
+        };
+        let (x, y) = frame(&roots, &[], &given);
+        assert_eq!((x.lo(), x.hi(), y.lo(), y.hi()), (-5.0, 1.0, -1.0, 1.0));
+    }
+
+    #[test]
     fn roots_are_followed_to_their_nearest_successors() {
         let prev = [(-1.0, 1.0), (-1.0, -1.0), (-5.0, 0.0)];
         let next = [(-1.1, -0.9), (-4.9, 0.0), (-1.1, 0.9)];
