@@ -5,7 +5,8 @@ use crate::compiler::{Compiled, PotInfo};
 
 /// The legend of a pot at `value`: `Q15 = 0.2310` (the dial's four digits), or, when the
 /// patch gives the pot a meaning (`name=`, `factor=`: see [`meaning`]), the quantity it
-/// stands for, `k_c = 23.1` (value × factor, to the dial's resolution, trailing zeros dropped).
+/// stands for, `k_c = 23.1` (value × factor to five significant digits, trailing zeros
+/// dropped).
 pub fn label(id: &str, meaning: Option<(&str, f64)>, value: f64) -> String {
     match meaning {
         Some((name, factor)) => format!("{name} = {}", scaled(value, factor)),
@@ -65,15 +66,14 @@ pub fn response_title(compiled: &Compiled, input: &str, output: &str) -> (String
     (title, ratio)
 }
 
-/// `value × factor` to the resolution of a four-digit dial (1e-4 × |factor|), shortest form.
+/// `value × factor` to five significant digits, trailing zeros dropped: `23.1` for 0.231 ×
+/// 100, `2.31` for 0.00231 × 1000 (a dial's four decimals would round that to 2.3).
 fn scaled(value: f64, factor: f64) -> String {
     let v = value * factor;
-    let resolution = (1e-4 * factor.abs()).log10();
-    let decimals = if resolution.is_finite() {
-        (-resolution.floor()).max(0.0) as usize
-    } else {
-        4
-    };
+    if v == 0.0 || !v.is_finite() {
+        return format!("{}", if v == 0.0 { 0.0 } else { v });
+    }
+    let decimals = (4 - v.abs().log10().floor() as i32).max(0) as usize;
     let text = format!("{v:.decimals$}");
     let text = if text.contains('.') {
         text.trim_end_matches('0').trim_end_matches('.').to_string()
@@ -113,7 +113,9 @@ mod tests {
         assert_eq!(of(&kc, 0.0231), "k_c = 2.31");
         assert_eq!(of(&kc, 0.0), "k_c = 0");
         assert_eq!(of(&kc, 0.5), "k_c = 50");
-        assert_eq!(of(&pot(Some("g"), 1.0), 0.12345), "g = 0.1235");
+        assert_eq!(of(&pot(Some("g"), 1.0), 0.123456), "g = 0.12346");
+        assert_eq!(of(&pot(Some("k_c"), 1000.0), 0.00231), "k_c = 2.31");
+        assert_eq!(of(&kc, 1.3170985), "k_c = 131.71");
         assert_eq!(of(&pot(Some("g"), -2.0), 0.25), "g = -0.5");
         assert_eq!(of(&pot(Some("k_c"), 1000.0), 0.924), "k_c = 924");
     }

@@ -45,6 +45,25 @@ fn legends_say_what_a_named_pot_stands_for() {
     for want in ["k_c = 0", "k_c = 2.31", "k_c = 23.1"] {
         assert!(l.iter().any(|t| t == want), "{want} in {l:?}");
     }
+    // Measures against the quantity: k_c from 0 to 23.1 on the axis.
+    ok(&[
+        "run",
+        "patches/fig13.patch",
+        "--pot",
+        "Q15=0,0.231",
+        "--measure",
+        "--measure-channel",
+        "xdd_g",
+        "-q",
+        "--measure-plot",
+        svg,
+    ]);
+    let l = labels(Path::new(svg));
+    assert!(l.iter().any(|t| t == "k_c (= 100 · Q15)"), "{l:?}");
+    assert!(
+        l.iter().any(|t| t == "20") && !l.iter().any(|t| t == "0.20"),
+        "{l:?}"
+    );
     // A pot without a meaning keeps its ID and four digits.
     let osc = "patches/examples/oscillator.patch";
     ok(&[
