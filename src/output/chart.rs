@@ -411,7 +411,8 @@ fn locus_chart(
         layers.push(Layer::Dots(dots, shade(i)));
     }
     // In ink: on a root's own colour an arrowhead would vanish among its markers.
-    layers.push(Layer::Arrows(arrows.clone(), figure::INK));
+    let arrowed = !arrows.is_empty();
+    layers.push(Layer::Arrows(arrows, figure::INK));
     let hidden = roots.iter().flatten().filter(|p| !shown(p)).count();
     let total: usize = roots.iter().map(Vec::len).sum();
 
@@ -438,7 +439,7 @@ fn locus_chart(
             format!("roots at the last setting ({b}): towards the loop's zeros"),
             Swatch::Mark(Mark::Ring, figure::INK),
         ));
-        if !arrows.is_empty() {
+        if arrowed {
             legend.push((format!("increasing {name}"), Swatch::Arrow(figure::INK)));
         }
     } else {
@@ -463,9 +464,7 @@ fn locus_chart(
     panel.y_labels = 10;
     panel.imaginary_axis = true;
     if hidden > 0 {
-        panel.caption = Some(format!(
-            "{hidden} of {total} roots lie outside this view (--xlim, --ylim to widen it)"
-        ));
+        panel.caption = Some(format!("{hidden} of {total} roots lie outside this view"));
     }
     Ok(Panels {
         title: title.to_string(),
