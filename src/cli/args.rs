@@ -94,6 +94,33 @@ pub struct CheckArgs {
     pub quiet: bool,
 }
 
+/// The gain axis of a frequency plot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+// Undocumented variants: documented ones would turn `--help` into the long layout.
+pub enum GainAxisArg {
+    Lin,
+    Log,
+    Db,
+}
+
+/// How `freq` and `linear` draw a frequency response (`--plot`).
+#[derive(Debug, Args)]
+pub struct ResponsePlotArgs {
+    /// The plot's gain axis: lin, log or db (20·log10 gain). Default: log with --log, else
+    /// lin. Independent of the frequency spacing.
+    #[arg(long, value_enum, value_name = "AXIS", requires = "plot")]
+    pub gain_axis: Option<GainAxisArg>,
+    /// Plot against ω/ω_m, the frequency relative to ω_m = RAD_S (in rad/s, e.g. 30 for the
+    /// thesis patches), instead of hertz. --from/--to and the CSV stay in hertz.
+    #[arg(
+        long,
+        value_name = "RAD_S",
+        allow_hyphen_values = true,
+        requires = "plot"
+    )]
+    pub omega: Option<f64>,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum MethodArg {
     Rk4,
@@ -169,6 +196,10 @@ pub struct RunArgs {
     /// Draw the recorder channels as a strip chart (.png or .svg).
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    /// Draw channel Y against channel X in the --plot file instead (the X–Y recorder: phase
+    /// portraits, Lissajous figures), one curve per pot value.
+    #[arg(long, value_name = "CH_X,CH_Y", requires = "plot")]
+    pub xy: Option<String>,
     /// Compare the run with a golden CSV trace; exit 1 beyond the tolerance.
     #[arg(long, value_name = "GOLDEN.csv")]
     pub expect: Option<PathBuf>,
@@ -242,6 +273,8 @@ pub struct FreqArgs {
     /// Plot gain and phase against frequency (.png or .svg).
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub axes: ResponsePlotArgs,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -300,6 +333,8 @@ pub struct LinearArgs {
     /// Plot gain and phase against frequency, one curve per pot value (.png or .svg).
     #[arg(long, value_name = "FILE", requires = "input")]
     pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub axes: ResponsePlotArgs,
     /// Replace an output file even if it is read-only (its mode is kept).
     #[arg(long)]
     pub force: bool,
@@ -330,9 +365,26 @@ pub struct RootsArgs {
     /// Write `pot,re,im` as CSV (`-`: standard output).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
-    /// Plot the locus in the s-plane (.png or .svg).
+    /// Plot the locus in the s-plane (.png or .svg); framed around the imaginary axis and
+    /// the dominant roots unless --xlim/--ylim say otherwise.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    /// The plot's range of Re s, in 1/s: LO,HI (e.g. -3,0.5).
+    #[arg(
+        long,
+        value_name = "LO,HI",
+        allow_hyphen_values = true,
+        requires = "plot"
+    )]
+    pub xlim: Option<String>,
+    /// The plot's range of Im s, in 1/s: LO,HI (e.g. -4,4).
+    #[arg(
+        long,
+        value_name = "LO,HI",
+        allow_hyphen_values = true,
+        requires = "plot"
+    )]
+    pub ylim: Option<String>,
     /// Replace an output file even if it is read-only (its mode is kept).
     #[arg(long)]
     pub force: bool,

@@ -6,7 +6,7 @@ use crate::analysis::linear::{abscissa, linearise, stability, Eigenvalue, Linear
 use crate::analysis::{gain_phase, sweep, unwrap_degrees, Arg, FreqPoint};
 use crate::compiler::Compiled;
 use crate::error::Error;
-use crate::output::{chart, csv};
+use crate::output::{chart, csv, legend};
 use crate::setup::{PotRange, Pots, Request};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressFinish, ProgressStyle};
 use std::io::IsTerminal;
@@ -70,6 +70,12 @@ pub fn linear(a: &LinearArgs, env: &super::Env) -> Result<i32, Error> {
             super::setup::pots(&variants[at(i)], &request, PotRange::Machine)
         })
         .collect::<Result<Vec<Pots>, Error>>()?;
+    let (title, ratio) = legend::response_title(
+        &variants[0],
+        a.input.as_deref().unwrap_or(""),
+        a.output.as_deref().unwrap_or(""),
+    );
+    let axes = super::freq::axes(&a.axes, a.log, ratio)?;
     let outputs = super::outputs::asked(&[("--csv", &a.csv), ("--plot", &a.plot)]);
     super::outputs::guard(&a.patch, &variants[0], None, &outputs, a.force)?;
     let swept = plan.name();
@@ -81,7 +87,7 @@ pub fn linear(a: &LinearArgs, env: &super::Env) -> Result<i32, Error> {
         pots.apply(compiled)?;
         if let (Some(_), Some(_)) = (swept, v) {
             if !a.json && !a.quiet {
-                bar.suspend(|| outln!("── {} ──", plan.legend(*v, "")));
+                bar.suspend(|| outln!("── {} ──", plan.legend(compiled, *v, "")));
             }
         }
         let model = linearise(compiled)?;
@@ -106,7 +112,7 @@ pub fn linear(a: &LinearArgs, env: &super::Env) -> Result<i32, Error> {
             many => outln!("{}", serde_json::Value::Array(many.to_vec())),
         }
     }
-    let legend = |v: &Option<f64>| plan.legend(*v, "exact (linear model)");
+    let legend = |v: &Option<f64>| plan.legend(&variants[0], *v, "exact (linear model)");
     if let Some(path) = &a.csv {
         match swept {
             None => csv::write_response(path, &curves[0].1)?,
@@ -137,21 +143,7 @@ pub fn linear(a: &LinearArgs, env: &super::Env) -> Result<i32, Error> {
     if let Some(path) = &a.plot {
         let series: Vec<(String, Vec<FreqPoint>)> =
             curves.iter().map(|(v, r)| (legend(v), r.clone())).collect();
-        let title = variants[0]
-            .graph
-            .title
-            .clone()
-            .unwrap_or_else(|| file.name.clone());
-        chart::response(
-            path,
-            &format!(
-                "{title}: {} / {}",
-                a.output.as_deref().unwrap_or(""),
-                a.input.as_deref().unwrap_or("")
-            ),
-            &series,
-            a.log,
-        )?;
+        chart::response(path, &title, &series, &axes)?;
     }
     Ok(0)
 }

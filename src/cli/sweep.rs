@@ -3,7 +3,8 @@
 
 use super::pots::PotPlan;
 use crate::error::Error;
-use crate::number::g;
+use crate::compiler::Compiled;
+use crate::output::legend;
 
 /// What a list of values sets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -14,12 +15,13 @@ pub enum Swept {
     Param,
 }
 
-/// The legend of a run with `name` at `value`: `Q15 = 0.0231` (a pot, at the dial's four
-/// digits), `K_M = 1600` (a parameter). Every overlay, heading and curve label says it so.
-pub fn legend(what: Swept, name: &str, value: f64) -> String {
+/// The legend of a run with `name` at `value` (worded by `output::legend`): `Q15 = 0.0231`
+/// (a pot, at the dial's four digits), `k_c = 2.31` (a pot the patch names), `K_M = 1600` (a
+/// parameter). Every overlay, heading and curve label says it so.
+pub fn legend(compiled: &Compiled, what: Swept, name: &str, value: f64) -> String {
     match what {
-        Swept::Pot => format!("{name} = {value:.4}"),
-        Swept::Param => format!("{name} = {}", g(value)),
+        Swept::Pot => legend::pot_label(compiled, name, value),
+        Swept::Param => legend::param_label(name, value),
     }
 }
 
@@ -86,9 +88,9 @@ impl Runs {
     }
 
     /// The legend of the run at `value`, or `single` for an unswept run.
-    pub fn legend(&self, value: Option<f64>, single: &str) -> String {
+    pub fn legend(&self, compiled: &Compiled, value: Option<f64>, single: &str) -> String {
         match (self.swept(), value) {
-            (Some((what, name)), Some(v)) => legend(what, name, v),
+            (Some((what, name)), Some(v)) => legend(compiled, what, name, v),
             _ => single.to_string(),
         }
     }

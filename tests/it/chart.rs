@@ -5,7 +5,7 @@
 use analog::analysis::linear::Eigenvalue;
 use analog::analysis::roots::LocusPoint;
 use analog::error::Error;
-use analog::output::chart::{locus, measures, response};
+use analog::output::chart::{locus, measures, response, Axes, LocusView};
 use nalgebra::{Complex, DMatrix};
 use std::path::Path;
 
@@ -122,13 +122,25 @@ fn response_on_log_axes_overlays_simulated_and_exact() {
     let dir = tempfile::tempdir().unwrap();
     let series = bode_series();
     let png = dir.path().join("fig8.png");
-    response(&png, "Figure 8: transmissibility", &series, true).unwrap();
+    response(
+        &png,
+        "Figure 8: transmissibility",
+        &series,
+        &Axes::new(true),
+    )
+    .unwrap();
     let (w, h) = png_size(&png);
     assert!((900..=1100).contains(&w), "width {w}");
     assert!((500..=800).contains(&h), "height {h}");
 
     let svg = dir.path().join("fig8.svg");
-    response(&svg, "Figure 8: transmissibility", &series, true).unwrap();
+    response(
+        &svg,
+        "Figure 8: transmissibility",
+        &series,
+        &Axes::new(true),
+    )
+    .unwrap();
     let text = svg_text(&svg);
     assert!(text.contains(&format!("width=\"{w}\"")) && text.contains(&format!("height=\"{h}\"")));
     for label in [
@@ -166,7 +178,7 @@ fn response_on_linear_axes_with_one_series_has_no_legend() {
     rows.iter_mut().for_each(|r| r.0 *= 5.0);
     let series = [("only".to_string(), rows)];
     let svg = dir.path().join("lin.svg");
-    response(&svg, "linear", &series, false).unwrap();
+    response(&svg, "linear", &series, &Axes::new(false)).unwrap();
     let text = svg_text(&svg);
     assert!(!text.contains("only"));
     let shown = labels(&text);
@@ -176,7 +188,7 @@ fn response_on_linear_axes_with_one_series_has_no_legend() {
         "{shown:?}"
     );
     let png = dir.path().join("lin.png");
-    response(&png, "linear", &series, false).unwrap();
+    response(&png, "linear", &series, &Axes::new(false)).unwrap();
     png_size(&png);
 }
 
@@ -185,18 +197,32 @@ fn locus_draws_the_s_plane() {
     let dir = tempfile::tempdir().unwrap();
     let points = cubic_locus((1..=40).map(|i| i as f64 * 0.25));
     let png = dir.path().join("fig9.png");
-    locus(&png, "root locus over P03", "P03", &points).unwrap();
+    locus(
+        &png,
+        "root locus over P03",
+        "P03",
+        &points,
+        &LocusView::default(),
+    )
+    .unwrap();
     let (w, h) = png_size(&png);
     assert!((900..=1100).contains(&w) && h > 500, "{w}×{h}");
 
     let svg = dir.path().join("fig9.svg");
-    locus(&svg, "root locus over P03", "P03", &points).unwrap();
+    locus(
+        &svg,
+        "root locus over P03",
+        "P03",
+        &points,
+        &LocusView::default(),
+    )
+    .unwrap();
     let text = svg_text(&svg);
     for label in [
         "root locus over P03",
         "Re s (1/s)",
         "Im s (1/s)",
-        "P03 from 0.25 to 10.00",
+        "P03 = 0.2500 … P03 = 10.0000",
     ] {
         assert!(text.contains(label), "{label}");
     }
@@ -212,7 +238,7 @@ fn locus_draws_the_s_plane() {
         damping: f64::NAN,
     });
     let svg = dir.path().join("one.svg");
-    locus(&svg, "one", "P03", &odd).unwrap();
+    locus(&svg, "one", "P03", &odd, &LocusView::default()).unwrap();
     assert!(svg_text(&svg).contains("P03 = 0.2"));
 }
 
@@ -253,8 +279,8 @@ fn other_extensions_are_refused_and_leave_no_file() {
     for name in ["fig.jpg", "fig", "fig.png.txt"] {
         let path = dir.path().join(name);
         let results = [
-            response(&path, "t", &series, true),
-            locus(&path, "t", "P01", &points),
+            response(&path, "t", &series, &Axes::new(true)),
+            locus(&path, "t", "P01", &points, &LocusView::default()),
             measures(&path, "t", "P01", &rows),
         ];
         for r in results {
@@ -278,34 +304,39 @@ fn empty_and_unusable_data_are_errors_that_leave_no_file() {
         let nan = f64::NAN;
         let input = |r: Result<(), Error>| assert!(matches!(r, Err(Error::Input(_))), "{r:?}");
 
-        input(response(&path, "t", &[], true));
-        input(response(&path, "t", &[("a".into(), vec![])], false));
+        input(response(&path, "t", &[], &Axes::new(true)));
+        input(response(
+            &path,
+            "t",
+            &[("a".into(), vec![])],
+            &Axes::new(false),
+        ));
         input(response(
             &path,
             "t",
             &[("a".into(), vec![(nan, 1.0, 2.0), (1.0, nan, nan)])],
-            false,
+            &Axes::new(false),
         ));
         // On log axes nothing at or below zero can be placed.
         input(response(
             &path,
             "t",
             &[("a".into(), vec![(0.0, 1.0, 0.0), (-1.0, 1.0, 0.0)])],
-            true,
+            &Axes::new(true),
         ));
         input(response(
             &path,
             "t",
             &[("a".into(), vec![(1.0, 0.0, nan), (2.0, -1.0, nan)])],
-            true,
+            &Axes::new(true),
         ));
 
-        input(locus(&path, "t", "P01", &[]));
+        input(locus(&path, "t", "P01", &[], &LocusView::default()));
         let blank = LocusPoint {
             setting: 0.5,
             eigenvalues: vec![],
         };
-        input(locus(&path, "t", "P01", &[blank]));
+        input(locus(&path, "t", "P01", &[blank], &LocusView::default()));
         let lost = Eigenvalue {
             re: nan,
             im: 0.0,
@@ -320,6 +351,7 @@ fn empty_and_unusable_data_are_errors_that_leave_no_file() {
                 setting: 0.5,
                 eigenvalues: vec![lost],
             }],
+            &LocusView::default(),
         ));
 
         input(measures(&path, "t", "P01", &[]));
@@ -350,11 +382,23 @@ fn odd_values_are_skipped_not_fatal() {
         (100.0, 0.01, -170.0),
     ];
     let path = dir.path().join("odd.png");
-    response(&path, "odd", &[("a".into(), rows.clone())], true).unwrap();
+    response(
+        &path,
+        "odd",
+        &[("a".into(), rows.clone())],
+        &Axes::new(true),
+    )
+    .unwrap();
     png_size(&path);
-    response(&path, "odd", &[("a".into(), rows)], false).unwrap();
+    response(&path, "odd", &[("a".into(), rows)], &Axes::new(false)).unwrap();
     // A single point and a constant phase.
-    response(&path, "one", &[("a".into(), vec![(1.0, 1.0, 0.0)])], true).unwrap();
+    response(
+        &path,
+        "one",
+        &[("a".into(), vec![(1.0, 1.0, 0.0)])],
+        &Axes::new(true),
+    )
+    .unwrap();
     measures(&path, "one", "P01", &[(0.5, Some(0.3), None)]).unwrap();
     let huge: Vec<LocusPoint> = cubic_locus([1.0, 2.0].into_iter())
         .into_iter()
@@ -368,6 +412,6 @@ fn odd_values_are_skipped_not_fatal() {
             }],
         }])
         .collect();
-    locus(&path, "huge", "P01", &huge).unwrap();
+    locus(&path, "huge", "P01", &huge, &LocusView::default()).unwrap();
     png_size(&path);
 }
