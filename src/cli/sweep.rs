@@ -2,8 +2,8 @@
 //! legend each run is shown with.
 
 use super::pots::PotPlan;
-use crate::error::Error;
 use crate::compiler::Compiled;
+use crate::error::Error;
 use crate::output::legend;
 
 /// What a list of values sets.
