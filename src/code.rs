@@ -101,6 +101,9 @@ pub enum Code {
     PotOne,
     /// An initial condition at ± the reference (a warning).
     IcAtReference,
+    /// `analog scale` cannot give an element the scale factor its neighbours need (a
+    /// multiplier's derived scale, a fixed function generator, an element in another file).
+    Unscalable,
 }
 
 impl Code {

@@ -49,6 +49,7 @@ pub mod parser;
 mod program;
 #[cfg(feature = "cli")]
 mod realtime;
+pub mod scale;
 pub mod setup;
 pub mod simulate;
 pub mod solver;

@@ -316,6 +316,9 @@ elements! {
     noise { Noise => SPEC }
 }
 
+/// The fixed functions of a `function` element, in the order of `f=`'s index.
+pub use function::FUNCTIONS;
+
 impl Kind {
     /// The table lists the specs in the order of the kinds.
     pub fn spec(self) -> &'static Spec {

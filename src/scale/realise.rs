@@ -1,0 +1,304 @@
+//! Realising the weights at given factors: an input weight w from j into i becomes w·s_i/s_j,
+//! made from the machine's input gains and pots of at most 1 — a new pot setting, a gain of 1
+//! raised to 10, a weight split over several inputs, or a new pot on a free ID where a direct
+//! cord needs one. What cannot be realised ties the two groups to one factor (the next pass).
+
+use super::groups::{Constraint, Groups, Hold};
+use super::sums;
+use crate::compiler::Compiled;
+use crate::elements::{Kind, Signal, Unit};
+use std::collections::HashMap;
+
+/// A pot the plan adds: from `from` into the junction of `into`.
+#[derive(Clone, Debug)]
+pub struct NewPot {
+    /// Its ID (a free one of the machine).
+    pub id: String,
+    /// What it takes.
+    pub from: Signal,
+    /// Its setting.
+    pub setting: f64,
+    /// The element it feeds (its line is written after that one).
+    pub into: usize,
+    /// The weight ratio it realises.
+    pub ratio: f64,
+}
+
+/// The weights at the plan's factors.
+#[derive(Clone, Debug, Default)]
+pub struct Realised {
+    /// Each pot's new setting (every pot of the patch file, changed or not).
+    pub settings: HashMap<usize, f64>,
+    /// Consumers whose cords change: per input, its replacement text (`None`: as written;
+    /// empty: removed).
+    pub cords: HashMap<usize, Vec<Option<String>>>,
+    /// New pots.
+    pub added: Vec<NewPot>,
+    /// Pot settings not exact at four digits, described.
+    pub inexact: Vec<String>,
+}
+
+pub enum Outcome {
+    Done(Realised),
+    /// These two must share a factor (a `Signal::Reference`: the first is held at 1).
+    Tie(usize, Signal),
+}
+
+const TOL: f64 = 1e-12;
+
+#[allow(clippy::too_many_arguments)]
+pub fn realise(
+    compiled: &Compiled,
+    groups: &mut Groups,
+    f: &[f64],
+    peaks: &[f64],
+    lo: f64,
+    hi: f64,
+    pots: &[(String, f64)],
+) -> Outcome {
+    let g = &compiled.graph;
+    let machine = &g.machine;
+    let n = g.elements.len();
+    let factor = |s: Signal| match s {
+        Signal::Element(j) => f[j],
+        Signal::Reference(_) => 1.0,
+    };
+    let local = |i: usize| g.spans[i].file == 0;
+    let name = |s: Signal| g.signal_name(s);
+    let mut out = Realised::default();
+    let setting: HashMap<&str, f64> = pots.iter().map(|(id, v)| (id.as_str(), *v)).collect();
+    let mut extra = vec![0usize; n];
+    let max_gain = machine.gains.iter().copied().fold(1.0, f64::max);
+
+    // Pots: the new setting p·s_Q/s_j, with the gains it feeds raised or the weight split when
+    // it exceeds 1.
+    for (q, el) in g.elements.iter().enumerate() {
+        if el.kind != Kind::Pot {
+            continue;
+        }
+        let from = el.inputs[0].from;
+        let r = f[q] / factor(from);
+        let p = setting.get(el.id.as_str()).copied().unwrap_or(el.params[0]);
+        let want = p * r;
+        if !local(q) {
+            if (r - 1.0).abs() > TOL {
+                return Outcome::Tie(q, from);
+            }
+            continue;
+        }
+        if want <= 1.0 + TOL {
+            out.settings.insert(q, want.min(1.0));
+            continue;
+        }
+        let feeds: Vec<(usize, usize, f64)> = g
+            .elements
+            .iter()
+            .enumerate()
+            .flat_map(|(k, c)| {
+                c.inputs
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, w)| w.from == Signal::Element(q))
+                    .map(move |(x, w)| (k, x, w.gain))
+            })
+            .collect();
+        if feeds.iter().any(|&(k, _, _)| !sums(g.elements[k].kind) || !local(k)) {
+            return Outcome::Tie(q, from);
+        }
+        let id = &el.id;
+        // Raise every gain of 1 to the machine's largest when that brings the pot within 1.
+        if feeds.iter().all(|&(_, _, gain)| gain == 1.0) && want / max_gain <= 1.0 + TOL {
+            out.settings.insert(q, (want / max_gain).min(1.0));
+            for &(k, x, _) in &feeds {
+                cords_of(&mut out, g, k)[x] = Some(cord(id, max_gain));
+            }
+            continue;
+        }
+        // Split: each cord from the pot repeated d times, the pot at want/d.
+        let d = (want - TOL).ceil() as usize;
+        let fits = feeds.iter().all(|&(k, _, _)| {
+            let per = feeds.iter().filter(|(kk, _, _)| *kk == k).count();
+            g.elements[k].inputs.len() + extra[k] + per * (d - 1)
+                <= g.elements[k].kind.spec().max_inputs
+        });
+        if !fits {
+            return Outcome::Tie(q, from);
+        }
+        out.settings.insert(q, want / d as f64);
+        for &(k, x, gain) in &feeds {
+            extra[k] += d - 1;
+            cords_of(&mut out, g, k)[x] = Some(vec![cord(id, gain); d].join(", "));
+        }
+    }
+
+    // Direct cords (not through a pot): the summed weight from each source, rescaled.
+    let mut used: Vec<String> = g.elements.iter().map(|e| e.id.clone()).collect();
+    let mut free_pots = machine
+        .capacity(Unit::Pot)
+        .unwrap_or(0)
+        .saturating_sub(compiled.pots.len());
+    for (i, el) in g.elements.iter().enumerate() {
+        if !sums(el.kind) {
+            continue;
+        }
+        let mut sources: Vec<Signal> = Vec::new();
+        for w in &el.inputs {
+            let is_pot = matches!(w.from, Signal::Element(j) if g.elements[j].kind == Kind::Pot);
+            if !is_pot && !sources.contains(&w.from) {
+                sources.push(w.from);
+            }
+        }
+        for s in sources {
+            let r = f[i] / factor(s);
+            if (r - 1.0).abs() <= TOL {
+                continue;
+            }
+            if !local(i) {
+                return Outcome::Tie(i, s);
+            }
+            let idx: Vec<usize> = (0..el.inputs.len())
+                .filter(|&x| el.inputs[x].from == s)
+                .collect();
+            let weight: f64 = idx.iter().map(|&x| el.inputs[x].gain).sum::<f64>() * r;
+            let slots = el.kind.spec().max_inputs - (el.inputs.len() + extra[i] - idx.len());
+            let text = match decompose(weight, &machine.gains, slots) {
+                Some(gains) => gains
+                    .iter()
+                    .map(|&gn| cord(&name(s), gn))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                None => {
+                    let harmless = harmless(groups, f, peaks, lo, hi, i, s);
+                    let per_gain = if weight <= 1.0 + TOL { 1.0 } else { max_gain };
+                    let count = ((weight / per_gain) - TOL).ceil().max(1.0) as usize;
+                    if harmless || free_pots == 0 || count > slots {
+                        return Outcome::Tie(i, s);
+                    }
+                    free_pots -= 1;
+                    let id = free_id(&mut used, machine.capacity(Unit::Pot).unwrap_or(0));
+                    out.added.push(NewPot {
+                        id: id.clone(),
+                        from: s,
+                        setting: weight / (per_gain * count as f64),
+                        into: i,
+                        ratio: r,
+                    });
+                    vec![cord(&id, per_gain); count].join(", ")
+                }
+            };
+            let c = cords_of(&mut out, g, i);
+            for (k, &x) in idx.iter().enumerate() {
+                c[x] = Some(if k == 0 { text.clone() } else { String::new() });
+            }
+            extra[i] += text.split(", ").count().saturating_sub(idx.len());
+        }
+    }
+    for (&q, &p) in &out.settings {
+        if !exact(p) {
+            out.inexact.push(format!("{} = {}", g.elements[q].id, crate::number::g(p)));
+        }
+    }
+    for a in &out.added {
+        if !exact(a.setting) {
+            out.inexact.push(format!("{} = {}", a.id, crate::number::g(a.setting)));
+        }
+    }
+    out.inexact.sort();
+    Outcome::Done(out)
+}
+
+/// Four-digit pots: whether `p` is a setting the dial holds exactly.
+fn exact(p: f64) -> bool {
+    ((p * 1e4).round() - p * 1e4).abs() < 1e-6
+}
+
+fn cords_of<'a>(
+    out: &'a mut Realised,
+    g: &crate::compiler::Graph,
+    k: usize,
+) -> &'a mut Vec<Option<String>> {
+    out.cords
+        .entry(k)
+        .or_insert_with(|| vec![None; g.elements[k].inputs.len()])
+}
+
+/// `A19*10`, or `A19` for a gain of 1.
+pub fn cord(source: &str, gain: f64) -> String {
+    if gain == 1.0 {
+        source.to_string()
+    } else {
+        format!("{source}*{}", crate::number::g(gain))
+    }
+}
+
+/// `w` as a sum of the machine's gains in at most `slots` inputs (largest gains first).
+fn decompose(w: f64, gains: &[f64], slots: usize) -> Option<Vec<f64>> {
+    let mut sorted: Vec<f64> = gains.to_vec();
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    let mut left = w;
+    let mut out = Vec::new();
+    for g in sorted {
+        let k = (left / g + 1e-9).floor();
+        for _ in 0..k as usize {
+            out.push(g);
+        }
+        left -= k * g;
+    }
+    (left.abs() <= 1e-9 * w.max(1.0) && !out.is_empty() && out.len() <= slots).then_some(out)
+}
+
+/// Whether tying the groups of `i` and `s` costs no amplifier its place in the band: then a
+/// tie is better than a new pot.
+fn harmless(
+    groups: &mut Groups,
+    f: &[f64],
+    peaks: &[f64],
+    lo: f64,
+    hi: f64,
+    i: usize,
+    s: Signal,
+) -> bool {
+    let Signal::Element(j) = s else { return false };
+    let (a, b) = (groups.find(i), groups.find(j));
+    let members: Vec<usize> = (0..f.len())
+        .filter(|&m| {
+            let r = groups.find(m);
+            r == a || r == b
+        })
+        .collect();
+    let merged = match (groups.is_free(a), groups.is_free(b)) {
+        (true, true) => {
+            let max = members.iter().map(|&m| peaks[m]).fold(0.0, f64::max);
+            super::groups::nice_factor(max, lo, hi)
+        }
+        (false, true) => f[a],
+        (true, false) => f[b],
+        (false, false) => return false,
+    };
+    let inside = |v: f64| (lo..=hi).contains(&v);
+    members
+        .iter()
+        .filter(|&&m| peaks[m] > 0.0)
+        .all(|&m| !inside(peaks[m] * f[m]) || inside(peaks[m] * merged))
+}
+
+/// The first free `Q` number of the machine's pots.
+fn free_id(used: &mut Vec<String>, capacity: usize) -> String {
+    for k in 1..=capacity.max(1) * 2 {
+        let id = format!("Q{k:02}");
+        let taken = used.iter().any(|u| {
+            (u.starts_with('Q') || u.starts_with('P'))
+                && u[1..].parse::<usize>().ok() == Some(k)
+        });
+        if !taken {
+            used.push(id.clone());
+            return id;
+        }
+    }
+    unreachable!("a machine with a free pot has a free pot number")
+}
+
+/// Used by `tie`'s callers: a reference tie holds `a` at 1.
+pub fn hold(groups: &mut Groups, a: usize) {
+    groups.constrain(a, Constraint::Fixed(a, Hold::Reference));
+}

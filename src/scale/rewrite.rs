@@ -1,0 +1,308 @@
+//! The rescaled patch text: the input text with only the changed values replaced, each by its
+//! source span (the AST keeps a `Spanned` value for every setting), each changed line marked
+//! with a trailing comment, new pots on new lines after the element they feed.
+
+use super::realise::Realised;
+use crate::compiler::{Compiled, Target};
+use crate::diagnostic::Diagnostic;
+use crate::elements::{Kind, Signal};
+use crate::parser::{self, Arg, ElementDecl, Statement, Value, RECORD};
+use crate::span::Span;
+use std::collections::{BTreeMap, HashMap};
+
+pub struct Rewritten {
+    pub text: String,
+    pub changes: Vec<String>,
+}
+
+#[derive(Default)]
+struct Edits {
+    /// (start, end, replacement) in the patch file's bytes.
+    spans: Vec<(usize, usize, String)>,
+    /// Notes for the line holding each offset.
+    notes: BTreeMap<usize, Vec<String>>,
+    /// New lines after the line holding each offset.
+    lines: BTreeMap<usize, Vec<String>>,
+    changes: Vec<String>,
+}
+
+impl Edits {
+    fn replace(&mut self, span: Span, text: String, note: String, change: String) {
+        self.spans.push((span.start, span.end, text));
+        self.notes.entry(span.start).or_default().push(note);
+        self.changes.push(change);
+    }
+}
+
+const TOL: f64 = 1e-12;
+
+fn moved(f: f64) -> bool {
+    (f - 1.0).abs() > TOL
+}
+
+/// A number as the patch would write it: integers plainly, else nine significant digits.
+pub fn number(v: f64) -> String {
+    if v == v.round() && v.abs() < 1e9 {
+        format!("{}", v as i64)
+    } else {
+        crate::number::g(v)
+    }
+}
+
+/// A pot setting: four decimals when the dial holds it exactly, else every digit it needs.
+pub fn setting(p: f64) -> String {
+    if ((p * 1e4).round() - p * 1e4).abs() < 1e-6 {
+        format!("{p:.4}")
+    } else {
+        crate::number::g(p)
+    }
+}
+
+pub fn rewrite(
+    compiled: &Compiled,
+    text: &str,
+    f: &[f64],
+    realised: &Realised,
+) -> Result<Rewritten, Diagnostic> {
+    let g = &compiled.graph;
+    let (patch, _) = parser::parse(text);
+    let mut decls: HashMap<&str, &ElementDecl> = HashMap::new();
+    let mut records: HashMap<&str, &ElementDecl> = HashMap::new();
+    let mut check_args: Vec<&Arg> = Vec::new();
+    for st in &patch.statements {
+        match st {
+            Statement::Element(d) if d.kind.node == RECORD => {
+                records.insert(d.id.node.as_str(), d);
+            }
+            Statement::Element(d) => {
+                decls.insert(d.id.node.as_str(), d);
+            }
+            Statement::Directive(d) if d.keyword.node == "check" => check_args.extend(&d.args),
+            _ => {}
+        }
+    }
+    let factor = |s: Signal| match s {
+        Signal::Element(j) => f[j],
+        Signal::Reference(_) => 1.0,
+    };
+    let src = |s: Span| &text[s.start..s.end];
+    let mut e = Edits::default();
+    for (i, el) in g.elements.iter().enumerate() {
+        if g.spans[i].file != 0 {
+            continue;
+        }
+        let Some(decl) = decls.get(el.id.as_str()) else { continue };
+        let fi = f[i];
+        // Settings in volts of the element's own output scale.
+        let own: &[&str] = match el.kind {
+            Kind::Integrator => &["ic", "lo", "hi"],
+            Kind::Limiter => &["lo", "hi"],
+            Kind::Comparator => &["hysteresis"],
+            Kind::Step => &["level"],
+            Kind::Sine => &["amplitude"],
+            Kind::Ramp => &["slope"],
+            _ => &[],
+        };
+        if moved(fi) {
+            for &key in own {
+                let Some(arg) = find_arg(decl, el.kind, key) else { continue };
+                let Value::Number(v) = arg.value.node else { continue };
+                let new = number(v * fi);
+                e.replace(
+                    arg.value.span,
+                    new.clone(),
+                    format!("{key} ×{}: was {}", number(fi), src(arg.value.span)),
+                    format!("{}: {key} {} → {new} (×{})", el.id, src(arg.value.span), number(fi)),
+                );
+            }
+        }
+        if el.kind == Kind::Dfg {
+            let fx = factor(el.inputs[0].from);
+            for (key, k) in [("x", fx), ("y", fi)] {
+                if !moved(k) {
+                    continue;
+                }
+                let Some(arg) = find_arg(decl, el.kind, key) else { continue };
+                let Value::List(items) = &arg.value.node else { continue };
+                let new: Vec<f64> = items.iter().map(|x| x.node * k).collect();
+                if new.iter().any(|v| v.abs() > g.machine.reference) {
+                    return Err(super::unscalable(
+                        compiled,
+                        i,
+                        format!(
+                            "{}'s breakpoint {key}s would go beyond ±{} V at ×{}",
+                            el.id,
+                            g.machine.reference,
+                            number(k)
+                        ),
+                        "drop the breakpoints beyond the signal's range, or scale the generator by hand",
+                    ));
+                }
+                for (x, v) in items.iter().zip(&new) {
+                    e.spans.push((x.span.start, x.span.end, number(*v)));
+                }
+                e.notes
+                    .entry(arg.value.span.start)
+                    .or_default()
+                    .push(format!("{key} ×{}: was {}", number(k), src(arg.value.span)));
+                e.changes.push(format!("{}: breakpoint {key}s ×{}", el.id, number(k)));
+            }
+        }
+        if el.kind == Kind::Pot {
+            if let (Some(&p), Some(arg)) = (realised.settings.get(&i), find_arg(decl, el.kind, "setting")) {
+                if let Value::Number(v) = arg.value.node {
+                    if (p - v).abs() > 1e-12 {
+                        let new = setting(p);
+                        let ratio = p / v;
+                        let why = if v == 0.0 || (ratio - (f[i] / factor(el.inputs[0].from))).abs() > 1e-9 {
+                            format!("at {}", setting(p / (f[i] / factor(el.inputs[0].from))))
+                        } else {
+                            format!("×{}", number(ratio))
+                        };
+                        e.replace(
+                            arg.value.span,
+                            new.clone(),
+                            format!("{why}: was {}", src(arg.value.span)),
+                            format!("{}: setting {} → {new}", el.id, src(arg.value.span)),
+                        );
+                    }
+                }
+            }
+        }
+        if let Some(cords) = realised.cords.get(&i) {
+            let (Some(first), Some(last)) = (decl.inputs.first(), decl.inputs.last()) else {
+                continue;
+            };
+            let whole = first.span().to(last.span());
+            let pieces: Vec<String> = decl
+                .inputs
+                .iter()
+                .zip(cords)
+                .map(|(input, c)| c.clone().unwrap_or_else(|| src(input.span()).to_string()))
+                .filter(|c| !c.is_empty())
+                .collect();
+            let new = pieces.join(", ");
+            e.replace(
+                whole,
+                new.clone(),
+                format!("inputs were {}", src(whole)),
+                format!("{}: inputs {} → {new}", el.id, src(whole)),
+            );
+        }
+    }
+    for a in &realised.added {
+        let into = &g.elements[a.into];
+        let Some(decl) = decls.get(into.id.as_str()) else { continue };
+        let from = g.signal_name(a.from);
+        let line = format!(
+            "pot {} \"{from} into {}, ×{}\" {} <- {from}    # scaled: new pot",
+            a.id,
+            into.id,
+            number(a.ratio),
+            setting(a.setting),
+        );
+        e.changes.push(format!("{}: new pot {} {} <- {from} (into {})", a.id, a.id, setting(a.setting), into.id));
+        e.lines.entry(decl.span.start).or_default().push(line);
+    }
+    for ch in &g.channels {
+        if ch.span.file != 0 {
+            continue;
+        }
+        let s = factor(ch.source);
+        if !moved(s) {
+            continue;
+        }
+        let Some(decl) = records.get(ch.name.as_str()) else { continue };
+        let new = number(ch.scale / s);
+        match decl.args.iter().find(|a| a.key.as_ref().is_some_and(|k| k.node == "scale")) {
+            Some(arg) => e.replace(
+                arg.value.span,
+                new.clone(),
+                format!("scale ÷{}: was {}", number(s), src(arg.value.span)),
+                format!("record {}: scale {} → {new}", ch.name, src(arg.value.span)),
+            ),
+            None => {
+                let at = Span::new(decl.span.end, decl.span.end);
+                e.replace(
+                    at,
+                    format!(" scale={new}"),
+                    format!("scale ÷{}: was 1", number(s)),
+                    format!("record {}: scale 1 → {new}", ch.name),
+                );
+            }
+        }
+    }
+    for expect in &g.checks {
+        let i = match expect.target {
+            Target::Output(i) | Target::Rate(i) => i,
+            Target::Peak(_) => continue,
+        };
+        if expect.span.file != 0 || !moved(f[i]) {
+            continue;
+        }
+        let Some(arg) = check_args
+            .iter()
+            .find(|a| a.value.span.start >= expect.span.start && a.value.span.end <= expect.span.end)
+        else {
+            continue;
+        };
+        let new = number(expect.value * f[i]);
+        e.replace(
+            arg.value.span,
+            new.clone(),
+            format!("{} ×{}: was {}", src(expect.span).split('=').next().unwrap_or(""), number(f[i]), src(arg.value.span)),
+            format!("check {}: {} → {new}", src(expect.span), src(arg.value.span)),
+        );
+    }
+    Ok(Rewritten {
+        text: apply(text, e.spans, &e.notes, &e.lines),
+        changes: e.changes,
+    })
+}
+
+/// The argument `key` of a line: keyed, or the bare value of a positional setting.
+fn find_arg<'a>(decl: &'a ElementDecl, kind: Kind, key: &str) -> Option<&'a Arg> {
+    decl.args.iter().find(|a| match &a.key {
+        Some(k) => k.node == key,
+        None => kind.spec().positional == Some(key),
+    })
+}
+
+/// The text with the replacements made, each touched line marked, new lines inserted.
+fn apply(
+    text: &str,
+    mut spans: Vec<(usize, usize, String)>,
+    notes: &BTreeMap<usize, Vec<String>>,
+    lines: &BTreeMap<usize, Vec<String>>,
+) -> String {
+    spans.sort_by_key(|s| s.0);
+    let mut out = String::with_capacity(text.len() + 256);
+    let mut base = 0;
+    let mut next = spans.iter().peekable();
+    for (n, line) in text.split('\n').enumerate() {
+        if n > 0 {
+            out.push('\n');
+        }
+        let end = base + line.len();
+        let mut at = base;
+        while let Some((s, e, new)) = next.next_if(|(s, _, _)| *s <= end) {
+            out.push_str(&text[at..*s]);
+            out.push_str(new);
+            at = *e;
+        }
+        out.push_str(&text[at..end]);
+        let mine: Vec<&String> = notes.range(base..=end).flat_map(|(_, v)| v).collect();
+        if !mine.is_empty() {
+            let joined: Vec<&str> = mine.iter().map(|s| s.as_str()).collect();
+            out.push_str(&format!("    # scaled {}", joined.join("; ")));
+        }
+        for (_, new) in lines.range(base..=end) {
+            for l in new {
+                out.push('\n');
+                out.push_str(l);
+            }
+        }
+        base = end + 1;
+    }
+    out
+}
