@@ -32,6 +32,28 @@ pub enum Command {
     Check(CheckArgs),
     /// Draw the patch as an analog-computer circuit diagram (SVG, PNG or Graphviz DOT).
     Diagram(DiagramArgs),
+    /// The scaling assistant: amplitude scale factors that put every amplifier's peak in a
+    /// band, the patch rewritten to match (--write), and a time scale for the recorder.
+    Scale(ScaleArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ScaleArgs {
+    /// The patch file.
+    pub patch: PathBuf,
+    /// Set a pot for the run it scales from: ID=VALUE, VALUE in 0..1 (repeatable; one value
+    /// each). The rescaled patch carries these settings as its own.
+    #[arg(long = "pot", value_name = "ID=VALUE", allow_hyphen_values = true)]
+    pub pots: Vec<String>,
+    /// The band the peaks should lie in, in percent of the machine's reference.
+    #[arg(long, value_name = "LO..HI", default_value = "30..90")]
+    pub target: String,
+    /// Write the rescaled patch to FILE (without it: a dry run, the report only).
+    #[arg(long, value_name = "FILE")]
+    pub write: Option<PathBuf>,
+    /// Replace the output file even if it is read-only (its mode is kept).
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

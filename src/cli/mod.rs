@@ -41,6 +41,7 @@ mod outputs;
 mod pots;
 mod roots;
 mod run;
+mod scale;
 mod schedule;
 mod setup;
 mod signals;
@@ -82,6 +83,7 @@ pub fn main() -> i32 {
         args::Command::Roots(a) => roots::roots(&a, machine),
         args::Command::Check(a) => check::check(&a, machine),
         args::Command::Diagram(a) => diagram::diagram(&a, machine),
+        args::Command::Scale(a) => scale::scale(&a, machine),
     };
     // A report that could not be shown (other than to a closed pipe) is an output failure,
     // unless the command failed already.

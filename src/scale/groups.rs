@@ -40,6 +40,8 @@ pub struct Groups {
     parent: Vec<usize>,
     /// Constraints of each root (empty: free).
     pub constraints: Vec<Vec<Constraint>>,
+    /// The largest factor a free root may take (a pot it feeds through cannot go beyond 1).
+    pub caps: Vec<f64>,
 }
 
 impl Groups {
@@ -47,6 +49,7 @@ impl Groups {
         Groups {
             parent: (0..n).collect(),
             constraints: vec![Vec::new(); n],
+            caps: vec![f64::INFINITY; n],
         }
     }
 
@@ -66,6 +69,7 @@ impl Groups {
         }
         let moved = std::mem::take(&mut self.constraints[rb]);
         self.constraints[ra].extend(moved);
+        self.caps[ra] = self.caps[ra].min(self.caps[rb]);
         self.parent[rb] = ra;
         true
     }
@@ -73,6 +77,14 @@ impl Groups {
     pub fn constrain(&mut self, i: usize, c: Constraint) {
         let r = self.find(i);
         self.constraints[r].push(c);
+    }
+
+    /// Lowers the cap of `i`'s group to `cap`; true if that lowered it.
+    pub fn cap(&mut self, i: usize, cap: f64) -> bool {
+        let r = self.find(i);
+        let lowered = cap < self.caps[r] * (1.0 - 1e-12);
+        self.caps[r] = self.caps[r].min(cap);
+        lowered
     }
 
     pub fn is_free(&mut self, i: usize) -> bool {

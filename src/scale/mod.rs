@@ -91,7 +91,12 @@ pub fn plan(compiled: &Compiled, text: &str, m: &Measured, band: Band) -> Result
     let mut groups = tie(compiled);
     // Each pass either realises every weight or ties two groups that cannot differ; every tie
     // removes a group, so this ends.
+    let mut passes = 0;
     let (factors, realised) = loop {
+        passes += 1;
+        if passes > 20 * g.elements.len() + 100 {
+            return Err(refuse(compiled, unscalable(compiled, 0, "the scale factors do not settle".into(), "scale this patch by hand (docs/scaling.md)")));
+        }
         let f = factors(compiled, &mut groups, &peaks, lo, hi).map_err(|d| refuse(compiled, d))?;
         match realise::realise(compiled, &mut groups, &f, &peaks, lo, hi, &m.pots) {
             realise::Outcome::Done(x) => break (f, x),
@@ -99,6 +104,9 @@ pub fn plan(compiled: &Compiled, text: &str, m: &Measured, band: Band) -> Result
                 groups.union(a, b);
             }
             realise::Outcome::Tie(a, Signal::Reference(_)) => realise::hold(&mut groups, a),
+            realise::Outcome::Cap(a, cap) => {
+                groups.cap(a, cap);
+            }
         }
     };
     let mut amps = Vec::new();
@@ -274,7 +282,9 @@ fn factors(
     for i in 0..n {
         let root = roots[i];
         if groups.constraints[root].is_empty() {
-            f[root] = Some(groups::nice_factor(max[root], lo, hi));
+            let own = groups::nice_factor(max[root], lo, hi);
+            let cap = groups.caps[root];
+            f[root] = Some(if own > cap { groups::nice_at_most(cap) } else { own });
         } else if groups.constraints[root]
             .iter()
             .any(|c| matches!(c, Constraint::Fixed(..)))

@@ -42,6 +42,8 @@ pub enum Outcome {
     Done(Realised),
     /// These two must share a factor (a `Signal::Reference`: the first is held at 1).
     Tie(usize, Signal),
+    /// The group of this element must not take a factor above this.
+    Cap(usize, f64),
 }
 
 const TOL: f64 = 1e-12;
@@ -122,6 +124,13 @@ pub fn realise(
                 <= g.elements[k].kind.spec().max_inputs
         });
         if !fits {
+            // Rather than tie the two sides, hold the side the pot feeds low enough for the
+            // pot to stay within 1 (at the gains it feeds): a cap lowers its factor.
+            let room = if feeds.iter().all(|&(_, _, gain)| gain == 1.0) { max_gain } else { 1.0 };
+            let cap = f[q] * room / want;
+            if groups.is_free(q) && groups.cap(q, cap) {
+                return Outcome::Cap(q, cap);
+            }
             return Outcome::Tie(q, from);
         }
         out.settings.insert(q, want / d as f64);
@@ -161,7 +170,8 @@ pub fn realise(
                 .collect();
             let weight: f64 = idx.iter().map(|&x| el.inputs[x].gain).sum::<f64>() * r;
             let slots = el.kind.spec().max_inputs - (el.inputs.len() + extra[i] - idx.len());
-            let text = match decompose(weight, &machine.gains, slots) {
+            // Gains alone for at most two inputs (20 = 10 + 10); more is a pot's work.
+            let text = match decompose(weight, &machine.gains, slots.min(2)) {
                 Some(gains) => gains
                     .iter()
                     .map(|&gn| cord(&name(s), gn))
@@ -170,7 +180,7 @@ pub fn realise(
                 None => {
                     let harmless = harmless(groups, f, peaks, lo, hi, i, s);
                     let per_gain = if weight <= 1.0 + TOL { 1.0 } else { max_gain };
-                    let count = ((weight / per_gain) - TOL).ceil().max(1.0) as usize;
+                    let count = inputs_for(weight, per_gain, slots);
                     if harmless || free_pots == 0 || count > slots {
                         return Outcome::Tie(i, s);
                     }
@@ -205,6 +215,16 @@ pub fn realise(
     }
     out.inexact.sort();
     Outcome::Done(out)
+}
+
+/// How many inputs of gain `gain` a new pot feeds to make `weight`: the fewest that keep the
+/// pot within 1, or up to two more when that makes its setting exact at four digits.
+fn inputs_for(weight: f64, gain: f64, slots: usize) -> usize {
+    let least = ((weight / gain) - TOL).ceil().max(1.0) as usize;
+    (least..=least + 2)
+        .filter(|&c| c <= slots)
+        .find(|&c| exact(weight / (gain * c as f64)))
+        .unwrap_or(least)
 }
 
 /// Four-digit pots: whether `p` is a setting the dial holds exactly.

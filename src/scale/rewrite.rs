@@ -107,6 +107,9 @@ pub fn rewrite(
             for &key in own {
                 let Some(arg) = find_arg(decl, el.kind, key) else { continue };
                 let Value::Number(v) = arg.value.node else { continue };
+                if v * fi == v || v.is_nan() {
+                    continue;
+                }
                 let new = number(v * fi);
                 e.replace(
                     arg.value.span,
