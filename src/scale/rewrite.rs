@@ -40,13 +40,15 @@ fn moved(f: f64) -> bool {
     (f - 1.0).abs() > TOL
 }
 
-/// A number as the patch would write it: integers plainly, else nine significant digits.
+/// A number as the patch would write it: integers plainly, else twelve significant digits
+/// (the shortest text of the value rounded to them), so a rescaled patch records its channels
+/// as the original did to far better than 1e-6 of their peaks.
 pub fn number(v: f64) -> String {
     if v == v.round() && v.abs() < 1e9 {
-        format!("{}", v as i64)
-    } else {
-        crate::number::g(v)
+        return format!("{}", v as i64);
     }
+    let rounded: f64 = format!("{v:.11e}").parse().unwrap_or(v);
+    format!("{rounded}")
 }
 
 /// A pot setting: four decimals when the dial holds it exactly, else every digit it needs.
@@ -54,7 +56,7 @@ pub fn setting(p: f64) -> String {
     if ((p * 1e4).round() - p * 1e4).abs() < 1e-6 {
         format!("{p:.4}")
     } else {
-        crate::number::g(p)
+        number(p)
     }
 }
 

@@ -26,6 +26,7 @@ mod parser;
 mod plot;
 mod realtime;
 mod scale;
+mod scale_assist;
 mod subcircuit;
 mod sweep;
 mod switching;

@@ -1,0 +1,160 @@
+//! `analog scale`, the scaling assistant: each rescaled patch runs without overload and records
+//! the same channels as the original's warn-mode run (every row, to 1e-6 of the channel's peak),
+//! the input is never modified, and what cannot be scaled is refused at its line. The answers
+//! are the original patch's own run (an independent integration of differently scaled
+//! equations) and, for the Van der Pol case, the hand-scaled patches/examples/vanderpol.patch.
+//!
+//! Pots: today the emulator keeps every digit of a setting, so the rescaled patches run exactly
+//! as planned without `--exact-pots` (issue 13 item 2, another branch, adds that flag).
+
+use crate::common::{analog, code, stderr, stdout};
+use analog::compiler::compile;
+use analog::setup::{PotRange, Request, Setup};
+use analog::solver::Overload;
+use analog::source::SourceFile;
+use std::path::{Path, PathBuf};
+
+/// Runs a patch file in warn mode at `pots`; the run and the amplifiers it overloaded.
+fn run(path: &Path, pots: &[(&str, f64)]) -> (analog::simulate::Run, Vec<String>) {
+    let file = SourceFile::load(path).unwrap();
+    let mut c = compile(&file).unwrap_or_else(|e| panic!("{e:?}"));
+    let request = Request {
+        pots: pots.iter().map(|(id, v)| (id.to_string(), *v)).collect(),
+        overload: Some(Overload::Warn),
+        ..Request::default()
+    };
+    let setup = Setup::new(&c, &request, PotRange::Machine).unwrap();
+    let r = analog::simulate::run(&mut c, &setup).unwrap();
+    let over = c
+        .amplifiers
+        .iter()
+        .zip(&r.report.amps)
+        .filter(|(_, a)| a.overloaded())
+        .map(|(id, _)| id.clone())
+        .collect();
+    (r, over)
+}
+
+/// Scales `patch` at `pots` through the binary into a temporary file; checks the original is
+/// untouched, the rescaled patch runs without overload and records every channel (all rows)
+/// within 1e-6 of its peak. Returns the rescaled text and the report.
+fn scaled(patch: &str, pots: &[(&str, f64)], overloaded: &[&str]) -> (String, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let out: PathBuf = dir.path().join("scaled.patch");
+    let before = std::fs::read(patch).unwrap();
+    let mut args = vec!["scale".to_string(), patch.to_string()];
+    for (id, v) in pots {
+        args.push("--pot".into());
+        args.push(format!("{id}={v}"));
+    }
+    args.push("--write".into());
+    args.push(out.display().to_string());
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = analog(&args);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert_eq!(std::fs::read(patch).unwrap(), before, "the input is never modified");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (orig, over) = run(&root.join(patch), pots);
+    assert_eq!(over, overloaded, "the original overloads these");
+    let (new, over) = run(&out, &[]);
+    assert!(over.is_empty(), "the rescaled patch overloads {over:?}");
+    assert_eq!(orig.trace.time, new.trace.time);
+    for (k, meta) in orig.trace.channels.iter().enumerate() {
+        let a = &orig.trace.columns[k];
+        let b = new.trace.column(&meta.name).expect("the same channels");
+        let peak = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        assert!(
+            worst <= 1e-6 * peak.max(1e-300),
+            "{patch} channel {}: differs by {worst} (peak {peak})",
+            meta.name
+        );
+    }
+    (std::fs::read_to_string(&out).unwrap(), stdout(&o))
+}
+
+#[test]
+fn fig13_at_q15_half_runs_without_overload_and_records_the_same() {
+    let (text, report) = scaled(
+        "patches/fig13.patch",
+        &[("Q15", 0.5)],
+        &["A19", "A14", "A17", "A15", "A13"],
+    );
+    assert!(report.contains("it runs with no overload"), "{report}");
+    // The --pot value becomes the patch's own (0.5 × the factor 0.4 of A19 over A20's 1).
+    assert!(
+        text.contains("pot Q15 \"loop gain k_c / 100\" 0.2000 <- A20    # scaled"),
+        "{text}"
+    );
+    // Changed lines are marked; unchanged lines are the original's.
+    let original = std::fs::read_to_string("patches/fig13.patch").unwrap();
+    let kept = text.lines().filter(|l| !l.ends_with("# scaled: new pot"));
+    assert_eq!(kept.clone().count(), original.lines().count());
+    for (a, b) in original.lines().zip(kept) {
+        assert!(a == b || b.contains("# scaled"), "unmarked change: {b}");
+    }
+}
+
+#[test]
+fn fig12_with_its_velocity_pot_high_runs_without_overload() {
+    scaled(
+        "patches/fig12.patch",
+        &[("Q01", 0.5)],
+        &["A17", "A16"],
+    );
+}
+
+#[test]
+fn fig17_at_q15_half_runs_without_overload() {
+    scaled("patches/fig17.patch", &[("Q15", 0.5)], &["A19", "A14", "A17", "A15", "A13"]);
+}
+
+#[test]
+fn a_multiplier_patch_scaled_wrong_by_five_comes_back_to_the_hand_scaling() {
+    let (text, report) = scaled(
+        "tests/it/scale_assist/vanderpol_x5.patch",
+        &[],
+        &["A01", "A04", "M02"],
+    );
+    // V = 160 v → 32 v is a factor 0.2; the multiplier M02 = M01·A01 follows at 1 × 0.2.
+    assert!(report.contains("M02           123.08      0.2        24.62"), "{report}");
+    // The hand-scaled example has these settings (Q04 0.8 into gain 1 there, 0.08 into 10 here).
+    assert!(text.contains("pot Q02 \"0.25 / 10\" 0.1250 <- A01"), "{text}");
+    assert!(text.contains("pot Q04 \"4/10\" 0.0800 <- A03"), "{text}");
+    assert!(text.contains("scale=0.03125"), "{text}");
+}
+
+#[test]
+fn a_dry_run_writes_nothing_and_the_input_cannot_be_the_output() {
+    let o = analog(&["scale", "patches/fig13.patch", "--pot", "Q15=0.5"]);
+    assert_eq!(code(&o), 0);
+    assert!(stdout(&o).ends_with("dry run: give --write FILE to write the rescaled patch\n"));
+    let o = analog(&["scale", "patches/fig13.patch", "--write", "patches/fig13.patch"]);
+    assert_ne!(code(&o), 0);
+    assert!(stderr(&o).contains("patches/fig13.patch"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_fixed_function_generator_that_would_overload_is_refused_at_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = crate::common::write(
+        dir.path(),
+        "sine.patch",
+        "machine pace231r\nrun time=2 dt=1e-3\nintegrator A01 \"ramp\" <- Q01\npot Q01 0.7500 <- -REF\nfunction F01 \"sine\" f=sin <- A01\nsummer A02 <- F01\nrecord y <- A02\n",
+    );
+    let o = analog(&["scale", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    let err = stderr(&o);
+    assert!(err.contains("error[unscalable]: A01 would peak at 150.00 V, beyond ±100 V, and cannot be scaled down: F01 is a fixed function generator: its input and output are in machine units"), "{err}");
+    assert!(err.contains("sine.patch:5:1"), "{err}");
+}
+
+#[test]
+fn a_bad_target_band_is_refused() {
+    let o = analog(&["scale", "patches/fig13.patch", "--target", "50..60"]);
+    assert_eq!(code(&o), 2);
+    assert_eq!(
+        stderr(&o),
+        "error: --target 50..60: give the band as LO..HI in percent of the reference, 0 < LO < HI ≤ 100, HI/LO ≥ 2.5 (e.g. 30..90)\n"
+    );
+}
