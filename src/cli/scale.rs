@@ -28,18 +28,28 @@ pub fn scale(a: &ScaleArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     let measured = scale::measure(&compiled, &setup)?;
     let plan = scale::plan(&compiled, &file.text, &measured, band)?;
     let r = compiled.graph.machine.reference;
-    let at: Vec<String> = pots.iter().map(|(id, v)| format!("{id}={}", crate::number::g(*v))).collect();
+    let at: Vec<String> = pots
+        .iter()
+        .map(|(id, v)| format!("{id}={}", crate::number::g(*v)))
+        .collect();
     outln!(
         "scaling {}{} to {}–{} % of ±{} V",
         file.name,
-        if at.is_empty() { String::new() } else { format!(" at {}", at.join(" ")) },
+        if at.is_empty() {
+            String::new()
+        } else {
+            format!(" at {}", at.join(" "))
+        },
         crate::number::g(band.lo * 100.0),
         crate::number::g(band.hi * 100.0),
         r
     );
     outln!("  amplifier   peak now   factor   peak after");
     for row in &plan.amps {
-        let held = row.held_by.as_ref().map_or(String::new(), |h| format!("   (held by {h})"));
+        let held = row
+            .held_by
+            .as_ref()
+            .map_or(String::new(), |h| format!("   (held by {h})"));
         outln!(
             "  {:<9} {:>10.2} {:>8} {:>12.2}{}{held}",
             row.id,
@@ -63,12 +73,19 @@ pub fn scale(a: &ScaleArgs, machine: Option<&Machine>) -> Result<i32, Error> {
             plan.inexact.join(", ")
         );
     }
-    outln!("integrator rates |dV/dt| (a recorder pen follows {:.0} V/s):", plan.rates.first().map_or(0.0, |x| x.limit));
+    outln!(
+        "integrator rates |dV/dt| (a recorder pen follows {:.0} V/s):",
+        plan.rates.first().map_or(0.0, |x| x.limit)
+    );
     for row in &plan.rates {
         outln!("  {:<9} {:>10.1} V/s", row.id, row.rate);
     }
     match &plan.timescale {
-        Some(t) => outln!("time scale: use timescale={} ({})", crate::number::g(t.timescale), t.reason),
+        Some(t) => outln!(
+            "time scale: use timescale={} ({})",
+            crate::number::g(t.timescale),
+            t.reason
+        ),
         None => outln!("time scale: as patched"),
     }
     let Some(out) = &a.write else {
@@ -96,7 +113,11 @@ pub fn scale(a: &ScaleArgs, machine: Option<&Machine>) -> Result<i32, Error> {
     if over.is_empty() {
         outln!("wrote {}: it runs with no overload", out.display());
     } else {
-        outln!("wrote {}: it still overloads {}", out.display(), over.join(", "));
+        outln!(
+            "wrote {}: it still overloads {}",
+            out.display(),
+            over.join(", ")
+        );
     }
     Ok(0)
 }

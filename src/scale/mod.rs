@@ -95,7 +95,15 @@ pub fn plan(compiled: &Compiled, text: &str, m: &Measured, band: Band) -> Result
     let (factors, realised) = loop {
         passes += 1;
         if passes > 20 * g.elements.len() + 100 {
-            return Err(refuse(compiled, unscalable(compiled, 0, "the scale factors do not settle".into(), "scale this patch by hand (docs/scaling.md)")));
+            return Err(refuse(
+                compiled,
+                unscalable(
+                    compiled,
+                    0,
+                    "the scale factors do not settle".into(),
+                    "scale this patch by hand (docs/scaling.md)",
+                ),
+            ));
         }
         let f = factors(compiled, &mut groups, &peaks, lo, hi).map_err(|d| refuse(compiled, d))?;
         match realise::realise(compiled, &mut groups, &f, &peaks, lo, hi, &m.pots) {
@@ -129,7 +137,8 @@ pub fn plan(compiled: &Compiled, text: &str, m: &Measured, band: Band) -> Result
             held_by,
         });
     }
-    let out = rewrite::rewrite(compiled, text, &factors, &realised).map_err(|d| refuse(compiled, d))?;
+    let out =
+        rewrite::rewrite(compiled, text, &factors, &realised).map_err(|d| refuse(compiled, d))?;
     let (rates, timescale) = time::advise(compiled, m);
     Ok(Plan {
         amps,
@@ -214,7 +223,8 @@ fn tie(compiled: &Compiled) -> Groups {
                 // A pot takes the scale of the junctions it feeds (so that a pot feeding several
                 // amplifiers constrains them alike); feeding no junction, its own.
                 for (k, other) in g.elements.iter().enumerate() {
-                    if sums(other.kind) && other.inputs.iter().any(|w| w.from == Signal::Element(i)) {
+                    if sums(other.kind) && other.inputs.iter().any(|w| w.from == Signal::Element(i))
+                    {
                         groups.union(i, k);
                     }
                 }
@@ -284,7 +294,11 @@ fn factors(
         if groups.constraints[root].is_empty() {
             let own = groups::nice_factor(max[root], lo, hi);
             let cap = groups.caps[root];
-            f[root] = Some(if own > cap { groups::nice_at_most(cap) } else { own });
+            f[root] = Some(if own > cap {
+                groups::nice_at_most(cap)
+            } else {
+                own
+            });
         } else if groups.constraints[root]
             .iter()
             .any(|c| matches!(c, Constraint::Fixed(..)))
@@ -394,11 +408,6 @@ fn hold_words(h: Hold) -> &'static str {
 }
 
 /// A located refusal at element `e`'s line.
-pub(crate) fn unscalable(
-    compiled: &Compiled,
-    e: usize,
-    message: String,
-    hint: &str,
-) -> Diagnostic {
+pub(crate) fn unscalable(compiled: &Compiled, e: usize, message: String, hint: &str) -> Diagnostic {
     Diagnostic::error(Code::Unscalable, compiled.graph.spans[e], message).with_hint(hint)
 }

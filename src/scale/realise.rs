@@ -104,7 +104,10 @@ pub fn realise(
                     .map(move |(x, w)| (k, x, w.gain))
             })
             .collect();
-        if feeds.iter().any(|&(k, _, _)| !sums(g.elements[k].kind) || !local(k)) {
+        if feeds
+            .iter()
+            .any(|&(k, _, _)| !sums(g.elements[k].kind) || !local(k))
+        {
             return Outcome::Tie(q, from);
         }
         let id = &el.id;
@@ -126,7 +129,11 @@ pub fn realise(
         if !fits {
             // Rather than tie the two sides, hold the side the pot feeds low enough for the
             // pot to stay within 1 (at the gains it feeds): a cap lowers its factor.
-            let room = if feeds.iter().all(|&(_, _, gain)| gain == 1.0) { max_gain } else { 1.0 };
+            let room = if feeds.iter().all(|&(_, _, gain)| gain == 1.0) {
+                max_gain
+            } else {
+                1.0
+            };
             let cap = f[q] * room / want;
             if groups.is_free(q) && groups.cap(q, cap) {
                 return Outcome::Cap(q, cap);
@@ -205,12 +212,14 @@ pub fn realise(
     }
     for (&q, &p) in &out.settings {
         if !exact(p) {
-            out.inexact.push(format!("{} = {}", g.elements[q].id, crate::number::g(p)));
+            out.inexact
+                .push(format!("{} = {}", g.elements[q].id, crate::number::g(p)));
         }
     }
     for a in &out.added {
         if !exact(a.setting) {
-            out.inexact.push(format!("{} = {}", a.id, crate::number::g(a.setting)));
+            out.inexact
+                .push(format!("{} = {}", a.id, crate::number::g(a.setting)));
         }
     }
     out.inexact.sort();
@@ -307,8 +316,7 @@ fn free_id(used: &mut Vec<String>, capacity: usize) -> String {
     for k in 1..=capacity.max(1) * 2 {
         let id = format!("Q{k:02}");
         let taken = used.iter().any(|u| {
-            (u.starts_with('Q') || u.starts_with('P'))
-                && u[1..].parse::<usize>().ok() == Some(k)
+            (u.starts_with('Q') || u.starts_with('P')) && u[1..].parse::<usize>().ok() == Some(k)
         });
         if !taken {
             used.push(id.clone());

@@ -93,7 +93,9 @@ pub fn rewrite(
         if g.spans[i].file != 0 {
             continue;
         }
-        let Some(decl) = decls.get(el.id.as_str()) else { continue };
+        let Some(decl) = decls.get(el.id.as_str()) else {
+            continue;
+        };
         let fi = f[i];
         // Settings in volts of the element's own output scale.
         let own: &[&str] = match el.kind {
@@ -107,8 +109,12 @@ pub fn rewrite(
         };
         if moved(fi) {
             for &key in own {
-                let Some(arg) = find_arg(decl, el.kind, key) else { continue };
-                let Value::Number(v) = arg.value.node else { continue };
+                let Some(arg) = find_arg(decl, el.kind, key) else {
+                    continue;
+                };
+                let Value::Number(v) = arg.value.node else {
+                    continue;
+                };
                 if v * fi == v || v.is_nan() {
                     continue;
                 }
@@ -117,7 +123,12 @@ pub fn rewrite(
                     arg.value.span,
                     new.clone(),
                     format!("{key} ×{}: was {}", number(fi), src(arg.value.span)),
-                    format!("{}: {key} {} → {new} (×{})", el.id, src(arg.value.span), number(fi)),
+                    format!(
+                        "{}: {key} {} → {new} (×{})",
+                        el.id,
+                        src(arg.value.span),
+                        number(fi)
+                    ),
                 );
             }
         }
@@ -127,8 +138,12 @@ pub fn rewrite(
                 if !moved(k) {
                     continue;
                 }
-                let Some(arg) = find_arg(decl, el.kind, key) else { continue };
-                let Value::List(items) = &arg.value.node else { continue };
+                let Some(arg) = find_arg(decl, el.kind, key) else {
+                    continue;
+                };
+                let Value::List(items) = &arg.value.node else {
+                    continue;
+                };
                 let new: Vec<f64> = items.iter().map(|x| x.node * k).collect();
                 if new.iter().any(|v| v.abs() > g.machine.reference) {
                     return Err(super::unscalable(
@@ -150,16 +165,22 @@ pub fn rewrite(
                     .entry(arg.value.span.start)
                     .or_default()
                     .push(format!("{key} ×{}: was {}", number(k), src(arg.value.span)));
-                e.changes.push(format!("{}: breakpoint {key}s ×{}", el.id, number(k)));
+                e.changes
+                    .push(format!("{}: breakpoint {key}s ×{}", el.id, number(k)));
             }
         }
         if el.kind == Kind::Pot {
-            if let (Some(&p), Some(arg)) = (realised.settings.get(&i), find_arg(decl, el.kind, "setting")) {
+            if let (Some(&p), Some(arg)) = (
+                realised.settings.get(&i),
+                find_arg(decl, el.kind, "setting"),
+            ) {
                 if let Value::Number(v) = arg.value.node {
                     if (p - v).abs() > 1e-12 {
                         let new = setting(p);
                         let ratio = p / v;
-                        let why = if v == 0.0 || (ratio - (f[i] / factor(el.inputs[0].from))).abs() > 1e-9 {
+                        let why = if v == 0.0
+                            || (ratio - (f[i] / factor(el.inputs[0].from))).abs() > 1e-9
+                        {
                             format!("at {}", setting(p / (f[i] / factor(el.inputs[0].from))))
                         } else {
                             format!("×{}", number(ratio))
@@ -197,7 +218,9 @@ pub fn rewrite(
     }
     for a in &realised.added {
         let into = &g.elements[a.into];
-        let Some(decl) = decls.get(into.id.as_str()) else { continue };
+        let Some(decl) = decls.get(into.id.as_str()) else {
+            continue;
+        };
         let from = g.signal_name(a.from);
         let line = format!(
             "pot {} \"{from} into {}, ×{}\" {} <- {from}    # scaled: new pot",
@@ -206,7 +229,13 @@ pub fn rewrite(
             number(a.ratio),
             setting(a.setting),
         );
-        e.changes.push(format!("{}: new pot {} {} <- {from} (into {})", a.id, a.id, setting(a.setting), into.id));
+        e.changes.push(format!(
+            "{}: new pot {} {} <- {from} (into {})",
+            a.id,
+            a.id,
+            setting(a.setting),
+            into.id
+        ));
         e.lines.entry(decl.span.start).or_default().push(line);
     }
     for ch in &g.channels {
@@ -217,9 +246,15 @@ pub fn rewrite(
         if !moved(s) {
             continue;
         }
-        let Some(decl) = records.get(ch.name.as_str()) else { continue };
+        let Some(decl) = records.get(ch.name.as_str()) else {
+            continue;
+        };
         let new = number(ch.scale / s);
-        match decl.args.iter().find(|a| a.key.as_ref().is_some_and(|k| k.node == "scale")) {
+        match decl
+            .args
+            .iter()
+            .find(|a| a.key.as_ref().is_some_and(|k| k.node == "scale"))
+        {
             Some(arg) => e.replace(
                 arg.value.span,
                 new.clone(),
@@ -245,18 +280,26 @@ pub fn rewrite(
         if expect.span.file != 0 || !moved(f[i]) {
             continue;
         }
-        let Some(arg) = check_args
-            .iter()
-            .find(|a| a.value.span.start >= expect.span.start && a.value.span.end <= expect.span.end)
-        else {
+        let Some(arg) = check_args.iter().find(|a| {
+            a.value.span.start >= expect.span.start && a.value.span.end <= expect.span.end
+        }) else {
             continue;
         };
         let new = number(expect.value * f[i]);
         e.replace(
             arg.value.span,
             new.clone(),
-            format!("{} ×{}: was {}", src(expect.span).split('=').next().unwrap_or(""), number(f[i]), src(arg.value.span)),
-            format!("check {}: {} → {new}", src(expect.span), src(arg.value.span)),
+            format!(
+                "{} ×{}: was {}",
+                src(expect.span).split('=').next().unwrap_or(""),
+                number(f[i]),
+                src(arg.value.span)
+            ),
+            format!(
+                "check {}: {} → {new}",
+                src(expect.span),
+                src(arg.value.span)
+            ),
         );
     }
     Ok(Rewritten {

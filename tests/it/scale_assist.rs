@@ -52,7 +52,11 @@ fn scaled(patch: &str, pots: &[(&str, f64)], overloaded: &[&str]) -> (String, St
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let o = analog(&args);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
-    assert_eq!(std::fs::read(patch).unwrap(), before, "the input is never modified");
+    assert_eq!(
+        std::fs::read(patch).unwrap(),
+        before,
+        "the input is never modified"
+    );
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let (orig, over) = run(&root.join(patch), pots);
     assert_eq!(over, overloaded, "the original overloads these");
@@ -63,7 +67,11 @@ fn scaled(patch: &str, pots: &[(&str, f64)], overloaded: &[&str]) -> (String, St
         let a = &orig.trace.columns[k];
         let b = new.trace.column(&meta.name).expect("the same channels");
         let peak = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let worst = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        let worst = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
         assert!(
             worst <= 1e-6 * peak.max(1e-300),
             "{patch} channel {}: differs by {worst} (peak {peak})",
@@ -97,16 +105,16 @@ fn fig13_at_q15_half_runs_without_overload_and_records_the_same() {
 
 #[test]
 fn fig12_with_its_velocity_pot_high_runs_without_overload() {
-    scaled(
-        "patches/fig12.patch",
-        &[("Q01", 0.5)],
-        &["A17", "A16"],
-    );
+    scaled("patches/fig12.patch", &[("Q01", 0.5)], &["A17", "A16"]);
 }
 
 #[test]
 fn fig17_at_q15_half_runs_without_overload() {
-    scaled("patches/fig17.patch", &[("Q15", 0.5)], &["A19", "A14", "A17", "A15", "A13"]);
+    scaled(
+        "patches/fig17.patch",
+        &[("Q15", 0.5)],
+        &["A19", "A14", "A17", "A15", "A13"],
+    );
 }
 
 #[test]
@@ -117,9 +125,15 @@ fn a_multiplier_patch_scaled_wrong_by_five_comes_back_to_the_hand_scaling() {
         &["A01", "A04", "M02"],
     );
     // V = 160 v → 32 v is a factor 0.2; the multiplier M02 = M01·A01 follows at 1 × 0.2.
-    assert!(report.contains("M02           123.08      0.2        24.62"), "{report}");
+    assert!(
+        report.contains("M02           123.08      0.2        24.62"),
+        "{report}"
+    );
     // The hand-scaled example has these settings (Q04 0.8 into gain 1 there, 0.08 into 10 here).
-    assert!(text.contains("pot Q02 \"0.25 / 10\" 0.1250 <- A01"), "{text}");
+    assert!(
+        text.contains("pot Q02 \"0.25 / 10\" 0.1250 <- A01"),
+        "{text}"
+    );
     assert!(text.contains("pot Q04 \"4/10\" 0.0800 <- A03"), "{text}");
     assert!(text.contains("scale=0.03125"), "{text}");
 }
@@ -129,7 +143,12 @@ fn a_dry_run_writes_nothing_and_the_input_cannot_be_the_output() {
     let o = analog(&["scale", "patches/fig13.patch", "--pot", "Q15=0.5"]);
     assert_eq!(code(&o), 0);
     assert!(stdout(&o).ends_with("dry run: give --write FILE to write the rescaled patch\n"));
-    let o = analog(&["scale", "patches/fig13.patch", "--write", "patches/fig13.patch"]);
+    let o = analog(&[
+        "scale",
+        "patches/fig13.patch",
+        "--write",
+        "patches/fig13.patch",
+    ]);
     assert_ne!(code(&o), 0);
     assert!(stderr(&o).contains("patches/fig13.patch"), "{}", stderr(&o));
 }
