@@ -100,7 +100,7 @@ const MANTISSAS: [f64; 5] = [1.0, 2.0, 2.5, 4.0, 5.0];
 /// `[lo, hi]` volts (or the group never moved), else the largest nice factor that keeps it at
 /// or below `hi` (which lands it at or above `hi`/2.5, so within any band wider than 2.5:1).
 pub fn nice_factor(peak: f64, lo: f64, hi: f64) -> f64 {
-    if !(peak > hi * 1e-9) || (lo..=hi).contains(&peak) {
+    if peak.is_nan() || peak <= hi * 1e-9 || (lo..=hi).contains(&peak) {
         return 1.0;
     }
     nice_at_most(hi / peak)

@@ -289,8 +289,7 @@ fn factors(
         max[roots[i]] = max[roots[i]].max(peaks[i]);
     }
     let mut f: Vec<Option<f64>> = vec![None; n];
-    for i in 0..n {
-        let root = roots[i];
+    for &root in &roots {
         if groups.constraints[root].is_empty() {
             let own = groups::nice_factor(max[root], lo, hi);
             let cap = groups.caps[root];

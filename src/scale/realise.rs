@@ -27,8 +27,9 @@ pub struct NewPot {
 /// The weights at the plan's factors.
 #[derive(Clone, Debug, Default)]
 pub struct Realised {
-    /// Each pot's new setting (every pot of the patch file, changed or not).
-    pub settings: HashMap<usize, f64>,
+    /// Each pot's new setting (every pot of the patch file, changed or not) and why, in the
+    /// words of its line's mark (`×2`, `×0.4 of --pot 0.5000`, `×40, its gains 1 → 10`).
+    pub settings: HashMap<usize, (f64, String)>,
     /// Consumers whose cords change: per input, its replacement text (`None`: as written;
     /// empty: removed).
     pub cords: HashMap<usize, Vec<Option<String>>>,
@@ -88,8 +89,15 @@ pub fn realise(
             }
             continue;
         }
+        // The mark: the factor, and the setting it applies to when that is not the patch's.
+        let literal = el.params[0];
+        let why = match ((p - literal).abs() > 1e-12, (r - 1.0).abs() > TOL) {
+            (true, true) => format!("×{} of --pot {}", super::rewrite::number(r), super::rewrite::setting(p)),
+            (true, false) => format!("set by --pot {}", super::rewrite::setting(p)),
+            _ => format!("×{}", super::rewrite::number(r)),
+        };
         if want <= 1.0 + TOL {
-            out.settings.insert(q, want.min(1.0));
+            out.settings.insert(q, (want.min(1.0), why));
             continue;
         }
         let feeds: Vec<(usize, usize, f64)> = g
@@ -113,7 +121,8 @@ pub fn realise(
         let id = &el.id;
         // Raise every gain of 1 to the machine's largest when that brings the pot within 1.
         if feeds.iter().all(|&(_, _, gain)| gain == 1.0) && want / max_gain <= 1.0 + TOL {
-            out.settings.insert(q, (want / max_gain).min(1.0));
+            let note = format!("{why}, its gains 1 → {}", super::rewrite::number(max_gain));
+            out.settings.insert(q, ((want / max_gain).min(1.0), note));
             for &(k, x, _) in &feeds {
                 cords_of(&mut out, g, k)[x] = Some(cord(id, max_gain));
             }
@@ -140,7 +149,7 @@ pub fn realise(
             }
             return Outcome::Tie(q, from);
         }
-        out.settings.insert(q, want / d as f64);
+        out.settings.insert(q, (want / d as f64, format!("{why}, over {d} inputs each")));
         for &(k, x, gain) in &feeds {
             extra[k] += d - 1;
             cords_of(&mut out, g, k)[x] = Some(vec![cord(id, gain); d].join(", "));
@@ -191,6 +200,18 @@ pub fn realise(
                     if harmless || free_pots == 0 || count > slots {
                         return Outcome::Tie(i, s);
                     }
+                    // A pot at 1 is a cord: the gains alone, if the inputs are there.
+                    if let Some(gains) = decompose(weight, &machine.gains, slots) {
+                        if exact_one(weight, count, per_gain) {
+                            let text = gains.iter().map(|&gn| cord(&name(s), gn)).collect::<Vec<_>>();
+                            let c = cords_of(&mut out, g, i);
+                            for (k, &x) in idx.iter().enumerate() {
+                                c[x] = Some(if k == 0 { text.join(", ") } else { String::new() });
+                            }
+                            extra[i] += text.len().saturating_sub(idx.len());
+                            continue;
+                        }
+                    }
                     free_pots -= 1;
                     let id = free_id(&mut used, machine.capacity(Unit::Pot).unwrap_or(0));
                     out.added.push(NewPot {
@@ -210,7 +231,7 @@ pub fn realise(
             extra[i] += text.split(", ").count().saturating_sub(idx.len());
         }
     }
-    for (&q, &p) in &out.settings {
+    for (&q, &(p, _)) in &out.settings {
         if !exact(p) {
             out.inexact
                 .push(format!("{} = {}", g.elements[q].id, crate::number::g(p)));
@@ -234,6 +255,11 @@ fn inputs_for(weight: f64, gain: f64, slots: usize) -> usize {
         .filter(|&c| c <= slots)
         .find(|&c| exact(weight / (gain * c as f64)))
         .unwrap_or(least)
+}
+
+/// Whether a new pot for `weight` over `count` inputs of `gain` would sit at exactly 1.
+fn exact_one(weight: f64, count: usize, gain: f64) -> bool {
+    (weight / (gain * count as f64) - 1.0).abs() <= 1e-12
 }
 
 /// Four-digit pots: whether `p` is a setting the dial holds exactly.

@@ -170,21 +170,13 @@ pub fn rewrite(
             }
         }
         if el.kind == Kind::Pot {
-            if let (Some(&p), Some(arg)) = (
+            if let (Some((p, why)), Some(arg)) = (
                 realised.settings.get(&i),
                 find_arg(decl, el.kind, "setting"),
             ) {
                 if let Value::Number(v) = arg.value.node {
                     if (p - v).abs() > 1e-12 {
-                        let new = setting(p);
-                        let ratio = p / v;
-                        let why = if v == 0.0
-                            || (ratio - (f[i] / factor(el.inputs[0].from))).abs() > 1e-9
-                        {
-                            format!("at {}", setting(p / (f[i] / factor(el.inputs[0].from))))
-                        } else {
-                            format!("×{}", number(ratio))
-                        };
+                        let new = setting(*p);
                         e.replace(
                             arg.value.span,
                             new.clone(),
