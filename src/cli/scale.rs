@@ -49,7 +49,7 @@ pub fn scale(a: &ScaleArgs, machine: Option<&Machine>) -> Result<i32, Error> {
         let held = row
             .held_by
             .as_ref()
-            .map_or(String::new(), |h| format!("   (held by {h})"));
+            .map_or(String::new(), |h| format!("   (held: {h})"));
         outln!(
             "  {:<9} {:>10.2} {:>8} {:>12.2}{}{held}",
             row.id,

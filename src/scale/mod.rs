@@ -89,6 +89,7 @@ pub fn plan(compiled: &Compiled, text: &str, m: &Measured, band: Band) -> Result
     let (lo, hi) = (band.lo * r, band.hi * r);
     let peaks = node_peaks(compiled, m);
     let mut groups = tie(compiled);
+    let spelled = rewrite::spellings(compiled, text);
     // Each pass either realises every weight or ties two groups that cannot differ; every tie
     // removes a group, so this ends.
     let mut passes = 0;
@@ -106,7 +107,7 @@ pub fn plan(compiled: &Compiled, text: &str, m: &Measured, band: Band) -> Result
             ));
         }
         let f = factors(compiled, &mut groups, &peaks, lo, hi).map_err(|d| refuse(compiled, d))?;
-        match realise::realise(compiled, &mut groups, &f, &peaks, lo, hi, &m.pots) {
+        match realise::realise(compiled, &mut groups, &f, &peaks, lo, hi, &m.pots, &spelled) {
             realise::Outcome::Done(x) => break (f, x),
             realise::Outcome::Tie(a, Signal::Element(b)) => {
                 groups.union(a, b);
@@ -123,12 +124,10 @@ pub fn plan(compiled: &Compiled, text: &str, m: &Measured, band: Band) -> Result
         let f = e.map_or(1.0, |e| factors[e]);
         let held_by = e.and_then(|e| {
             let root = groups.find(e);
-            groups.constraints[root]
-                .first()
-                .map(|c| match *c {
-                    Constraint::Fixed(i, _) | Constraint::Derived(i) => g.elements[i].id.clone(),
-                })
-                .filter(|h| h != id)
+            groups.constraints[root].first().map(|c| match *c {
+                Constraint::Fixed(i, h) => format!("{}, {}", g.elements[i].id, hold_short(h)),
+                Constraint::Derived(i) => format!("{}, from its inputs", g.elements[i].id),
+            })
         });
         amps.push(AmpRow {
             id: id.clone(),
@@ -153,9 +152,12 @@ pub fn plan(compiled: &Compiled, text: &str, m: &Measured, band: Band) -> Result
 }
 
 fn refuse(compiled: &Compiled, d: Diagnostic) -> Error {
+    let mut diagnostics = vec![d];
+    // Inside a subcircuit instance: labelled with the instance line, as the compiler does.
+    crate::compiler::expand::locate(&compiled.files, &mut diagnostics);
     Error::Patch {
         file: compiled.files.name(0).to_string(),
-        diagnostics: vec![d],
+        diagnostics,
         files: Box::new(compiled.files.clone()),
     }
 }
@@ -374,6 +376,10 @@ fn factors(
             continue;
         }
         let (e, why) = match groups.constraints[root][0] {
+            // Held where it stands: the refusal is at the amplifier itself.
+            Constraint::Fixed(_, Hold::Elsewhere) if g.spans[i].file != 0 => {
+                (i, hold_words(Hold::Elsewhere).to_string())
+            }
             Constraint::Fixed(e, h) => (e, hold_words(h).to_string()),
             Constraint::Derived(e) => (
                 e,
@@ -388,12 +394,26 @@ fn factors(
                 g.elements[i].id,
                 peaks[i] * out[i],
                 g.machine.reference,
-                g.elements[e].id,
+                if e == i {
+                    "it".to_string()
+                } else {
+                    g.elements[e].id.clone()
+                },
             ),
             "scale this part of the patch by hand (docs/scaling.md)",
         ));
     }
     Ok(out)
+}
+
+fn hold_short(h: Hold) -> &'static str {
+    match h {
+        Hold::Elsewhere => "in another file or an instance",
+        Hold::Function => "a fixed function",
+        Hold::ComparatorOutput => "a comparator's output",
+        Hold::Noise => "a noise source",
+        Hold::Reference => "the reference",
+    }
 }
 
 fn hold_words(h: Hold) -> &'static str {

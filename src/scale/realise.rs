@@ -14,8 +14,8 @@ use std::collections::HashMap;
 pub struct NewPot {
     /// Its ID (a free one of the machine).
     pub id: String,
-    /// What it takes.
-    pub from: Signal,
+    /// What it takes, as the patch spells it (an instance's output by the instance's name).
+    pub from: String,
     /// Its setting.
     pub setting: f64,
     /// The element it feeds (its line is written after that one).
@@ -58,6 +58,7 @@ pub fn realise(
     lo: f64,
     hi: f64,
     pots: &[(String, f64)],
+    spelled: &HashMap<usize, Vec<String>>,
 ) -> Outcome {
     let g = &compiled.graph;
     let machine = &g.machine;
@@ -67,7 +68,14 @@ pub fn realise(
         Signal::Reference(_) => 1.0,
     };
     let local = |i: usize| g.spans[i].file == 0;
-    let name = |s: Signal| g.signal_name(s);
+    // A source as the consumer's line spells it (`L1` for an instance's output).
+    let name = |i: usize, x: usize| {
+        spelled
+            .get(&i)
+            .and_then(|v| v.get(x))
+            .cloned()
+            .unwrap_or_else(|| g.signal_name(g.elements[i].inputs[x].from))
+    };
     let mut out = Realised::default();
     let setting: HashMap<&str, f64> = pots.iter().map(|(id, v)| (id.as_str(), *v)).collect();
     let mut extra = vec![0usize; n];
@@ -92,7 +100,11 @@ pub fn realise(
         // The mark: the factor, and the setting it applies to when that is not the patch's.
         let literal = el.params[0];
         let why = match ((p - literal).abs() > 1e-12, (r - 1.0).abs() > TOL) {
-            (true, true) => format!("×{} of --pot {}", super::rewrite::number(r), super::rewrite::setting(p)),
+            (true, true) => format!(
+                "×{} of --pot {}",
+                super::rewrite::number(r),
+                super::rewrite::setting(p)
+            ),
             (true, false) => format!("set by --pot {}", super::rewrite::setting(p)),
             _ => format!("×{}", super::rewrite::number(r)),
         };
@@ -149,7 +161,8 @@ pub fn realise(
             }
             return Outcome::Tie(q, from);
         }
-        out.settings.insert(q, (want / d as f64, format!("{why}, over {d} inputs each")));
+        out.settings
+            .insert(q, (want / d as f64, format!("{why}, over {d} inputs each")));
         for &(k, x, gain) in &feeds {
             extra[k] += d - 1;
             cords_of(&mut out, g, k)[x] = Some(vec![cord(id, gain); d].join(", "));
@@ -190,7 +203,7 @@ pub fn realise(
             let text = match decompose(weight, &machine.gains, slots.min(2)) {
                 Some(gains) => gains
                     .iter()
-                    .map(|&gn| cord(&name(s), gn))
+                    .map(|&gn| cord(&name(i, idx[0]), gn))
                     .collect::<Vec<_>>()
                     .join(", "),
                 None => {
@@ -203,10 +216,17 @@ pub fn realise(
                     // A pot at 1 is a cord: the gains alone, if the inputs are there.
                     if let Some(gains) = decompose(weight, &machine.gains, slots) {
                         if exact_one(weight, count, per_gain) {
-                            let text = gains.iter().map(|&gn| cord(&name(s), gn)).collect::<Vec<_>>();
+                            let text = gains
+                                .iter()
+                                .map(|&gn| cord(&name(i, idx[0]), gn))
+                                .collect::<Vec<_>>();
                             let c = cords_of(&mut out, g, i);
                             for (k, &x) in idx.iter().enumerate() {
-                                c[x] = Some(if k == 0 { text.join(", ") } else { String::new() });
+                                c[x] = Some(if k == 0 {
+                                    text.join(", ")
+                                } else {
+                                    String::new()
+                                });
                             }
                             extra[i] += text.len().saturating_sub(idx.len());
                             continue;
@@ -216,7 +236,7 @@ pub fn realise(
                     let id = free_id(&mut used, machine.capacity(Unit::Pot).unwrap_or(0));
                     out.added.push(NewPot {
                         id: id.clone(),
-                        from: s,
+                        from: name(i, idx[0]),
                         setting: weight / (per_gain * count as f64),
                         into: i,
                         ratio: r,

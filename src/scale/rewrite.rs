@@ -213,7 +213,7 @@ pub fn rewrite(
         let Some(decl) = decls.get(into.id.as_str()) else {
             continue;
         };
-        let from = g.signal_name(a.from);
+        let from = &a.from;
         let line = format!(
             "pot {} \"{from} into {}, ×{}\" {} <- {from}    # scaled: new pot",
             a.id,
@@ -298,6 +298,25 @@ pub fn rewrite(
         text: apply(text, e.spans, &e.notes, &e.lines),
         changes: e.changes,
     })
+}
+
+/// Each element line's cords' sources as the patch file spells them, by element index.
+pub fn spellings(compiled: &Compiled, text: &str) -> HashMap<usize, Vec<String>> {
+    let (patch, _) = parser::parse(text);
+    let g = &compiled.graph;
+    let mut out = HashMap::new();
+    for st in &patch.statements {
+        let Statement::Element(d) = st else { continue };
+        if d.kind.node == RECORD {
+            continue;
+        }
+        let found =
+            (0..g.elements.len()).find(|&i| g.spans[i].file == 0 && g.elements[i].id == d.id.node);
+        if let Some(i) = found {
+            out.insert(i, d.inputs.iter().map(|x| x.source.node.clone()).collect());
+        }
+    }
+    out
 }
 
 /// The argument `key` of a line: keyed, or the bare value of a positional setting.

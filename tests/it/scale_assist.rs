@@ -177,3 +177,104 @@ fn a_bad_target_band_is_refused() {
         "error: --target 50..60: give the band as LO..HI in percent of the reference, 0 < LO < HI ≤ 100, HI/LO ≥ 2.5 (e.g. 30..90)\n"
     );
 }
+
+#[test]
+fn ics_limits_hysteresis_sources_checks_and_records_are_rescaled() {
+    let (text, _) = scaled("tests/it/scale_assist/paths.patch", &[], &["A01"]);
+    // A01 = 10 − 200t reaches −390 V: ×0.2. Its IC, the comparator's hysteresis (its junction
+    // takes A01's factor) and the threshold pot follow; the step (20 V, below the band) is ×4
+    // and reaches A01 through a new pot of 0.5 (weight 10 × 0.2/4).
+    for line in [
+        "step S01 \"drive\" time=0 level=80    # scaled level ×4: was 20",
+        "integrator A01 \"ramp\" ic=2 <- Q02    # scaled ic ×0.2: was 10; inputs were S01*10",
+        "pot Q02 \"S01 into A01, ×0.05\" 0.5000 <- S01    # scaled: new pot",
+        "comparator C01 \"below -100 V\" hysteresis=0.4 <- A01, Q01    # scaled hysteresis ×0.2: was 2",
+        "pot Q01 \"threshold 100 V\" 0.2000 <- +REF    # scaled ×0.2: was 1.0000",
+        "check A01=2    # scaled A01 ×0.2: was 10",
+        "record ramp <- A01 scale=5    # scaled scale ÷0.2: was 1",
+        "limiter A02 \"clamped\" lo=-50 hi=50 <- Q03*10    # scaled inputs were A01",
+    ] {
+        assert!(text.lines().any(|l| l == line), "no line {line:?} in\n{text}");
+    }
+    // The static check of the rescaled patch agrees with its rescaled check line.
+    let dir = tempfile::tempdir().unwrap();
+    let p = crate::common::write(dir.path(), "p.patch", &text);
+    let o = analog(&["check", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", stdout(&o));
+}
+
+#[test]
+fn an_instance_that_would_need_a_factor_is_refused_at_the_instance() {
+    let o = analog(&["scale", "tests/it/scale_assist/instance.patch"]);
+    assert_eq!(code(&o), 2);
+    let err = stderr(&o);
+    assert!(err.starts_with("error[unscalable]: A30 would peak at 495.67 V, beyond ±100 V, and cannot be scaled down: it is declared in another file (an included file or a subcircuit instance), whose text `scale` does not rewrite\n"), "{err}");
+    assert!(
+        err.contains("in instance `L1` of `lag`, instantiated here"),
+        "{err}"
+    );
+    assert!(
+        err.contains("tests/it/scale_assist/instance.patch:8:1"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_instance_output_keeps_its_name_in_a_rewritten_cord() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = std::fs::read_to_string("tests/it/scale_assist/instance.patch")
+        .unwrap()
+        .replace("<- A03\n", "<- S01\n");
+    // Included files are found beside the patch, else in the built-in library.
+    let p = crate::common::write(dir.path(), "ok.patch", &src);
+    let out = dir.path().join("out.patch");
+    let o = analog(&[
+        "scale",
+        p.to_str().unwrap(),
+        "--write",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    // A02 = −10·L1 peaks at 496 V: ×0.1, so its weight from the lag is 1.
+    assert!(
+        text.contains("summer A02 <- L1    # scaled inputs were L1*10"),
+        "{text}"
+    );
+}
+
+/// The rate report against closed forms: oscillator.patch's A01 = 80 cos 2πt moves at most at
+/// 80·6.283 = 502.6 V/s (ω as its pots set it); the same patch at `timescale=20` moves at 10053 V/s, beyond the pen's
+/// 2π·10·100 = 6283 V/s, and is told to run at 20 × 0.5 = 10 (the largest nice factor within
+/// 6283/10053 = 0.625).
+#[test]
+fn integrator_rates_and_the_time_scale_advice_follow_the_closed_form() {
+    let o = analog(&["scale", "patches/examples/oscillator.patch"]);
+    assert_eq!(code(&o), 0);
+    let out = stdout(&o);
+    let rate = |id: &str| -> f64 {
+        let line = out
+            .lines()
+            .find(|l| l.trim_start().starts_with(id) && l.ends_with("V/s"))
+            .unwrap_or_else(|| panic!("no rate of {id} in {out}"));
+        line.split_whitespace().nth(1).unwrap().parse().unwrap()
+    };
+    let w = 0.6283 * 10.0; // ω as patched: pot 0.6283 into gain 10
+    for id in ["A01", "A02"] {
+        let r = rate(id);
+        assert!((r - 80.0 * w).abs() < 0.002 * 80.0 * w, "{id}: {r}");
+    }
+    assert!(out.contains("time scale: as patched"), "{out}");
+    let dir = tempfile::tempdir().unwrap();
+    let src = std::fs::read_to_string("patches/examples/oscillator.patch")
+        .unwrap()
+        .replace("run time=10 dt=1e-3", "run time=0.5 dt=1e-5 timescale=20");
+    let p = crate::common::write(dir.path(), "fast.patch", &src);
+    let o = analog(&["scale", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("time scale: use timescale=10 (the fastest integrator moves at 100"),
+        "{out}"
+    );
+}
