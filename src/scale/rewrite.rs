@@ -133,41 +133,51 @@ pub fn rewrite(
             }
         }
         if el.kind == Kind::Dfg {
-            let fx = factor(el.inputs[0].from);
-            for (key, k) in [("x", fx), ("y", fi)] {
-                if !moved(k) {
-                    continue;
-                }
-                let Some(arg) = find_arg(decl, el.kind, key) else {
-                    continue;
-                };
-                let Value::List(items) = &arg.value.node else {
-                    continue;
-                };
-                let new: Vec<f64> = items.iter().map(|x| x.node * k).collect();
-                if new.iter().any(|v| v.abs() > g.machine.reference) {
-                    return Err(super::unscalable(
-                        compiled,
-                        i,
-                        format!(
-                            "{}'s breakpoint {key}s would go beyond ±{} V at ×{}",
-                            el.id,
-                            g.machine.reference,
-                            number(k)
-                        ),
-                        "drop the breakpoints beyond the signal's range, or scale the generator by hand",
-                    ));
-                }
-                for (x, v) in items.iter().zip(&new) {
-                    e.spans.push((x.span.start, x.span.end, number(*v)));
-                }
-                e.notes
-                    .entry(arg.value.span.start)
-                    .or_default()
-                    .push(format!("{key} ×{}: was {}", number(k), src(arg.value.span)));
-                e.changes
-                    .push(format!("{}: breakpoint {key}s ×{}", el.id, number(k)));
+            let (fx, fy) = (factor(el.inputs[0].from), fi);
+            let (Some(xa), Some(ya)) = (find_arg(decl, el.kind, "x"), find_arg(decl, el.kind, "y"))
+            else {
+                continue;
+            };
+            if !moved(fx) && !moved(fy) {
+                continue;
             }
+            let r = g.machine.reference;
+            let points: Vec<(f64, f64)> = el.data.tables[0]
+                .iter()
+                .zip(&el.data.tables[1])
+                .map(|(x, y)| (x * fx, y * fy))
+                .collect();
+            let points = clip(&points, r);
+            if points.iter().any(|p| p.1.abs() > r) {
+                return Err(super::unscalable(
+                    compiled,
+                    i,
+                    format!(
+                        "{}'s breakpoint outputs would go beyond ±{r} V at ×{}",
+                        el.id,
+                        number(fy)
+                    ),
+                    "drop the breakpoints beyond the signal's range, or scale the generator by hand",
+                ));
+            }
+            let list = |v: Vec<f64>| {
+                let items: Vec<String> = v.into_iter().map(number).collect();
+                format!("[{}]", items.join(", "))
+            };
+            let xs = list(points.iter().map(|p| p.0).collect());
+            let ys = list(points.iter().map(|p| p.1).collect());
+            e.replace(
+                xa.value.span,
+                xs.clone(),
+                format!("x ×{}: was {}", number(fx), src(xa.value.span)),
+                format!("{}: x {} → {xs}", el.id, src(xa.value.span)),
+            );
+            e.replace(
+                ya.value.span,
+                ys.clone(),
+                format!("y ×{}: was {}", number(fy), src(ya.value.span)),
+                format!("{}: y {} → {ys}", el.id, src(ya.value.span)),
+            );
         }
         if el.kind == Kind::Pot {
             if let (Some((p, why)), Some(arg)) = (
@@ -298,6 +308,41 @@ pub fn rewrite(
         text: apply(text, e.spans, &e.notes, &e.lines),
         changes: e.changes,
     })
+}
+
+/// A function generator's breakpoints cut to ±`r` on the input side: a breakpoint beyond is
+/// replaced by the point of its segment at ±`r`, so the curve is the same wherever the input
+/// (which stays within the reference) can be.
+fn clip(points: &[(f64, f64)], r: f64) -> Vec<(f64, f64)> {
+    let at =
+        |a: (f64, f64), b: (f64, f64), x: f64| (x, a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0));
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for (k, &p) in points.iter().enumerate() {
+        if p.0.abs() <= r {
+            if p.0 > -r && k > 0 && points[k - 1].0 < -r {
+                out.push(at(points[k - 1], p, -r));
+            }
+            out.push(p);
+            if p.0 < r && points.get(k + 1).is_some_and(|n| n.0 > r) {
+                out.push(at(p, points[k + 1], r));
+            }
+        } else if p.0 < -r && points.get(k + 1).is_some_and(|n| n.0 > r) {
+            // One segment spans the whole range.
+            out.push(at(p, points[k + 1], -r));
+            out.push(at(p, points[k + 1], r));
+        }
+    }
+    if out.len() < 2 {
+        // Every breakpoint beyond on one side: the end segment, extended, is the curve.
+        let n = points.len();
+        let (a, b) = if points[0].0 > r {
+            (points[0], points[1])
+        } else {
+            (points[n - 2], points[n - 1])
+        };
+        return vec![at(a, b, -r), at(a, b, r)];
+    }
+    out
 }
 
 /// Each element line's cords' sources as the patch file spells them, by element index.

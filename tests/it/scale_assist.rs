@@ -155,17 +155,32 @@ fn a_dry_run_writes_nothing_and_the_input_cannot_be_the_output() {
 
 #[test]
 fn a_fixed_function_generator_that_would_overload_is_refused_at_its_line() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = crate::common::write(
-        dir.path(),
-        "sine.patch",
-        "machine pace231r\nrun time=2 dt=1e-3\nintegrator A01 \"ramp\" <- Q01\npot Q01 0.7500 <- -REF\nfunction F01 \"sine\" f=sin <- A01\nsummer A02 <- F01\nrecord y <- A02\n",
-    );
-    let o = analog(&["scale", p.to_str().unwrap()]);
+    let o = analog(&["scale", "tests/it/scale_assist/sine.patch"]);
     assert_eq!(code(&o), 2);
-    let err = stderr(&o);
-    assert!(err.contains("error[unscalable]: A01 would peak at 150.00 V, beyond ±100 V, and cannot be scaled down: F01 is a fixed function generator: its input and output are in machine units"), "{err}");
-    assert!(err.contains("sine.patch:5:1"), "{err}");
+    assert_eq!(
+        stderr(&o),
+        "error[unscalable]: A01 would peak at 150.00 V, beyond ±100 V, and cannot be scaled down: F01 is a fixed function generator: its input and output are in machine units
+  ┌─ tests/it/scale_assist/sine.patch:7:1
+  │
+7 │ function F01 \"sine\" f=sin <- A01
+  │ ^^^^^^^^^^^^^^^^^^^^^^^^^^^^^^^^
+  │
+  = hint: scale this part of the patch by hand (docs/scaling.md)
+
+error: 1 error(s) in tests/it/scale_assist/sine.patch
+"
+    );
+    assert!(stdout(&o).is_empty());
+}
+
+#[test]
+fn a_diode_function_generator_scaled_five_times_too_small_is_rescaled_and_cut_to_the_reference() {
+    let (text, _) = scaled("tests/it/scale_assist/dfg_small.patch", &[], &[]);
+    // ×5 on both sides: (−200, −200) and (200, 200) are cut to their segments' points at ±100 V.
+    assert!(
+        text.contains("x=[-100, 0, 25, 50, 100] y=[-100, 0, 5, 20, 80] <- A01"),
+        "{text}"
+    );
 }
 
 #[test]
