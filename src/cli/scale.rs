@@ -92,7 +92,15 @@ pub fn scale(a: &ScaleArgs, machine: Option<&Machine>) -> Result<i32, Error> {
         outln!("dry run: give --write FILE to write the rescaled patch");
         return Ok(0);
     };
-    // The rescaled patch must compile and run without overload before it is written.
+    // The rescaled patch must compile and run without overload before it is written, and is
+    // compared with the original's run (at the settings asked, in warn mode).
+    let asked = Request {
+        pots: pots.clone(),
+        overload: Some(Overload::Warn),
+        ..Request::default()
+    };
+    let first = super::setup::setup(&compiled, &asked, PotRange::Machine)?;
+    let original = crate::simulate::run(&mut compiled.clone(), &first)?;
     let written = SourceFile::new(out.display().to_string(), plan.text.clone());
     let options = super::options(machine);
     let mut again = crate::compiler::compile_with(&written, &options)?;
@@ -118,6 +126,17 @@ pub fn scale(a: &ScaleArgs, machine: Option<&Machine>) -> Result<i32, Error> {
             out.display(),
             over.join(", ")
         );
+    }
+    match scale::deviation(&original.trace, &run.trace) {
+        Some(d) => outln!(
+            "its channels are the original's within {} of their peaks",
+            if d == 0.0 {
+                "0".to_string()
+            } else {
+                format!("{d:.1e}")
+            }
+        ),
+        None => outln!("its channels are recorded on another grid: not compared"),
     }
     Ok(0)
 }

@@ -88,6 +88,22 @@ pub fn plan(compiled: &Compiled, text: &str, m: &Measured, band: Band) -> Result
     let r = g.machine.reference;
     let (lo, hi) = (band.lo * r, band.hi * r);
     let peaks = node_peaks(compiled, m);
+    // A setting the rescaled patch cannot carry: a pot of another file set from outside.
+    for (i, el) in g.elements.iter().enumerate() {
+        let given = m.pots.iter().find(|(id, _)| *id == el.id).map(|p| p.1);
+        if el.kind == Kind::Pot && g.spans[i].file != 0 && given.is_some_and(|v| v != el.params[0])
+        {
+            return Err(refuse(
+                compiled,
+                unscalable(
+                    compiled,
+                    i,
+                    format!("{} is set from the command line, but it is declared in another file (an included file or a subcircuit instance), whose text `scale` does not rewrite", el.id),
+                    "set it in its own file, or give it as a parameter of the instance",
+                ),
+            ));
+        }
+    }
     let mut groups = tie(compiled);
     let spelled = rewrite::spellings(compiled, text);
     // Each pass either realises every weight or ties two groups that cannot differ; every tie
@@ -190,6 +206,29 @@ fn node_peaks(compiled: &Compiled, m: &Measured) -> Vec<f64> {
     p
 }
 
+/// The largest |difference| between the channels of two runs on one time grid, as a fraction
+/// of each channel's peak (the worst channel); `None` when the grids or channels differ.
+pub fn deviation(a: &crate::trace::Trace, b: &crate::trace::Trace) -> Option<f64> {
+    if a.time != b.time || a.channels.len() != b.channels.len() {
+        return None;
+    }
+    let mut worst = 0.0f64;
+    for (k, meta) in a.channels.iter().enumerate() {
+        let x = &a.columns[k];
+        let y = b.column(&meta.name)?;
+        let peak = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let d = x
+            .iter()
+            .zip(y)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        if d > 0.0 {
+            worst = worst.max(if peak > 0.0 { d / peak } else { f64::INFINITY });
+        }
+    }
+    Some(worst)
+}
+
 /// Whether a kind sums weighted inputs at a junction whose scale is its own output's.
 pub(crate) fn sums(kind: Kind) -> bool {
     kind.spec().input_gains
@@ -207,6 +246,28 @@ fn tie(compiled: &Compiled) -> Groups {
             if let Signal::Element(j) = w.from {
                 used_as_signal[j] = true;
             }
+        }
+    }
+    // A channel or a check line of another file keeps its scale: so does its signal.
+    let elsewhere = g
+        .channels
+        .iter()
+        .filter(|c| c.span.file != 0)
+        .map(|c| c.source)
+        .chain(
+            g.checks
+                .iter()
+                .filter(|c| c.span.file != 0)
+                .filter_map(|c| match c.target {
+                    crate::compiler::Target::Output(i) | crate::compiler::Target::Rate(i) => {
+                        Some(Signal::Element(i))
+                    }
+                    crate::compiler::Target::Peak(_) => None,
+                }),
+        );
+    for s in elsewhere {
+        if let Signal::Element(j) = s {
+            groups.constrain(j, Constraint::Fixed(j, Hold::Elsewhere));
         }
     }
     for (i, el) in g.elements.iter().enumerate() {

@@ -89,6 +89,10 @@ fn fig13_at_q15_half_runs_without_overload_and_records_the_same() {
         &["A19", "A14", "A17", "A15", "A13"],
     );
     assert!(report.contains("it runs with no overload"), "{report}");
+    assert!(
+        report.contains("its channels are the original's within "),
+        "{report}"
+    );
     // The --pot value becomes the patch's own (0.5 × the factor 0.4 of A19 over A20's 1).
     assert!(
         text.contains("pot Q15 \"loop gain k_c / 100\" 0.2000 <- A20    # scaled"),
@@ -291,5 +295,22 @@ fn integrator_rates_and_the_time_scale_advice_follow_the_closed_form() {
     assert!(
         out.contains("time scale: use timescale=10 (the fastest integrator moves at 100"),
         "{out}"
+    );
+}
+
+#[test]
+fn a_pot_of_an_instance_set_from_the_command_line_is_refused() {
+    let o = analog(&[
+        "scale",
+        "tests/it/scale_assist/instance.patch",
+        "--pot",
+        "Q30=0.5",
+    ]);
+    assert_eq!(code(&o), 2);
+    let err = stderr(&o);
+    assert!(err.starts_with("error[unscalable]: Q30 is set from the command line, but it is declared in another file"), "{err}");
+    assert!(
+        err.contains("in instance `L1` of `lag`, instantiated here"),
+        "{err}"
     );
 }
