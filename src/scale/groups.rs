@@ -42,6 +42,8 @@ pub struct Groups {
     pub constraints: Vec<Vec<Constraint>>,
     /// The largest factor a free root may take (a pot it feeds through cannot go beyond 1).
     pub caps: Vec<f64>,
+    /// The pot that set each root's cap.
+    pub capped_by: Vec<Option<usize>>,
 }
 
 impl Groups {
@@ -50,6 +52,7 @@ impl Groups {
             parent: (0..n).collect(),
             constraints: vec![Vec::new(); n],
             caps: vec![f64::INFINITY; n],
+            capped_by: vec![None; n],
         }
     }
 
@@ -69,7 +72,10 @@ impl Groups {
         }
         let moved = std::mem::take(&mut self.constraints[rb]);
         self.constraints[ra].extend(moved);
-        self.caps[ra] = self.caps[ra].min(self.caps[rb]);
+        if self.caps[rb] < self.caps[ra] {
+            self.caps[ra] = self.caps[rb];
+            self.capped_by[ra] = self.capped_by[rb];
+        }
         self.parent[rb] = ra;
         true
     }
@@ -79,11 +85,14 @@ impl Groups {
         self.constraints[r].push(c);
     }
 
-    /// Lowers the cap of `i`'s group to `cap`; true if that lowered it.
-    pub fn cap(&mut self, i: usize, cap: f64) -> bool {
+    /// Lowers the cap of `i`'s group to `cap` (for the pot `by`); true if that lowered it.
+    pub fn cap(&mut self, i: usize, cap: f64, by: usize) -> bool {
         let r = self.find(i);
         let lowered = cap < self.caps[r] * (1.0 - 1e-12);
-        self.caps[r] = self.caps[r].min(cap);
+        if lowered {
+            self.caps[r] = cap;
+            self.capped_by[r] = Some(by);
+        }
         lowered
     }
 

@@ -129,9 +129,8 @@ pub fn plan(compiled: &Compiled, text: &str, m: &Measured, band: Band) -> Result
                 groups.union(a, b);
             }
             realise::Outcome::Tie(a, Signal::Reference(_)) => realise::hold(&mut groups, a),
-            realise::Outcome::Cap(a, cap) => {
-                groups.cap(a, cap);
-            }
+            // A cap was lowered in `groups`: plan again.
+            realise::Outcome::Capped => {}
         }
     };
     let mut amps = Vec::new();
@@ -140,9 +139,19 @@ pub fn plan(compiled: &Compiled, text: &str, m: &Measured, band: Band) -> Result
         let f = e.map_or(1.0, |e| factors[e]);
         let held_by = e.and_then(|e| {
             let root = groups.find(e);
-            groups.constraints[root].first().map(|c| match *c {
+            let constrained = groups.constraints[root].first().map(|c| match *c {
                 Constraint::Fixed(i, h) => format!("{}, {}", g.elements[i].id, hold_short(h)),
                 Constraint::Derived(i) => format!("{}, from its inputs", g.elements[i].id),
+            });
+            constrained.or_else(|| {
+                // Below its own nice factor only because a pot it feeds through would pass 1.
+                let by = groups.capped_by[root]?;
+                let max = (0..peaks.len())
+                    .filter(|&m| groups.find(m) == root)
+                    .map(|m| peaks[m])
+                    .fold(0.0, f64::max);
+                (f < groups::nice_factor(max, lo, hi))
+                    .then(|| format!("{} would pass 1", g.elements[by].id))
             })
         });
         amps.push(AmpRow {

@@ -43,8 +43,8 @@ pub enum Outcome {
     Done(Realised),
     /// These two must share a factor (a `Signal::Reference`: the first is held at 1).
     Tie(usize, Signal),
-    /// The group of this element must not take a factor above this.
-    Cap(usize, f64),
+    /// A group's cap was lowered (a pot it feeds through would pass 1): plan again.
+    Capped,
 }
 
 const TOL: f64 = 1e-12;
@@ -156,8 +156,8 @@ pub fn realise(
                 1.0
             };
             let cap = f[q] * room / want;
-            if groups.is_free(q) && groups.cap(q, cap) {
-                return Outcome::Cap(q, cap);
+            if groups.is_free(q) && groups.cap(q, cap, q) {
+                return Outcome::Capped;
             }
             return Outcome::Tie(q, from);
         }

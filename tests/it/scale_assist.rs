@@ -153,8 +153,11 @@ fn a_dry_run_writes_nothing_and_the_input_cannot_be_the_output() {
         "--write",
         "patches/fig13.patch",
     ]);
-    assert_ne!(code(&o), 0);
-    assert!(stderr(&o).contains("patches/fig13.patch"), "{}", stderr(&o));
+    assert_eq!(code(&o), 2);
+    assert_eq!(
+        stderr(&o),
+        "error: patches/fig13.patch: refusing to overwrite the input patch with an output (--write)\n"
+    );
 }
 
 #[test]
