@@ -29,6 +29,10 @@ pub struct Machine {
     pub time_scales: Cow<'static, [f64]>,
     /// Largest number of straight segments of a diode function generator.
     pub dfg_segments: usize,
+    /// Full-scale frequency (Hz) up to which the recorder a run is drawn on follows a ±reference
+    /// sine: `analog scale`'s rate limit, 2π·`recorder_hz`·reference V/s. Not in `check --json`.
+    #[serde(skip)]
+    pub recorder_hz: f64,
     /// How many of each unit the machine has; a unit not listed is one it lacks, except
     /// summers and inverters on a machine with an amplifier pool (they come from the pool).
     pub capacity: Cow<'static, [(Unit, usize)]>,
@@ -38,6 +42,10 @@ pub struct Machine {
     /// The profile file this machine was read from (`None`: built in).
     pub file: Option<String>,
 }
+
+/// The recorder limit of a machine whose profile does not give one (`recorder_hz`), Hz: a
+/// stated assumption (docs/scaling.md), not a data-sheet figure.
+pub const DEFAULT_RECORDER_HZ: f64 = 10.0;
 
 /// The EAI PACE 231R as this project models it. The reference (±100 V) and the gains (input
 /// resistors of 1 and 10) are the 231R's as the thesis reconstruction states them; the time
@@ -53,6 +61,9 @@ pub const PACE_231R: Machine = Machine {
     overload: 100.0,
     time_scales: Cow::Borrowed(&[1.0, 10.0]),
     dfg_segments: 10,
+    // An assumption, not a data-sheet figure: a strip-chart pen of the period follows a
+    // full-scale sine to about 10 Hz (the amplifiers are far faster; the pen is the limit).
+    recorder_hz: DEFAULT_RECORDER_HZ,
     capacity: Cow::Borrowed(&[
         (Unit::Integrator, 20),
         (Unit::Pot, 90),
@@ -82,6 +93,9 @@ pub const THE_ANALOG_THING: Machine = Machine {
     overload: 10.0,
     time_scales: Cow::Borrowed(&[1.0, 100.0]),
     dfg_segments: 0,
+    // The same assumption: THAT's outputs are usually watched on a scope, which is faster;
+    // a pen recorder is the conservative limit.
+    recorder_hz: DEFAULT_RECORDER_HZ,
     capacity: Cow::Borrowed(&[
         (Unit::Integrator, 5),
         (Unit::Summer, 4),

@@ -44,6 +44,7 @@ struct RawProfile {
     overload: Option<Spanned<f64>>,
     time_scales: Option<Spanned<Vec<Spanned<f64>>>>,
     dfg_segments: Option<Spanned<i64>>,
+    recorder_hz: Option<Spanned<f64>>,
     capacity: Spanned<RawCapacity>,
     amplifier_pool: Option<Spanned<i64>>,
 }
@@ -178,6 +179,13 @@ pub fn parse(file: &SourceFile) -> Result<Machine, ProfileError> {
         None => 0,
         Some(v) => count(v, "dfg_segments")?,
     };
+    let recorder_hz = match &raw.recorder_hz {
+        None => super::DEFAULT_RECORDER_HZ,
+        Some(v) => match *v.get_ref() {
+            hz if hz.is_finite() && hz > 0.0 => hz,
+            _ => return Err(bad(v, "recorder_hz", "must be a frequency > 0 (Hz)")),
+        },
+    };
     let amplifier_pool = match &raw.amplifier_pool {
         None => None,
         Some(v) => match count(v, "amplifier_pool")? {
@@ -216,6 +224,7 @@ pub fn parse(file: &SourceFile) -> Result<Machine, ProfileError> {
         overload,
         time_scales: Cow::Owned(time_scales),
         dfg_segments,
+        recorder_hz,
         capacity: Cow::Owned(capacity),
         amplifier_pool,
         file: Some(file.name.clone()),

@@ -1,16 +1,13 @@
 //! Item 4 of the scaling: the integrators' peak rates against what the machine's recorder can
 //! follow, and a time scale when the problem runs too fast for it or needlessly slowly.
 //!
-//! The limit is a stated assumption, not a data-sheet figure (no profile gives one): a
-//! strip-chart pen follows a full-scale (±reference) sine up to `RECORDER_HZ`, so it follows a
-//! signal whose rate stays below 2π·`RECORDER_HZ`·reference volts per second. The 231R's
-//! amplifiers are far faster than any pen, so the pen is the limit.
+//! The limit is the machine's `recorder_hz` (a profile field; the built-ins' 10 Hz is a stated
+//! assumption, not a data-sheet figure): a pen that follows a full-scale (±reference) sine up
+//! to that frequency follows a signal whose rate stays below 2π·`recorder_hz`·reference volts
+//! per second. The 231R's amplifiers are far faster than any pen, so the pen is the limit.
 
 use super::groups::nice_at_most;
 use crate::compiler::Compiled;
-
-/// Full-scale frequency a pen recorder follows, Hz (assumed; docs/scaling.md).
-pub const RECORDER_HZ: f64 = 10.0;
 
 /// A run longer than this many machine seconds is "slow": a time scale could shorten it.
 pub const SLOW_RUN: f64 = 100.0;
@@ -37,7 +34,8 @@ pub struct TimeAdvice {
 
 pub fn advise(compiled: &Compiled, m: &super::Measured) -> (Vec<RateRow>, Option<TimeAdvice>) {
     let g = &compiled.graph;
-    let limit = 2.0 * std::f64::consts::PI * RECORDER_HZ * g.machine.reference;
+    let hz = g.machine.recorder_hz;
+    let limit = 2.0 * std::f64::consts::PI * hz * g.machine.reference;
     let rows: Vec<RateRow> = m
         .rates
         .iter()
@@ -55,7 +53,7 @@ pub fn advise(compiled: &Compiled, m: &super::Measured) -> (Vec<RateRow>, Option
         Some(TimeAdvice {
             timescale: k * f,
             reason: format!(
-                "the fastest integrator moves at {:.0} V/s, beyond the {:.0} V/s a recorder pen follows ({RECORDER_HZ} Hz at full scale): run {} times slower (and the run {} times longer)",
+                "the fastest integrator moves at {:.0} V/s, beyond the {:.0} V/s a recorder pen follows ({hz} Hz at full scale): run {} times slower (and the run {} times longer)",
                 fastest,
                 limit,
                 crate::number::g(1.0 / f),

@@ -317,3 +317,40 @@ fn a_pot_of_an_instance_set_from_the_command_line_is_refused() {
         "{err}"
     );
 }
+
+/// The rate limit is the profile's `recorder_hz`: at 0.5 Hz a pen follows 2π·0.5·100 = 314 V/s,
+/// so the oscillator's 502.6 V/s is told to run at the largest nice factor within 314/502.6 =
+/// 0.625, that is 0.5; a `recorder_hz` of 0 is refused at its line.
+#[test]
+fn the_recorder_limit_is_a_profile_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string("patches/profiles/pace231r-gain4.toml").unwrap();
+    let with = |hz: &str| {
+        base.replace(
+            "dfg_segments = 10",
+            &format!("dfg_segments = 10\nrecorder_hz = {hz}"),
+        )
+    };
+    let slow = crate::common::write(dir.path(), "slow.toml", &with("0.5"));
+    let o = analog(&[
+        "--machine",
+        slow.to_str().unwrap(),
+        "scale",
+        "patches/examples/oscillator.patch",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(stdout(&o).contains("time scale: use timescale=0.5 (the fastest integrator moves at 503 V/s, beyond the 314 V/s a recorder pen follows (0.5 Hz at full scale)"), "{}", stdout(&o));
+    let bad = crate::common::write(dir.path(), "bad.toml", &with("0"));
+    let o = analog(&[
+        "--machine",
+        bad.to_str().unwrap(),
+        "scale",
+        "patches/examples/oscillator.patch",
+    ]);
+    assert_eq!(code(&o), 2);
+    assert!(
+        stderr(&o).ends_with("bad.toml:15:15: `recorder_hz` must be a frequency > 0 (Hz), not 0\n"),
+        "{}",
+        stderr(&o)
+    );
+}
