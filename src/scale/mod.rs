@@ -397,16 +397,29 @@ fn factors(
                         progress = true;
                     }
                     Some(have) if (have - v).abs() > 1e-12 * have.abs().max(v.abs()) => {
+                        // Who else holds the group: a fixed element, or another derived one.
+                        let by = groups.constraints[root]
+                            .iter()
+                            .find_map(|c| match *c {
+                                Constraint::Fixed(k, h) => {
+                                    Some(format!("{}, which {}", g.elements[k].id, hold_words(h)))
+                                }
+                                Constraint::Derived(k) if k != e => {
+                                    Some(format!("{}'s inputs", g.elements[k].id))
+                                }
+                                Constraint::Derived(_) => None,
+                            })
+                            .unwrap_or_else(|| "its group".into());
                         return Err(unscalable(
                             compiled,
                             e,
                             format!(
-                                "{}'s output scale must be ×{} (from its inputs' factors), but its group is held at ×{}",
+                                "{}'s output scale must be ×{} (from its inputs' factors), but it is held at ×{} by {by}",
                                 el.id,
                                 crate::number::g(v),
                                 crate::number::g(have)
                             ),
-                            "scale this part of the patch by hand, or give the multiplier's inputs one factor",
+                            "put a pot after the element to absorb its factor, or scale this part of the patch by hand",
                         ));
                     }
                     Some(_) => {}

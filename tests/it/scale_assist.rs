@@ -354,3 +354,40 @@ fn the_recorder_limit_is_a_profile_field() {
         stderr(&o)
     );
 }
+
+#[test]
+fn a_multiplier_whose_derived_scale_a_fixed_generator_contradicts_is_refused_at_it() {
+    let o = analog(&["scale", "tests/it/scale_assist/product.patch"]);
+    assert_eq!(code(&o), 2);
+    assert_eq!(
+        stderr(&o),
+        "error[unscalable]: M01's output scale must be ×0.25 (from its inputs' factors), but it is held at ×1 by F01, which is a fixed function generator: its input and output are in machine units
+  ┌─ tests/it/scale_assist/product.patch:8:1
+  │
+8 │ multiplier M01 \"A01^2/100\" <- A01, A01
+  │ ^^^^^^^^^^^^^^^^^^^^^^^^^^^^^^^^^^^^^^
+  │
+  = hint: put a pot after the element to absorb its factor, or scale this part of the patch by hand
+
+error: 1 error(s) in tests/it/scale_assist/product.patch
+"
+    );
+}
+
+#[test]
+fn a_pot_after_the_multiplier_absorbs_its_derived_factor() {
+    let (text, report) = scaled(
+        "tests/it/scale_assist/product_pot.patch",
+        &[],
+        &["A01", "M01"],
+    );
+    // A01 150 → 75 V (×0.5); M01 = A01²/100 follows at ×0.25; Q02 = 0.2 / 0.25 keeps F01's input.
+    assert!(
+        report.contains("M01           225.00     0.25        56.25"),
+        "{report}"
+    );
+    assert!(
+        text.contains("pot Q02 0.8000 <- M01    # scaled ×4: was 0.2000"),
+        "{text}"
+    );
+}
