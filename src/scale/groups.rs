@@ -42,8 +42,8 @@ pub struct Groups {
     pub constraints: Vec<Vec<Constraint>>,
     /// The largest factor a free root may take (a pot it feeds through cannot go beyond 1).
     pub caps: Vec<f64>,
-    /// The pot that set each root's cap.
-    pub capped_by: Vec<Option<usize>>,
+    /// Why each root is capped, in words (`Q06 would pass 1`).
+    pub capped_by: Vec<Option<String>>,
 }
 
 impl Groups {
@@ -74,7 +74,7 @@ impl Groups {
         self.constraints[ra].extend(moved);
         if self.caps[rb] < self.caps[ra] {
             self.caps[ra] = self.caps[rb];
-            self.capped_by[ra] = self.capped_by[rb];
+            self.capped_by[ra] = self.capped_by[rb].take();
         }
         self.parent[rb] = ra;
         true
@@ -85,8 +85,8 @@ impl Groups {
         self.constraints[r].push(c);
     }
 
-    /// Lowers the cap of `i`'s group to `cap` (for the pot `by`); true if that lowered it.
-    pub fn cap(&mut self, i: usize, cap: f64, by: usize) -> bool {
+    /// Lowers the cap of `i`'s group to `cap` (for the reason `by`); true if that lowered it.
+    pub fn cap(&mut self, i: usize, cap: f64, by: String) -> bool {
         let r = self.find(i);
         let lowered = cap < self.caps[r] * (1.0 - 1e-12);
         if lowered {

@@ -104,33 +104,62 @@ pub fn plan(compiled: &Compiled, text: &str, m: &Measured, band: Band) -> Result
             ));
         }
     }
-    let mut groups = tie(compiled);
     let spelled = rewrite::spellings(compiled, text);
-    // Each pass either realises every weight or ties two groups that cannot differ; every tie
-    // removes a group, so this ends.
-    let mut passes = 0;
-    let (factors, realised) = loop {
-        passes += 1;
-        if passes > 20 * g.elements.len() + 100 {
-            return Err(refuse(
-                compiled,
-                unscalable(
+    // Summers without pots that must not follow their inputs (they did, and that held them
+    // where they overload): their gains take up the factor instead.
+    let mut unfollowing = std::collections::HashSet::new();
+    let (mut groups, factors, realised) = 'attempt: loop {
+        let mut groups = tie(compiled);
+        let mut followed: Vec<usize> = Vec::new();
+        // Each pass either realises every weight or ties two groups, lowers a cap (both end:
+        // a tie removes a group, caps only fall through nice factors), or gives up a summer's
+        // following (at most once each).
+        let mut passes = 0;
+        loop {
+            passes += 1;
+            if passes > 20 * g.elements.len() + 100 {
+                return Err(refuse(
                     compiled,
-                    0,
-                    "the scale factors do not settle".into(),
-                    "scale this patch by hand (docs/scaling.md)",
-                ),
-            ));
-        }
-        let f = factors(compiled, &mut groups, &peaks, lo, hi).map_err(|d| refuse(compiled, d))?;
-        match realise::realise(compiled, &mut groups, &f, &peaks, lo, hi, &m.pots, &spelled) {
-            realise::Outcome::Done(x) => break (f, x),
-            realise::Outcome::Tie(a, Signal::Element(b)) => {
-                groups.union(a, b);
+                    unscalable(
+                        compiled,
+                        0,
+                        "the scale factors do not settle".into(),
+                        "scale this patch by hand (docs/scaling.md)",
+                    ),
+                ));
             }
-            realise::Outcome::Tie(a, Signal::Reference(_)) => realise::hold(&mut groups, a),
-            // A cap was lowered in `groups`: plan again.
-            realise::Outcome::Capped => {}
+            let f = match factors(compiled, &mut groups, &peaks, lo, hi, &followed) {
+                Ok(f) => f,
+                Err(Fail::Unfollow(summer)) => {
+                    unfollowing.insert(summer);
+                    continue 'attempt;
+                }
+                Err(Fail::Refuse(d)) => return Err(refuse(compiled, *d)),
+            };
+            let outcome = realise::realise(
+                compiled,
+                &mut groups,
+                &f,
+                &peaks,
+                lo,
+                hi,
+                &m.pots,
+                &spelled,
+                &unfollowing,
+            );
+            match outcome {
+                realise::Outcome::Done(x) => break 'attempt (groups, f, x),
+                realise::Outcome::Tie(a, Signal::Element(b)) => {
+                    groups.union(a, b);
+                }
+                realise::Outcome::Follow(a, b) => {
+                    groups.union(a, b);
+                    followed.push(a);
+                }
+                realise::Outcome::Tie(a, Signal::Reference(_)) => realise::hold(&mut groups, a),
+                // A cap was lowered in `groups`: plan again.
+                realise::Outcome::Capped => {}
+            }
         }
     };
     let mut amps = Vec::new();
@@ -145,13 +174,12 @@ pub fn plan(compiled: &Compiled, text: &str, m: &Measured, band: Band) -> Result
             });
             constrained.or_else(|| {
                 // Below its own nice factor only because a pot it feeds through would pass 1.
-                let by = groups.capped_by[root]?;
+                let by = groups.capped_by[root].clone()?;
                 let max = (0..peaks.len())
                     .filter(|&m| groups.find(m) == root)
                     .map(|m| peaks[m])
                     .fold(0.0, f64::max);
-                (f < groups::nice_factor(max, lo, hi))
-                    .then(|| format!("{} would pass 1", g.elements[by].id))
+                (f < groups::nice_factor(max, lo, hi)).then_some(by)
             })
         });
         amps.push(AmpRow {
@@ -285,7 +313,8 @@ fn tie(compiled: &Compiled) -> Groups {
         }
         let from = |k: usize| el.inputs.get(k).map(|w| w.from);
         match el.kind {
-            // What passes straight through keeps its input's scale.
+            // What passes straight through keeps its input's scale (a summer without pots
+            // follows its inputs too, where they are free: `realise`).
             Kind::Inverter | Kind::Switch | Kind::Delay => {
                 for w in &el.inputs {
                     tie_to(&mut groups, i, w.from);
@@ -343,6 +372,20 @@ fn tie_to(groups: &mut Groups, i: usize, s: Signal) {
     }
 }
 
+/// Why `factors` has no answer.
+enum Fail {
+    /// This summer followed its inputs into a group that holds it where it overloads.
+    Unfollow(usize),
+    /// A located refusal.
+    Refuse(Box<Diagnostic>),
+}
+
+impl From<Diagnostic> for Fail {
+    fn from(d: Diagnostic) -> Fail {
+        Fail::Refuse(Box::new(d))
+    }
+}
+
 /// The factor of every element: a free group's nice factor from its largest peak, 1 for a
 /// fixed group, a derived group's from its inputs'. A group whose constraints disagree, or a
 /// constrained group that would overload, is refused.
@@ -352,7 +395,8 @@ fn factors(
     peaks: &[f64],
     lo: f64,
     hi: f64,
-) -> Result<Vec<f64>, Diagnostic> {
+    followed: &[usize],
+) -> Result<Vec<f64>, Fail> {
     let g = &compiled.graph;
     let n = g.elements.len();
     let roots: Vec<usize> = (0..n).map(|i| groups.find(i)).collect();
@@ -420,7 +464,7 @@ fn factors(
                                 crate::number::g(have)
                             ),
                             "put a pot after the element to absorb its factor, or scale this part of the patch by hand",
-                        ));
+                        ).into());
                     }
                     Some(_) => {}
                 }
@@ -448,7 +492,8 @@ fn factors(
                     g.elements[e].id
                 ),
                 "scale this loop by hand",
-            ));
+            )
+            .into());
         };
         out[i] = v;
     }
@@ -457,6 +502,10 @@ fn factors(
         let root = roots[i];
         if groups.constraints[root].is_empty() || peaks[i] * out[i] <= g.machine.reference {
             continue;
+        }
+        // A summer that followed its inputs into this group may take the factor in its gains.
+        if let Some(&s) = followed.iter().find(|&&s| groups.find(s) == root) {
+            return Err(Fail::Unfollow(s));
         }
         let (e, why) = match groups.constraints[root][0] {
             // Held where it stands: the refusal is at the amplifier itself.
@@ -484,7 +533,8 @@ fn factors(
                 },
             ),
             "scale this part of the patch by hand (docs/scaling.md)",
-        ));
+        )
+        .into());
     }
     Ok(out)
 }

@@ -43,7 +43,9 @@ pub enum Outcome {
     Done(Realised),
     /// These two must share a factor (a `Signal::Reference`: the first is held at 1).
     Tie(usize, Signal),
-    /// A group's cap was lowered (a pot it feeds through would pass 1): plan again.
+    /// This summer without pots follows its input (a tie the plan may undo).
+    Follow(usize, usize),
+    /// A group's cap was lowered (a pot or a weight would pass its limit): plan again.
     Capped,
 }
 
@@ -59,6 +61,7 @@ pub fn realise(
     hi: f64,
     pots: &[(String, f64)],
     spelled: &HashMap<usize, Vec<String>>,
+    unfollowing: &std::collections::HashSet<usize>,
 ) -> Outcome {
     let g = &compiled.graph;
     let machine = &g.machine;
@@ -140,14 +143,14 @@ pub fn realise(
             }
             continue;
         }
-        // Split: each cord from the pot repeated d times, the pot at want/d.
+        // Split: each cord from the pot repeated (twice at most), the pot at want/d.
         let d = (want - TOL).ceil() as usize;
         let fits = feeds.iter().all(|&(k, _, _)| {
             let per = feeds.iter().filter(|(kk, _, _)| *kk == k).count();
             g.elements[k].inputs.len() + extra[k] + per * (d - 1)
                 <= g.elements[k].kind.spec().max_inputs
         });
-        if !fits {
+        if !fits || d > 2 {
             // Rather than tie the two sides, hold the side the pot feeds low enough for the
             // pot to stay within 1 (at the gains it feeds): a cap lowers its factor.
             let room = if feeds.iter().all(|&(_, _, gain)| gain == 1.0) {
@@ -156,7 +159,7 @@ pub fn realise(
                 1.0
             };
             let cap = f[q] * room / want;
-            if groups.is_free(q) && groups.cap(q, cap, q) {
+            if groups.is_free(q) && groups.cap(q, cap, format!("{id} would pass 1")) {
                 return Outcome::Capped;
             }
             return Outcome::Tie(q, from);
@@ -194,6 +197,18 @@ pub fn realise(
             if !local(i) {
                 return Outcome::Tie(i, s);
             }
+            // A summer without pots only adds and changes sign: it follows its inputs' factor
+            // where both sides are free (a pot on another factor would be new).
+            let potless = el.kind == Kind::Summer
+                && !unfollowing.contains(&i)
+                && el.inputs.iter().all(
+                    |w| !matches!(w.from, Signal::Element(j) if g.elements[j].kind == Kind::Pot),
+                );
+            if let (true, Signal::Element(j)) = (potless, s) {
+                if groups.is_free(i) && groups.is_free(j) {
+                    return Outcome::Follow(i, j);
+                }
+            }
             let idx: Vec<usize> = (0..el.inputs.len())
                 .filter(|&x| el.inputs[x].from == s)
                 .collect();
@@ -207,11 +222,44 @@ pub fn realise(
                     .collect::<Vec<_>>()
                     .join(", "),
                 None => {
-                    let harmless = harmless(groups, f, peaks, lo, hi, i, s);
+                    if harmless(groups, f, peaks, lo, hi, i, s) {
+                        return Outcome::Tie(i, s);
+                    }
                     let per_gain = if weight <= 1.0 + TOL { 1.0 } else { max_gain };
                     let count = inputs_for(weight, per_gain, slots);
-                    if harmless || free_pots == 0 || count > slots {
+                    if free_pots == 0 {
                         return Outcome::Tie(i, s);
+                    }
+                    // More than two inputs: rather hold the consumer lower, unless that would
+                    // push it below 1 (or below its own factor, if that is under 1); then split
+                    // over as many inputs as it has, or hold it just low enough for that.
+                    if count > 2 || count > slots {
+                        let own = own_factor(groups, peaks, lo, hi, i);
+                        let floor = own.min(1.0) * (1.0 - 1e-12);
+                        let from = name(i, idx[0]);
+                        let two = f[i] * per_gain * 2.0 / weight;
+                        let all = f[i] * per_gain * slots as f64 / weight;
+                        let why = |most: f64| {
+                            format!(
+                                "the weight from {from} into {} would exceed {}",
+                                el.id,
+                                super::rewrite::number(most)
+                            )
+                        };
+                        if groups.is_free(i) {
+                            if super::groups::nice_at_most(two) >= floor {
+                                if groups.cap(i, two, why(per_gain * 2.0)) {
+                                    return Outcome::Capped;
+                                }
+                            } else if count > slots
+                                && groups.cap(i, all, why(per_gain * slots as f64))
+                            {
+                                return Outcome::Capped;
+                            }
+                        }
+                        if count > slots {
+                            return Outcome::Tie(i, s);
+                        }
                     }
                     // A pot at 1 is a cord: the gains alone, if the inputs are there.
                     if let Some(gains) = decompose(weight, &machine.gains, slots) {
@@ -322,7 +370,7 @@ fn decompose(w: f64, gains: &[f64], slots: usize) -> Option<Vec<f64>> {
     (left.abs() <= 1e-9 * w.max(1.0) && !out.is_empty() && out.len() <= slots).then_some(out)
 }
 
-/// Whether tying the groups of `i` and `s` costs no amplifier its place in the band: then a
+/// Whether tying the groups of `i` and `s` moves no amplifier farther from the band: then a
 /// tie is better than a new pot.
 fn harmless(
     groups: &mut Groups,
@@ -344,17 +392,42 @@ fn harmless(
     let merged = match (groups.is_free(a), groups.is_free(b)) {
         (true, true) => {
             let max = members.iter().map(|&m| peaks[m]).fold(0.0, f64::max);
-            super::groups::nice_factor(max, lo, hi)
+            let own = super::groups::nice_factor(max, lo, hi);
+            let cap = groups.caps[a].min(groups.caps[b]);
+            if own > cap {
+                super::groups::nice_at_most(cap)
+            } else {
+                own
+            }
         }
         (false, true) => f[a],
         (true, false) => f[b],
         (false, false) => return false,
     };
-    let inside = |v: f64| (lo..=hi).contains(&v);
+    // How far a peak is from the band, as a ratio (1 inside it).
+    let off = |v: f64| {
+        if v < lo {
+            lo / v
+        } else if v > hi {
+            v / hi
+        } else {
+            1.0
+        }
+    };
     members
         .iter()
         .filter(|&&m| peaks[m] > 0.0)
-        .all(|&m| !inside(peaks[m] * f[m]) || inside(peaks[m] * merged))
+        .all(|&m| off(peaks[m] * merged) <= off(peaks[m] * f[m]) * (1.0 + 1e-12))
+}
+
+/// The factor `i`'s group would take by its own peaks alone.
+fn own_factor(groups: &mut Groups, peaks: &[f64], lo: f64, hi: f64, i: usize) -> f64 {
+    let root = groups.find(i);
+    let max = (0..peaks.len())
+        .filter(|&m| groups.find(m) == root)
+        .map(|m| peaks[m])
+        .fold(0.0, f64::max);
+    super::groups::nice_factor(max, lo, hi)
 }
 
 /// The first free `Q` number of the machine's pots.
