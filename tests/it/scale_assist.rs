@@ -98,6 +98,8 @@ fn fig13_at_q15_half_runs_without_overload_and_records_the_same() {
         text.contains("pot Q15 \"loop gain k_c / 100\" 0.2000 <- A20    # scaled"),
         "{text}"
     );
+    // A18 is a summer without pots: it follows A19 and A14 (×0.4), so no pot is needed there.
+    assert!(!text.contains("new pot"), "{text}");
     // Changed lines are marked; unchanged lines are the original's.
     let original = std::fs::read_to_string("patches/fig13.patch").unwrap();
     let kept = text.lines().filter(|l| !l.ends_with("# scaled: new pot"));
