@@ -111,6 +111,9 @@ pub enum Code {
     /// A pot setting written with more digits than the machine's dials hold: set to the
     /// dial's digits (a warning; `--exact-pots` keeps every digit).
     PotDigits,
+    /// `analog scale` cannot give an element the scale factor its neighbours need (a
+    /// multiplier's derived scale, a fixed function generator, an element in another file).
+    Unscalable,
 }
 
 impl Code {

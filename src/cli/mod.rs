@@ -41,6 +41,7 @@ mod outputs;
 mod pots;
 mod roots;
 mod run;
+mod scale;
 mod schedule;
 mod setup;
 mod signals;
@@ -94,6 +95,7 @@ pub fn main() -> i32 {
         args::Command::Roots(a) => roots::roots(&a, &env),
         args::Command::Check(a) => check::check(&a, &env),
         args::Command::Diagram(a) => diagram::diagram(&a, &env),
+        args::Command::Scale(a) => scale::scale(&a, &env),
     };
     // A report that could not be shown (other than to a closed pipe) is an output failure,
     // unless the command failed already.

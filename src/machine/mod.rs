@@ -32,6 +32,10 @@ pub struct Machine {
     /// The digits a pot's dial holds after the point: settings are rounded to them
     /// (`compiler::Options::exact_pots` keeps every digit).
     pub pot_digits: u32,
+    /// Full-scale frequency (Hz) up to which the recorder a run is drawn on follows a ±reference
+    /// sine: `analog scale`'s rate limit, 2π·`recorder_hz`·reference V/s. Not in `check --json`.
+    #[serde(skip)]
+    pub recorder_hz: f64,
     /// How many of each unit the machine has; a unit not listed is one it lacks, except
     /// summers and inverters on a machine with an amplifier pool (they come from the pool).
     pub capacity: Cow<'static, [(Unit, usize)]>,
@@ -41,6 +45,10 @@ pub struct Machine {
     /// The profile file this machine was read from (`None`: built in).
     pub file: Option<String>,
 }
+
+/// The recorder limit of a machine whose profile does not give one (`recorder_hz`), Hz: a
+/// stated assumption (docs/scaling.md), not a data-sheet figure.
+pub const DEFAULT_RECORDER_HZ: f64 = 10.0;
 
 /// The EAI PACE 231R as this project models it. The reference (±100 V) and the gains (input
 /// resistors of 1 and 10) are the 231R's as the thesis reconstruction states them; the time
@@ -59,6 +67,9 @@ pub const PACE_231R: Machine = Machine {
     // Its pots are set to four digits, 0.0000 to 1.0000 (issue 13; the summary and `check`
     // have always shown four).
     pot_digits: 4,
+    // An assumption, not a data-sheet figure: a strip-chart pen of the period follows a
+    // full-scale sine to about 10 Hz (the amplifiers are far faster; the pen is the limit).
+    recorder_hz: DEFAULT_RECORDER_HZ,
     capacity: Cow::Borrowed(&[
         (Unit::Integrator, 20),
         (Unit::Pot, 90),
@@ -91,6 +102,9 @@ pub const THE_ANALOG_THING: Machine = Machine {
     // (chosen) Its coefficient pots are ten-turn dials set while reading the panel
     // voltmeter, which shows three digits: 0.000 to 1.000.
     pot_digits: 3,
+    // The same assumption: THAT's outputs are usually watched on a scope, which is faster;
+    // a pen recorder is the conservative limit.
+    recorder_hz: DEFAULT_RECORDER_HZ,
     capacity: Cow::Borrowed(&[
         (Unit::Integrator, 5),
         (Unit::Summer, 4),

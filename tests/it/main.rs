@@ -30,6 +30,7 @@ mod plot_views;
 mod pots_rounding;
 mod realtime;
 mod scale;
+mod scale_assist;
 mod subcircuit;
 mod sweep;
 mod switching;
