@@ -55,6 +55,12 @@ impl Source {
         }
     }
 
+    /// Whether the output is constant within a step: its value at the step's start holds at
+    /// every stage (a step's level is decided by the whole interval).
+    pub fn constant_in_step(&self) -> bool {
+        matches!(self, Source::Step { .. })
+    }
+
     /// Whether the output is smooth within a step (no jump at a breakpoint).
     pub fn smooth(&self) -> bool {
         self.breakpoint().is_none()

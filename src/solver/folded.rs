@@ -24,7 +24,7 @@ pub(super) struct Folded<'a> {
     s: usize,
     /// The step length the matrices were folded for.
     pub h: f64,
-    /// n × (n + 3s), and the constant part.
+    /// n × (n + s + 2·moving), and the constant part.
     step: Blocks,
     /// The distinct computed monitor rows, each over `[y, u(t), 1]`.
     rows: Blocks,
@@ -39,6 +39,9 @@ pub(super) struct Folded<'a> {
     /// Sources whose value is a function of time alone (not of the step's start), so that
     /// u(t + h) of one step serves as u(t) of the next.
     smooth: Vec<bool>,
+    /// The sources not constant within a step, whose u(t + h/2) and u(t + h) are columns of
+    /// `step` (in this order, after the s columns of u(t)).
+    moving: Vec<usize>,
     /// Index into `sines` of each source that is a sine generator.
     sine_of: Vec<Option<usize>>,
     sines: Vec<Sine>,
@@ -99,7 +102,26 @@ impl<'a> Folded<'a> {
         method.advance(0.0, h, &mut x1, &mut stage_point, &mut k, |at, x, k| {
             f(x, if at == h { 2 } else { 1 }, k)
         });
-        let step = Blocks::new(&x1, w);
+        // A source constant within a step has one value at all three times: its three columns
+        // are summed into the u(t) one, and only the other (`moving`) sources keep columns for
+        // u(t + h/2) and u(t + h). z = [y, u(t), u_moving(t + h/2), u_moving(t + h), 1].
+        let moving: Vec<usize> = (0..s)
+            .filter(|&c| !program.sources[kernel.sources()[c].0 as usize].constant_in_step())
+            .collect();
+        let r = moving.len();
+        let wc = n + s + 2 * r + 1;
+        let mut compact = Vec::with_capacity(n * wc);
+        for row in x1.chunks_exact(w) {
+            compact.extend_from_slice(&row[..n]);
+            for c in 0..s {
+                let (a, b, e) = (row[n + c], row[n + s + c], row[n + 2 * s + c]);
+                compact.push(if moving.contains(&c) { a } else { a + b + e });
+            }
+            compact.extend(moving.iter().map(|&c| row[n + s + c]));
+            compact.extend(moving.iter().map(|&c| row[n + 2 * s + c]));
+            compact.push(row[w - 1]);
+        }
+        let step = Blocks::new(&compact, wc);
 
         let dw = d.width;
         let mut rows: Vec<f64> = Vec::new();
@@ -196,6 +218,7 @@ impl<'a> Folded<'a> {
             .collect();
         Some(Folded {
             program,
+            moving,
             sine_of,
             sines,
             kernel,
@@ -237,9 +260,9 @@ impl<'a> Folded<'a> {
         }
     }
 
-    /// u(t + h/2) and u(t + h) for a folded step from `t`. With `rotate`, `phases` holds each
-    /// sine's (sin, cos) at `t` and the sines are turned on from there; otherwise every source
-    /// is evaluated and `phases` anchored at t + h.
+    /// u(t + h/2) and u(t + h) of the moving sources for a folded step from `t`. With
+    /// `rotate`, `phases` holds each sine's (sin, cos) at `t` and the sines are turned on from
+    /// there; otherwise every source is evaluated and `phases` anchored at t + h.
     #[inline(always)]
     pub fn step_sources(
         &self,
@@ -250,7 +273,7 @@ impl<'a> Folded<'a> {
         uh: &mut [f64],
         u1: &mut [f64],
     ) {
-        for (k, &(source, _)) in self.kernel.sources().iter().enumerate() {
+        for ((&k, uh), u1) in self.moving.iter().zip(uh).zip(u1) {
             match self.sine_of[k] {
                 Some(j) if rotate => {
                     let sn = &self.sines[j];
@@ -258,25 +281,39 @@ impl<'a> Folded<'a> {
                     let (s0, c0) = phases[j];
                     let (s1, c1) = (s0 * cd + c0 * sd, c0 * cd - s0 * sd);
                     let (s2, c2) = (s1 * cd + c1 * sd, c1 * cd - s1 * sd);
-                    uh[k] = sn.amplitude * s1;
-                    u1[k] = sn.amplitude * s2;
+                    *uh = sn.amplitude * s1;
+                    *u1 = sn.amplitude * s2;
                     phases[j] = (s2, c2);
                 }
                 Some(j) => {
                     let sn = &self.sines[j];
-                    let source = &self.program.sources[source as usize];
-                    uh[k] = source.value(t + 0.5 * h, t);
+                    let source = &self.program.sources[self.kernel.sources()[k].0 as usize];
+                    *uh = source.value(t + 0.5 * h, t);
                     let (s1, c1) = (sn.omega * (t + h) + sn.phase).sin_cos();
-                    u1[k] = sn.amplitude * s1;
+                    *u1 = sn.amplitude * s1;
                     phases[j] = (s1, c1);
                 }
                 None => {
-                    let source = &self.program.sources[source as usize];
-                    uh[k] = source.value(t + 0.5 * h, t);
-                    u1[k] = source.value(t + h, t);
+                    let source = &self.program.sources[self.kernel.sources()[k].0 as usize];
+                    *uh = source.value(t + 0.5 * h, t);
+                    *u1 = source.value(t + h, t);
                 }
             }
         }
+    }
+
+    /// After a folded step to `t + h`: each moving source's u(t + h) as the next step's u(t).
+    #[inline(always)]
+    pub fn carry_sources(&self, z: &mut [f64]) {
+        let (n, s, r) = (self.n, self.s, self.moving.len());
+        for (m, &k) in self.moving.iter().enumerate() {
+            z[n + k] = z[n + s + r + m];
+        }
+    }
+
+    /// Length of z = [y, u(t), u_moving(t + h/2), u_moving(t + h)].
+    pub fn z_len(&self) -> usize {
+        self.n + self.s + 2 * self.moving.len()
     }
 
     /// The distinct monitor values at `[y, u0]` into `obs` (`observed()` long).
@@ -331,8 +368,9 @@ pub(super) fn solve(
     let p = f.program;
     let (n, s) = (f.n, f.s);
     let t0 = state.t;
-    // z = [y, u(t), u(t + h/2), u(t + h)]
-    let mut z = vec![0.0; n + 3 * s];
+    let r = f.moving.len();
+    // z = [y, u(t), u_moving(t + h/2), u_moving(t + h)]
+    let mut z = vec![0.0; f.z_len()];
     z[..n].copy_from_slice(&state.y);
     let mut y_new = vec![0.0; f.step_len()];
     let mut obs = vec![0.0; f.observed()];
@@ -359,8 +397,45 @@ pub(super) fn solve(
     // Each sine's (sin, cos) at `cached_t`, and the folded steps since they were exact.
     let mut phases = vec![(0.0, 1.0); f.sines.len()];
     let mut since_anchor = 0usize;
+    // Each observed state's lamp cannot change while |y| stays at or below this.
+    let mut caps = vec![0.0; f.state_obs.len()];
 
-    'grid: for i in 0..=steps_total {
+    let mut i = 0;
+    'grid: while i <= steps_total {
+        // The stretch: points that are not recorded, each followed by a whole folded step (no
+        // breakpoint, not the last), while the bound proves the rows quiet and each observed
+        // state is at or below its peak and the overload level — where the general path below
+        // would change no lamp and compute nothing but the step. It does the same arithmetic as
+        // that path, so the run is the same with or without it; it only leaves out the work.
+        if countdown > 0 && i < steps_total && t == cached_t {
+            let b_next = grid.next_breakpoint();
+            for (c, p) in caps.iter_mut().zip(&lamps.peak) {
+                *c = p.min(limit);
+            }
+            while countdown > 0 && i < steps_total && t == cached_t {
+                f.carry_sources(&mut z);
+                let mut calm = quiet.holds(&z[..n + s]);
+                for (c, &j) in caps.iter().zip(&f.state_obs) {
+                    calm &= z[j].abs() <= *c;
+                }
+                let t1 = grid.at(i + 1);
+                let h = t1 - t;
+                if !(calm && t1 + grid.eps < b_next && f.fits(h)) {
+                    break;
+                }
+                countdown -= 1;
+                let (uh, u1) = z[n + s..].split_at_mut(r);
+                let rotate = since_anchor < ANCHOR;
+                since_anchor = if rotate { since_anchor + 1 } else { 0 };
+                f.step_sources(t, h, rotate, &mut phases, uh, u1);
+                f.step(&z, &mut y_new);
+                z[..n].copy_from_slice(&y_new[..n]);
+                cached_t = t + h;
+                steps += 1;
+                t = t1;
+                i += 1;
+            }
+        }
         let multiple = countdown == 0;
         // (`every` ≥ 1; a 0 would record interval 0 only, as `is_multiple_of` does.)
         countdown = if multiple {
@@ -373,7 +448,7 @@ pub(super) fn solve(
             let h = target - t;
             let cached = t == cached_t;
             if cached {
-                z.copy_within(n + 2 * s..n + 3 * s, n);
+                f.carry_sources(&mut z);
             }
             f.sources(t, t, cached, &mut z[n..n + s]);
             if grid.sampling_with(i, t, multiple) {
@@ -429,7 +504,7 @@ pub(super) fn solve(
                 break 'grid;
             }
             if f.fits(h) {
-                let (uh, u1) = z[n + s..].split_at_mut(s);
+                let (uh, u1) = z[n + s..].split_at_mut(r);
                 let rotate = cached && since_anchor < ANCHOR;
                 since_anchor = if rotate { since_anchor + 1 } else { 0 };
                 f.step_sources(t, h, rotate, &mut phases, uh, u1);
@@ -452,6 +527,7 @@ pub(super) fn solve(
                 break;
             }
         }
+        i += 1;
     }
     state.t = t;
     state.y.copy_from_slice(&z[..n]);
@@ -572,7 +648,8 @@ impl Quiet {
             // rightly; a NaN value never gets here: it ends the run as diverged.)
             d = d.min((p.min(limit) - o.abs() - r.margin - r.margin_per * big) * r.per);
         }
-        self.reach = d;
+        // Never +∞ (no rows, or only constant ones): a non-finite state must still fail.
+        self.reach = d.min(f64::MAX);
     }
 }
 

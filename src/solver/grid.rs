@@ -66,6 +66,12 @@ impl<'a> Grid<'a> {
         t <= self.at(i) + self.eps && (multiple || i == self.last)
     }
 
+    /// The first breakpoint not yet passed, or +∞.
+    #[inline]
+    pub fn next_breakpoint(&self) -> f64 {
+        self.breakpoints.get(self.next).copied().unwrap_or(f64::INFINITY)
+    }
+
     /// The run has reached `t`: breakpoints up to it are behind.
     #[inline]
     pub fn reached(&mut self, t: f64) {
