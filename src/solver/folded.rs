@@ -397,44 +397,32 @@ pub(super) fn solve(
     // Each sine's (sin, cos) at `cached_t`, and the folded steps since they were exact.
     let mut phases = vec![(0.0, 1.0); f.sines.len()];
     let mut since_anchor = 0usize;
-    // Each observed state's lamp cannot change while |y| stays at or below this.
-    let mut caps = vec![0.0; f.state_obs.len()];
 
+    let mut stretch = Stretch::new(f.z_len());
     let mut i = 0;
     'grid: while i <= steps_total {
-        // The stretch: points that are not recorded, each followed by a whole folded step (no
-        // breakpoint, not the last), while the bound proves the rows quiet and each observed
-        // state is at or below its peak and the overload level — where the general path below
-        // would change no lamp and compute nothing but the step. It does the same arithmetic as
-        // that path, so the run is the same with or without it; it only leaves out the work.
-        if countdown > 0 && i < steps_total && t == cached_t {
-            let b_next = grid.next_breakpoint();
-            for (c, p) in caps.iter_mut().zip(&lamps.peak) {
-                *c = p.min(limit);
-            }
-            while countdown > 0 && i < steps_total && t == cached_t {
-                f.carry_sources(&mut z);
-                let mut calm = quiet.holds(&z[..n + s]);
-                for (c, &j) in caps.iter().zip(&f.state_obs) {
-                    calm &= z[j].abs() <= *c;
-                }
-                let t1 = grid.at(i + 1);
-                let h = t1 - t;
-                if !(calm && t1 + grid.eps < b_next && f.fits(h)) {
-                    break;
-                }
-                countdown -= 1;
-                let (uh, u1) = z[n + s..].split_at_mut(r);
-                let rotate = since_anchor < ANCHOR;
-                since_anchor = if rotate { since_anchor + 1 } else { 0 };
-                f.step_sources(t, h, rotate, &mut phases, uh, u1);
-                f.step(&z, &mut y_new);
-                z[..n].copy_from_slice(&y_new[..n]);
-                cached_t = t + h;
-                steps += 1;
-                t = t1;
-                i += 1;
-            }
+        // The stretch (`Stretch::run`): the points where this loop would change no lamp and
+        // compute nothing but the step, taken in a loop of that alone.
+        if countdown > 0 && i + 1 < steps_total && t == cached_t {
+            let mut at = At {
+                i,
+                t,
+                countdown,
+                cached_t,
+                since_anchor,
+                steps,
+            };
+            let end = (i + countdown).min(steps_total - 1);
+            stretch.refresh(f, &quiet, limit, &grid);
+            stretch.run(f, cfg.dt, t0, end, &mut at, &mut z, &mut y_new, &mut phases, &mut lamps);
+            (i, t, countdown, cached_t, since_anchor, steps) = (
+                at.i,
+                at.t,
+                at.countdown,
+                at.cached_t,
+                at.since_anchor,
+                at.steps,
+            );
         }
         let multiple = countdown == 0;
         // (`every` ≥ 1; a 0 would record interval 0 only, as `is_multiple_of` does.)
@@ -536,6 +524,139 @@ pub(super) fn solve(
         amps: lamps.stats(&f.obs_of),
         outcome,
         state: z[..n].to_vec(),
+    }
+}
+
+/// Where the fixed-step loop is: grid point `i` at time `t`, and its bookkeeping.
+struct At {
+    i: usize,
+    t: f64,
+    countdown: usize,
+    cached_t: f64,
+    since_anchor: usize,
+    steps: usize,
+}
+
+/// A run of points that are not recorded, each followed by a whole folded step (no breakpoint,
+/// not the last), while every entry of z = [y, u(t)] stays in its interval: within the quiet
+/// bound's reach of its anchor (so no row's lamp can change) and, for an observed state, within
+/// the overload level (so only its peak can change, which the stretch updates as `Lamps` does;
+/// NaN and ±∞ fail). There the general loop would compute nothing but the step and the states'
+/// peaks, so the stretch does only that, with the same arithmetic: the run and its lamps are
+/// the same with or without it.
+struct Stretch {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// The next breakpoint and the grid's ε: a step to t1 needs t1 + ε < it, as `Grid::target`.
+    breakpoint: f64,
+    eps: f64,
+}
+
+impl Stretch {
+    fn new(len: usize) -> Stretch {
+        Stretch {
+            lo: vec![f64::NEG_INFINITY; len],
+            hi: vec![f64::INFINITY; len],
+            breakpoint: f64::INFINITY,
+            eps: 0.0,
+        }
+    }
+
+    /// The intervals from the bound's anchor and reach, the grid's next breakpoint.
+    fn refresh(&mut self, f: &Folded, quiet: &Quiet, limit: f64, grid: &Grid) {
+        let (lo, hi) = (&mut self.lo, &mut self.hi);
+        for j in 0..f.n + f.s {
+            // (With `reach` = −∞, not yet anchored, lo = +∞ > hi = −∞: nothing passes.)
+            lo[j] = (quiet.anchor[j] - quiet.reach).max(-f64::MAX);
+            hi[j] = (quiet.anchor[j] + quiet.reach).min(f64::MAX);
+        }
+        for &j in &f.state_obs {
+            lo[j] = lo[j].max(-limit);
+            hi[j] = hi[j].min(limit);
+        }
+        self.breakpoint = grid.next_breakpoint();
+        self.eps = grid.eps;
+    }
+
+    /// Steps from `at` while the points qualify, up to point `end`; leaves `at` at the first
+    /// point that does not (for the general loop).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn run(
+        &self,
+        f: &Folded,
+        dt: f64,
+        t0: f64,
+        end: usize,
+        at: &mut At,
+        z: &mut [f64],
+        y_new: &mut [f64],
+        phases: &mut [(f64, f64)],
+        lamps: &mut Lamps,
+    ) {
+        macro_rules! fixed {
+            ($($c:literal)*) => {
+                match f.step.cols {
+                    $($c => self.run_fixed::<$c>(f, dt, t0, end, at, z, y_new, phases, lamps),)*
+                    _ => {}
+                }
+            };
+        }
+        fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn run_fixed<const C: usize>(
+        &self,
+        f: &Folded,
+        dt: f64,
+        t0: f64,
+        end: usize,
+        at: &mut At,
+        z: &mut [f64],
+        y_new: &mut [f64],
+        phases: &mut [(f64, f64)],
+        lamps: &mut Lamps,
+    ) {
+        let n = f.n;
+        let ns = f.state_obs.len();
+        let (peak, peak_time) = (&mut lamps.peak[..ns], &mut lamps.peak_time[..ns]);
+        let r = f.moving.len();
+        let (lo, hi): (&[f64; C], &[f64; C]) = (
+            self.lo[..C].try_into().expect("C columns"),
+            self.hi[..C].try_into().expect("C columns"),
+        );
+        while at.i < end && at.t == at.cached_t {
+            f.carry_sources(z);
+            let zc: &[f64; C] = z[..C].try_into().expect("C columns");
+            let mut calm = true;
+            for j in 0..C {
+                calm &= lo[j] <= zc[j] && zc[j] <= hi[j];
+            }
+            let t1 = t0 + (at.i + 1) as f64 * dt;
+            let h = t1 - at.t;
+            if !(calm && t1 + self.eps < self.breakpoint && f.fits(h)) {
+                return;
+            }
+            for ((p, pt), &j) in peak.iter_mut().zip(peak_time.iter_mut()).zip(&f.state_obs) {
+                let a = zc[j].abs();
+                let new_peak = a > *p;
+                *pt = if new_peak { at.t } else { *pt };
+                *p = if new_peak { a } else { *p };
+            }
+            at.countdown -= 1;
+            let (uh, u1) = z[n + f.s..].split_at_mut(r);
+            let rotate = at.since_anchor < ANCHOR;
+            at.since_anchor = if rotate { at.since_anchor + 1 } else { 0 };
+            f.step_sources(at.t, h, rotate, phases, uh, u1);
+            f.step.apply_fixed::<C>(z, y_new);
+            z[..n].copy_from_slice(&y_new[..n]);
+            at.cached_t = at.t + h;
+            at.steps += 1;
+            at.t = t1;
+            at.i += 1;
+        }
     }
 }
 
