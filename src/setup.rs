@@ -150,6 +150,13 @@ pub enum SetupError {
         /// The schedule, as written.
         schedule: String,
     },
+    /// The exact method asked of a patch it does not apply to.
+    NotExact {
+        /// The element that makes it inexact, if one does.
+        span: Option<Span>,
+        /// Why, in full.
+        reason: String,
+    },
     /// An algebraic loop with loop gain 1 at these settings.
     SingularLoop {
         /// The loop's elements, in order around it.
@@ -162,6 +169,9 @@ impl SetupError {
     pub fn origin(&self) -> Origin {
         match self {
             SetupError::StepTooLong { origin, .. } => *origin,
+            SetupError::NotExact {
+                span: Some(span), ..
+            } => Origin::Patch(*span),
             _ => Origin::Request,
         }
     }
@@ -254,6 +264,7 @@ impl SetupError {
                 n(Quantity::Time),
                 g(*time)
             ),
+            SetupError::NotExact { reason, .. } => reason.clone(),
             SetupError::SingularLoop { path } => format!(
                 "the algebraic loop {path} has no unique solution at these pot settings (its loop gain is 1)"
             ),
@@ -265,6 +276,12 @@ impl SetupError {
         let Origin::Patch(span) = self.origin() else {
             return None;
         };
+        if let SetupError::NotExact { .. } = self {
+            return Some(
+                Diagnostic::error(crate::code::Code::BadValue, span, self.to_string())
+                    .with_hint(EXACT_HINT),
+            );
+        }
         Some(
             Diagnostic::error(crate::code::Code::BadTiming, span, self.to_string())
                 .with_hint("give a smaller `dt=` on the `run` line"),
@@ -447,13 +464,17 @@ impl Setup {
                 (config, Vec::new())
             }
         };
+        let overload = request.overload.unwrap_or(compiled.graph.run.overload);
+        if config.method == Method::Exact {
+            exact_rule(compiled, overload, config.dt)?;
+        }
         let pots = Pots::new(compiled, request, range)?;
         Ok(Setup {
             pots,
             config,
             warnings,
             schedule: schedule.cloned(),
-            overload: request.overload.unwrap_or(compiled.graph.run.overload),
+            overload,
         })
     }
 
@@ -503,6 +524,95 @@ fn step_origin(compiled: &Compiled, s: &Request) -> Origin {
         Some(_) => Origin::Request,
         None => Origin::Patch(compiled.graph.timing_span.unwrap_or_default()),
     }
+}
+
+/// How to go on when the exact method does not apply.
+pub const EXACT_HINT: &str =
+    "`--method exact` applies to linear time-invariant patches; use rk4 (the default) here";
+
+/// `--method exact` needs a patch whose step folds (`solver::exact`): linear time-invariant
+/// elements only, sources that are outputs of linear generators (not noise), the `warn`
+/// overload policy (clip and halt switch the patch at located overloads), and at least about
+/// two steps per period of every sine.
+fn exact_rule(compiled: &Compiled, overload: Overload, dt: f64) -> Result<(), SetupError> {
+    use crate::elements::Kind;
+    let lti = |k: Kind| {
+        matches!(
+            k,
+            Kind::Integrator
+                | Kind::Summer
+                | Kind::Inverter
+                | Kind::Lead
+                | Kind::Pot
+                | Kind::Sine
+                | Kind::Step
+                | Kind::Ramp
+        )
+    };
+    let graph = &compiled.graph;
+    if let Some((el, span)) = graph
+        .elements
+        .iter()
+        .zip(&graph.spans)
+        .find(|(el, _)| !lti(el.kind))
+    {
+        let what = match el.kind {
+            Kind::Noise => "its output is not that of a linear generator",
+            Kind::Delay => "a delay line has no finite state",
+            _ => "it is not linear time-invariant",
+        };
+        return Err(SetupError::NotExact {
+            span: Some(*span),
+            reason: format!(
+                "--method exact: {} {} makes the patch inexact: {what}",
+                el.kind.spec().keyword,
+                el.id
+            ),
+        });
+    }
+    if overload != Overload::Warn {
+        return Err(SetupError::NotExact {
+            span: None,
+            reason: "--method exact needs the `warn` overload policy: clip and halt switch the \
+                     patch at the overloads they locate"
+                .into(),
+        });
+    }
+    let p = &compiled.program;
+    if !p.folds_its_step() {
+        return Err(SetupError::NotExact {
+            span: graph.timing_span,
+            reason: format!(
+                "--method exact: the patch does not fold into one linear step (limited \
+                 integrators, or more than {} states and sources)",
+                crate::program::KERNEL_MAX
+            ),
+        });
+    }
+    for (id, op) in &compiled.sources {
+        let crate::program::Op::Source { source, .. } = p.ops[*op] else {
+            continue;
+        };
+        let crate::program::Source::Sine { omega, .. } = p.sources[source as usize] else {
+            continue;
+        };
+        if 0.5 * omega.abs() * dt > crate::solver::MAX_HALF_TURN {
+            let span = graph
+                .elements
+                .iter()
+                .position(|el| &el.id == id)
+                .map(|i| graph.spans[i]);
+            return Err(SetupError::NotExact {
+                span,
+                reason: format!(
+                    "--method exact: sine {id} of {} rad/s takes fewer than about two steps of {} s per period",
+                    g(omega.abs()),
+                    g(dt)
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// A delay reads its history at t − time, which must lie before the current step.

@@ -16,6 +16,7 @@ pub fn amplification(method: Method, z: Complex<f64>) -> Complex<f64> {
         Method::Euler => one + z,
         Method::Heun => one + z + z * z / 2.0,
         Method::Rk4 => one + z + z * z / 2.0 + z * z * z / 6.0 + z * z * z * z / 24.0,
+        Method::Exact => z.exp(),
     }
 }
 

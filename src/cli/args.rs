@@ -83,6 +83,8 @@ pub enum MethodArg {
     Rk4,
     Heun,
     Euler,
+    /// The exact discretisation of a linear time-invariant patch.
+    Exact,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

@@ -26,6 +26,7 @@ impl From<MethodArg> for Method {
             MethodArg::Rk4 => Method::Rk4,
             MethodArg::Heun => Method::Heun,
             MethodArg::Euler => Method::Euler,
+            MethodArg::Exact => Method::Exact,
         }
     }
 }

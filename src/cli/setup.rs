@@ -45,7 +45,10 @@ pub fn error(compiled: &Compiled, e: SetupError) -> Error {
     match e.diagnostic() {
         Some(d) => Error::Patch {
             file: compiled.files.name(d.span.file).to_string(),
-            diagnostics: vec![d.with_hint("give a smaller `dt=` on the `run` line, or --dt")],
+            diagnostics: vec![match e {
+                SetupError::NotExact { .. } => d,
+                _ => d.with_hint("give a smaller `dt=` on the `run` line, or --dt"),
+            }],
             files: Box::new(compiled.files.clone()),
         },
         None => Error::Setup(e),

@@ -6,7 +6,8 @@
 
 use super::grid::Grid;
 use super::{observe, AmpStats, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED};
-use crate::program::{Kernel, Program, Source};
+use super::exact;
+use crate::program::{DenseMaps, Kernel, Program, Source};
 
 /// Which of the monitor values come for free: a monitor whose row is ±(a state) or ±(another
 /// monitor's row) has the same |value| as that one at every point, so only the distinct rows
@@ -68,59 +69,17 @@ impl<'a> Folded<'a> {
         let s = kernel.sources().len();
         let d = kernel.dense()?;
         debug_assert_eq!(d.width, n + s + 1);
-        let w = n + 3 * s + 1;
-        // Each state as a linear form over z = [y, u(t), u(t + h/2), u(t + h), 1]: the method's
-        // own formulas, applied to forms instead of numbers.
-        let x0: Vec<f64> = (0..n * w)
-            .map(|k| if k % w == k / w { 1.0 } else { 0.0 })
-            .collect();
-        // The derivative forms at the state forms `x`, sources at `stage` (0: t, 1: t + h/2,
-        // 2: t + h), into `k`.
-        let f = |x: &[f64], stage: usize, k: &mut [f64]| {
-            k.fill(0.0);
-            for i in 0..n {
-                let a = &d.derivs[i * d.width..(i + 1) * d.width];
-                let out = &mut k[i * w..(i + 1) * w];
-                for (j, &aij) in a[..n].iter().enumerate() {
-                    if aij != 0.0 {
-                        for (o, xj) in out.iter_mut().zip(&x[j * w..(j + 1) * w]) {
-                            *o += aij * xj;
-                        }
-                    }
-                }
-                for (c, &b) in a[n..n + s].iter().enumerate() {
-                    out[n + stage * s + c] += b;
-                }
-                out[w - 1] += a[n + s];
-            }
-        };
-        let mut x1 = x0.clone();
-        let mut stage_point = vec![0.0; n * w];
-        let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n * w]);
-        f(&x0, 0, &mut k[0]);
-        // Time 0 stands for t: a stage at h is the step's end.
-        method.advance(0.0, h, &mut x1, &mut stage_point, &mut k, |at, x, k| {
-            f(x, if at == h { 2 } else { 1 }, k)
-        });
         // A source constant within a step has one value at all three times: its three columns
         // are summed into the u(t) one, and only the other (`moving`) sources keep columns for
         // u(t + h/2) and u(t + h). z = [y, u(t), u_moving(t + h/2), u_moving(t + h), 1].
         let moving: Vec<usize> = (0..s)
             .filter(|&c| !program.sources[kernel.sources()[c].0 as usize].constant_in_step())
             .collect();
-        let r = moving.len();
-        let wc = n + s + 2 * r + 1;
-        let mut compact = Vec::with_capacity(n * wc);
-        for row in x1.chunks_exact(w) {
-            compact.extend_from_slice(&row[..n]);
-            for c in 0..s {
-                let (a, b, e) = (row[n + c], row[n + s + c], row[n + 2 * s + c]);
-                compact.push(if moving.contains(&c) { a } else { a + b + e });
-            }
-            compact.extend(moving.iter().map(|&c| row[n + s + c]));
-            compact.extend(moving.iter().map(|&c| row[n + 2 * s + c]));
-            compact.push(row[w - 1]);
-        }
+        let wc = n + s + 2 * moving.len() + 1;
+        let compact = match method {
+            Method::Exact => exact::step_rows(d, n, &kinds(program, kernel), &moving, h),
+            _ => composed(d, n, s, method, &moving, h),
+        };
         let step = Blocks::new(&compact, wc);
 
         let dw = d.width;
@@ -233,6 +192,13 @@ impl<'a> Folded<'a> {
             probes: Blocks::new(&probes, dw),
             smooth,
         })
+    }
+
+    /// The exact step for one step of another length than `h`.
+    fn exact_at(&self, h: f64) -> Blocks {
+        let d = self.kernel.dense().expect("folded from the dense maps");
+        let rows = exact::step_rows(d, self.n, &kinds(self.program, self.kernel), &self.moving, h);
+        Blocks::new(&rows, self.z_len() + 1)
     }
 
     /// Number of distinct monitor values checked per point.
@@ -499,6 +465,16 @@ pub(super) fn solve(
                 f.step(&z, &mut y_new);
                 z[..n].copy_from_slice(&y_new[..n]);
                 cached_t = t + h;
+            } else if cfg.method == Method::Exact {
+                // A step of another length is exact too: its matrix composed for it alone
+                // (a breakpoint or the run's end: a few per run).
+                if h > 0.0 {
+                    let (uh, u1) = z[n + s..].split_at_mut(r);
+                    f.step_sources(t, h, false, &mut phases, uh, u1);
+                    f.exact_at(h).apply(&z, &mut y_new);
+                    z[..n].copy_from_slice(&y_new[..n]);
+                }
+                cached_t = f64::NAN;
             } else {
                 slots[..n].copy_from_slice(&z[..n]);
                 p.eval_derivs(t, t, &mut slots, &mut k[0]);
@@ -658,6 +634,70 @@ impl Stretch {
             at.i += 1;
         }
     }
+}
+
+/// The kernel's sources, one per column.
+fn kinds(program: &Program, kernel: &Kernel) -> Vec<Source> {
+    kernel
+        .sources()
+        .iter()
+        .map(|&(source, _)| program.sources[source as usize])
+        .collect()
+}
+
+/// The method's step composed as rows over [y, u(t), u_moving(t + h/2), u_moving(t + h), 1]:
+/// the method's own formulas applied to linear forms instead of numbers, over
+/// [y, u(t), u(t + h/2), u(t + h), 1], then each constant-within-a-step source's three
+/// columns summed.
+fn composed(d: &DenseMaps, n: usize, s: usize, method: Method, moving: &[usize], h: f64) -> Vec<f64> {
+    let w = n + 3 * s + 1;
+    // Each state as a linear form over z = [y, u(t), u(t + h/2), u(t + h), 1]: the method's
+    // own formulas, applied to forms instead of numbers.
+    let x0: Vec<f64> = (0..n * w)
+        .map(|k| if k % w == k / w { 1.0 } else { 0.0 })
+        .collect();
+    // The derivative forms at the state forms `x`, sources at `stage` (0: t, 1: t + h/2,
+    // 2: t + h), into `k`.
+    let f = |x: &[f64], stage: usize, k: &mut [f64]| {
+        k.fill(0.0);
+        for i in 0..n {
+            let a = &d.derivs[i * d.width..(i + 1) * d.width];
+            let out = &mut k[i * w..(i + 1) * w];
+            for (j, &aij) in a[..n].iter().enumerate() {
+                if aij != 0.0 {
+                    for (o, xj) in out.iter_mut().zip(&x[j * w..(j + 1) * w]) {
+                        *o += aij * xj;
+                    }
+                }
+            }
+            for (c, &b) in a[n..n + s].iter().enumerate() {
+                out[n + stage * s + c] += b;
+            }
+            out[w - 1] += a[n + s];
+        }
+    };
+    let mut x1 = x0.clone();
+    let mut stage_point = vec![0.0; n * w];
+    let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n * w]);
+    f(&x0, 0, &mut k[0]);
+    // Time 0 stands for t: a stage at h is the step's end.
+    method.advance(0.0, h, &mut x1, &mut stage_point, &mut k, |at, x, k| {
+        f(x, if at == h { 2 } else { 1 }, k)
+    });
+    let r = moving.len();
+    let wc = n + s + 2 * r + 1;
+    let mut compact = Vec::with_capacity(n * wc);
+    for row in x1.chunks_exact(w) {
+        compact.extend_from_slice(&row[..n]);
+        for c in 0..s {
+            let (a, b, e) = (row[n + c], row[n + s + c], row[n + 2 * s + c]);
+            compact.push(if moving.contains(&c) { a } else { a + b + e });
+        }
+        compact.extend(moving.iter().map(|&c| row[n + s + c]));
+        compact.extend(moving.iter().map(|&c| row[n + 2 * s + c]));
+        compact.push(row[w - 1]);
+    }
+    compact
 }
 
 /// The lamps' statistics per distinct monitor value, as columns (what `AmpStats::observe` does

@@ -11,11 +11,15 @@ pub enum Method {
     Heun,
     /// Classical Runge–Kutta: fourth order, four evaluations per step (the default).
     Rk4,
+    /// The exact discretisation of a linear time-invariant patch (`solver::exact`): no
+    /// truncation error, at the folded RK4's cost per step. `setup` refuses it, with the
+    /// element that is not linear, wherever the step does not fold.
+    Exact,
 }
 
 impl Method {
     /// The names `from_name` accepts, the default first.
-    pub const NAMES: &'static [&'static str] = &["rk4", "heun", "euler"];
+    pub const NAMES: &'static [&'static str] = &["rk4", "heun", "euler", "exact"];
 
     /// The method of this name (case-insensitive).
     pub fn from_name(name: &str) -> Option<Method> {
@@ -23,6 +27,7 @@ impl Method {
             "rk4" => Some(Method::Rk4),
             "heun" => Some(Method::Heun),
             "euler" => Some(Method::Euler),
+            "exact" => Some(Method::Exact),
             _ => None,
         }
     }
@@ -33,15 +38,18 @@ impl Method {
             Method::Euler => "euler",
             Method::Heun => "heun",
             Method::Rk4 => "rk4",
+            Method::Exact => "exact",
         }
     }
 
-    /// Order of accuracy: the global error falls as dtᵖ.
+    /// Order of accuracy: the global error falls as dtᵖ (`u32::MAX` for the exact step, which
+    /// has no truncation error).
     pub fn order(self) -> u32 {
         match self {
             Method::Euler => 1,
             Method::Heun => 2,
             Method::Rk4 => 4,
+            Method::Exact => u32::MAX,
         }
     }
 }
@@ -86,7 +94,9 @@ impl Method {
                     *y += 0.5 * h * (a + b);
                 }
             }
-            Method::Rk4 => {
+            // The exact step is the folded one (`solver::exact`); stage by stage, which `setup`
+            // never lets an exact run reach, it is RK4.
+            Method::Rk4 | Method::Exact => {
                 let [k1, k2, k3, k4, ..] = k else {
                     unreachable!("four stages")
                 };

@@ -2,6 +2,7 @@
 //! hashes or looks anything up inside a step.
 
 mod events;
+mod exact;
 mod folded;
 mod grid;
 mod method;
@@ -9,6 +10,7 @@ mod overload;
 mod sink;
 
 pub use events::MAX_EVENTS_PER_STEP;
+pub use exact::MAX_HALF_TURN;
 pub use method::Method;
 pub use overload::AmpStats;
 pub use sink::{Discard, Sink};

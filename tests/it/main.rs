@@ -14,6 +14,7 @@ mod compiler;
 mod convergence;
 mod diagram;
 mod elements;
+mod exact;
 mod examples;
 mod fuzz;
 mod golden;
