@@ -58,6 +58,9 @@ struct Sine {
     turn: (f64, f64),
 }
 
+/// The longest wait, in points, before another stretch after those that took no step.
+const IDLE: usize = 64;
+
 /// Folded steps between two exact evaluations of a rotated sine.
 pub(super) const ANCHOR: usize = 64;
 
@@ -365,11 +368,19 @@ pub(super) fn solve(
     let mut since_anchor = 0usize;
 
     let mut stretch = Stretch::new(f.z_len());
+    // After a stretch that took no step, none is tried again before `idle_until`, and the
+    // wait doubles while they keep failing (an overloaded state, or rows the bound cannot
+    // hold from one step to the next, would only repeat): the attempts cost little then.
+    let (mut idle_until, mut idle) = (0usize, 1usize);
     let mut i = 0;
     'grid: while i <= steps_total {
         // The stretch (`Stretch::run`): the points where this loop would change no lamp and
         // compute nothing but the step, taken in a loop of that alone.
-        if countdown > 0 && i + 1 < steps_total && t == cached_t {
+        if countdown > 0
+            && i + 1 < steps_total
+            && t == cached_t
+            && i >= idle_until
+        {
             let mut at = At {
                 i,
                 t,
@@ -381,6 +392,12 @@ pub(super) fn solve(
             let end = (i + countdown).min(steps_total - 1);
             stretch.refresh(f, &quiet, limit, &grid);
             stretch.run(f, cfg.dt, t0, end, &mut at, &mut z, &mut y_new, &mut phases, &mut lamps);
+            if at.i == i {
+                idle = (2 * idle).min(IDLE);
+                idle_until = i + idle;
+            } else {
+                idle = 1;
+            }
             (i, t, countdown, cached_t, since_anchor, steps) = (
                 at.i,
                 at.t,
@@ -523,6 +540,8 @@ struct At {
 struct Stretch {
     lo: Vec<f64>,
     hi: Vec<f64>,
+    /// The `Quiet::anchors` the intervals were drawn for (`u64::MAX`: none yet).
+    anchors: u64,
     /// The next breakpoint and the grid's ε: a step to t1 needs t1 + ε < it, as `Grid::target`.
     breakpoint: f64,
     eps: f64,
@@ -533,6 +552,7 @@ impl Stretch {
         Stretch {
             lo: vec![f64::NEG_INFINITY; len],
             hi: vec![f64::INFINITY; len],
+            anchors: u64::MAX,
             breakpoint: f64::INFINITY,
             eps: 0.0,
         }
@@ -540,18 +560,22 @@ impl Stretch {
 
     /// The intervals from the bound's anchor and reach, the grid's next breakpoint.
     fn refresh(&mut self, f: &Folded, quiet: &Quiet, limit: f64, grid: &Grid) {
+        self.breakpoint = grid.next_breakpoint();
+        self.eps = grid.eps;
+        if self.anchors == quiet.anchors {
+            return;
+        }
+        self.anchors = quiet.anchors;
         let (lo, hi) = (&mut self.lo, &mut self.hi);
-        for j in 0..f.n + f.s {
+        for ((lo, hi), a) in lo.iter_mut().zip(hi.iter_mut()).zip(&quiet.anchor) {
             // (With `reach` = −∞, not yet anchored, lo = +∞ > hi = −∞: nothing passes.)
-            lo[j] = (quiet.anchor[j] - quiet.reach).max(-f64::MAX);
-            hi[j] = (quiet.anchor[j] + quiet.reach).min(f64::MAX);
+            *lo = (a - quiet.reach).max(-f64::MAX);
+            *hi = (a + quiet.reach).min(f64::MAX);
         }
         for &j in &f.state_obs {
             lo[j] = lo[j].max(-limit);
             hi[j] = hi[j].min(limit);
         }
-        self.breakpoint = grid.next_breakpoint();
-        self.eps = grid.eps;
     }
 
     /// Steps from `at` while the points qualify, up to point `end`; leaves `at` at the first
@@ -774,6 +798,8 @@ impl Lamps {
 /// the lamps are exactly those of a check at every point.
 struct Quiet {
     anchor: Vec<f64>,
+    /// How many times it has been anchored.
+    anchors: u64,
     /// The largest max|z − z₀| that is still quiet; −∞ (never quiet) until anchored.
     reach: f64,
 }
@@ -782,6 +808,7 @@ impl Quiet {
     fn new(len: usize) -> Quiet {
         Quiet {
             anchor: vec![0.0; len],
+            anchors: 0,
             reach: f64::NEG_INFINITY,
         }
     }
@@ -800,6 +827,7 @@ impl Quiet {
     #[inline(always)]
     fn anchor(&mut self, z: &[f64], obs: &[f64], f: &Folded, peak: &[f64], limit: f64) {
         self.anchor.copy_from_slice(z);
+        self.anchors += 1;
         let ns = f.state_obs.len();
         let (obs, reach, peak) = (&obs[ns..], &f.reach[..], &peak[ns..]);
         let big = z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
