@@ -12,6 +12,10 @@ mod hand;
 
 fn main() {
     let steps = std::hint::black_box(1_000_000);
-    let s = hand::hand_folded(std::hint::black_box(23.1), std::hint::black_box(1e-4), steps);
+    let s = hand::hand_folded(
+        std::hint::black_box(23.1),
+        std::hint::black_box(1e-4),
+        steps,
+    );
     println!("{s:?}");
 }

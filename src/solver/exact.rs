@@ -17,7 +17,13 @@ pub const MAX_HALF_TURN: f64 = 3.0;
 
 /// The exact step over `h` as rows over [y, u(t), u_moving(t + h/2), u_moving(t + h), 1]
 /// (n rows; `moving` as in `folded::Folded`), for sources `kinds` (one per kernel column).
-pub(super) fn step_rows(d: &DenseMaps, n: usize, kinds: &[Source], moving: &[usize], h: f64) -> Vec<f64> {
+pub(super) fn step_rows(
+    d: &DenseMaps,
+    n: usize,
+    kinds: &[Source],
+    moving: &[usize],
+    h: f64,
+) -> Vec<f64> {
     let s = kinds.len();
     let dims: Vec<usize> = kinds
         .iter()

@@ -4,9 +4,9 @@
 //! as rows over `[y, u(t), 1]`. It is the same method, only its products are summed in another
 //! order: it agrees with the stage-by-stage step to rounding.
 
+use super::exact;
 use super::grid::Grid;
 use super::{observe, AmpStats, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED};
-use super::exact;
 use crate::program::{DenseMaps, Kernel, Program, Source};
 
 /// Which of the monitor values come for free: a monitor whose row is ±(a state) or ±(another
@@ -200,7 +200,13 @@ impl<'a> Folded<'a> {
     /// The exact step for one step of another length than `h`.
     fn exact_at(&self, h: f64) -> Blocks {
         let d = self.kernel.dense().expect("folded from the dense maps");
-        let rows = exact::step_rows(d, self.n, &kinds(self.program, self.kernel), &self.moving, h);
+        let rows = exact::step_rows(
+            d,
+            self.n,
+            &kinds(self.program, self.kernel),
+            &self.moving,
+            h,
+        );
         Blocks::new(&rows, self.z_len() + 1)
     }
 
@@ -376,11 +382,7 @@ pub(super) fn solve(
     'grid: while i <= steps_total {
         // The stretch (`Stretch::run`): the points where this loop would change no lamp and
         // compute nothing but the step, taken in a loop of that alone.
-        if countdown > 0
-            && i + 1 < steps_total
-            && t == cached_t
-            && i >= idle_until
-        {
+        if countdown > 0 && i + 1 < steps_total && t == cached_t && i >= idle_until {
             let mut at = At {
                 i,
                 t,
@@ -391,7 +393,17 @@ pub(super) fn solve(
             };
             let end = (i + countdown).min(steps_total - 1);
             stretch.refresh(f, &quiet, limit, &grid);
-            stretch.run(f, cfg.dt, t0, end, &mut at, &mut z, &mut y_new, &mut phases, &mut lamps);
+            stretch.run(
+                f,
+                cfg.dt,
+                t0,
+                end,
+                &mut at,
+                &mut z,
+                &mut y_new,
+                &mut phases,
+                &mut lamps,
+            );
             if at.i == i {
                 idle = (2 * idle).min(IDLE);
                 idle_until = i + idle;
@@ -673,7 +685,14 @@ fn kinds(program: &Program, kernel: &Kernel) -> Vec<Source> {
 /// the method's own formulas applied to linear forms instead of numbers, over
 /// [y, u(t), u(t + h/2), u(t + h), 1], then each constant-within-a-step source's three
 /// columns summed.
-fn composed(d: &DenseMaps, n: usize, s: usize, method: Method, moving: &[usize], h: f64) -> Vec<f64> {
+fn composed(
+    d: &DenseMaps,
+    n: usize,
+    s: usize,
+    method: Method,
+    moving: &[usize],
+    h: f64,
+) -> Vec<f64> {
     let w = n + 3 * s + 1;
     // Each state as a linear form over z = [y, u(t), u(t + h/2), u(t + h), 1]: the method's
     // own formulas, applied to forms instead of numbers.

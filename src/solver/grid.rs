@@ -69,7 +69,10 @@ impl<'a> Grid<'a> {
     /// The first breakpoint not yet passed, or +∞.
     #[inline]
     pub fn next_breakpoint(&self) -> f64 {
-        self.breakpoints.get(self.next).copied().unwrap_or(f64::INFINITY)
+        self.breakpoints
+            .get(self.next)
+            .copied()
+            .unwrap_or(f64::INFINITY)
     }
 
     /// The run has reached `t`: breakpoints up to it are behind.

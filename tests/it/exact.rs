@@ -68,7 +68,13 @@ fn sines_and_ramps_are_exact_inputs() {
     let y = |t: f64| -a * (c * (w * t).sin() - w * (w * t).cos()) / d - a * w / d * (-c * t).exp();
     let e = worst(&r, "y", a / w, y);
     assert!(e <= 1e-11, "sine-driven lag off by {e:e}");
-    let z = |t: f64| if t < 0.33 { 0.0 } else { -2.0 * (t - 0.33).powi(2) };
+    let z = |t: f64| {
+        if t < 0.33 {
+            0.0
+        } else {
+            -2.0 * (t - 0.33).powi(2)
+        }
+    };
     let e = worst(&r, "z", 2.0 * 2.67f64.powi(2), z);
     assert!(e <= 1e-12, "integrated ramp off by {e:e}");
 }
@@ -107,8 +113,16 @@ fn fig13_exact_does_not_depend_on_the_step() {
                 .map(|(a, b)| (a - b).abs() / peak)
                 .fold(0.0, f64::max)
         };
-        assert!(off(&coarse) <= 1e-10, "{ch}: exact at 1e-2 off by {:e}", off(&coarse));
-        assert!(off(&rk4) >= 1e-7, "{ch}: RK4 at 1e-2 only {:e} off", off(&rk4));
+        assert!(
+            off(&coarse) <= 1e-10,
+            "{ch}: exact at 1e-2 off by {:e}",
+            off(&coarse)
+        );
+        assert!(
+            off(&rk4) >= 1e-7,
+            "{ch}: RK4 at 1e-2 only {:e} off",
+            off(&rk4)
+        );
     }
 }
 
@@ -124,7 +138,8 @@ fn refusal(src: &str, request: Request) -> (analog::compiler::Compiled, SetupErr
 
 #[test]
 fn exact_refuses_a_nonlinear_element_at_its_line() {
-    let src = "run time=1\nintegrator A01 ic=10 <- M01\nmultiplier M01 <- A01, A01\nrecord x <- A01\n";
+    let src =
+        "run time=1\nintegrator A01 ic=10 <- M01\nmultiplier M01 <- A01, A01\nrecord x <- A01\n";
     let (c, e) = refusal(src, Request::default());
     assert_eq!(
         e.to_string(),
@@ -152,6 +167,8 @@ fn exact_refuses_noise_and_the_clip_policy() {
             ..Default::default()
         },
     );
-    assert!(e.to_string().starts_with("--method exact needs the `warn` overload policy"));
+    assert!(e
+        .to_string()
+        .starts_with("--method exact needs the `warn` overload policy"));
     assert_eq!(e.origin(), Origin::Request);
 }
