@@ -580,7 +580,9 @@ impl Stretch {
         self.anchors = quiet.anchors;
         let (lo, hi) = (&mut self.lo, &mut self.hi);
         for ((lo, hi), a) in lo.iter_mut().zip(hi.iter_mut()).zip(&quiet.anchor) {
-            // (With `reach` = −∞, not yet anchored, lo = +∞ > hi = −∞: nothing passes.)
+            // (With `reach` = −∞, not yet anchored, lo = +∞ > hi = −∞: nothing passes. The
+            // rounding of z₀ ± reach, ≤ ½ ulp(z₀), moves a row by ≤ ‖r‖₁·ulp(max|z₀|), far inside
+            // the bound's margin of 1e-12·‖r‖₁·max|z₀|.)
             *lo = (a - quiet.reach).max(-f64::MAX);
             *hi = (a + quiet.reach).min(f64::MAX);
         }
