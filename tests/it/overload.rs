@@ -262,3 +262,45 @@ fn the_folded_lamps_are_the_per_step_lamps() {
         assert_eq!(a.time_over, b.time_over, "amp {m}");
     }
 }
+
+/// The folded step's stretch (unrecorded points taken with the product and the states' peaks
+/// alone) does the general loop's arithmetic: recording every step, where no stretch runs, and
+/// every 20 steps give the same bits at the common rows, the same final state and the same
+/// lamps, in fig13 at k_c = 50 (five lamps lit) and through the 1 g step.
+#[test]
+fn the_stretch_changes_no_bit() {
+    let file = SourceFile::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/patches/fig13.patch"
+    )))
+    .unwrap();
+    let run_every = |interval| {
+        let mut c = compile(&file).unwrap();
+        let request = Request {
+            pots: vec![("Q15".into(), 0.5)],
+            time: Some(4.0),
+            dt: Some(1e-4),
+            interval: Some(interval),
+            ..Default::default()
+        };
+        run(&mut c, &request).unwrap()
+    };
+    let (every, sparse) = (run_every(1e-4), run_every(2e-3));
+    assert_eq!(every.report.steps, sparse.report.steps);
+    assert_eq!(every.report.state, sparse.report.state);
+    assert_eq!(every.report.amps, sparse.report.amps);
+    assert_eq!(
+        every.report.amps.iter().filter(|a| a.overloaded()).count(),
+        5
+    );
+    for ch in ["xdd_g", "y_in"] {
+        let (a, b) = (
+            every.trace.column(ch).unwrap(),
+            sparse.trace.column(ch).unwrap(),
+        );
+        assert_eq!(b.len(), 2001);
+        for (k, v) in b.iter().enumerate() {
+            assert_eq!(a[20 * k].to_bits(), v.to_bits(), "{ch} row {k}");
+        }
+    }
+}
