@@ -4,9 +4,10 @@
 //! as rows over `[y, u(t), 1]`. It is the same method, only its products are summed in another
 //! order: it agrees with the stage-by-stage step to rounding.
 
+use super::exact;
 use super::grid::Grid;
 use super::{observe, AmpStats, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED};
-use crate::program::{Kernel, Program, Source};
+use crate::program::{DenseMaps, Kernel, Program, Source};
 
 /// Which of the monitor values come for free: a monitor whose row is ±(a state) or ±(another
 /// monitor's row) has the same |value| as that one at every point, so only the distinct rows
@@ -24,7 +25,7 @@ pub(super) struct Folded<'a> {
     s: usize,
     /// The step length the matrices were folded for.
     pub h: f64,
-    /// n × (n + 3s), and the constant part.
+    /// n × (n + s + 2·moving), and the constant part.
     step: Blocks,
     /// The distinct computed monitor rows, each over `[y, u(t), 1]`.
     rows: Blocks,
@@ -39,6 +40,9 @@ pub(super) struct Folded<'a> {
     /// Sources whose value is a function of time alone (not of the step's start), so that
     /// u(t + h) of one step serves as u(t) of the next.
     smooth: Vec<bool>,
+    /// The sources not constant within a step, whose u(t + h/2) and u(t + h) are columns of
+    /// `step` (in this order, after the s columns of u(t)).
+    moving: Vec<usize>,
     /// Index into `sines` of each source that is a sine generator.
     sine_of: Vec<Option<usize>>,
     sines: Vec<Sine>,
@@ -54,6 +58,9 @@ struct Sine {
     turn: (f64, f64),
 }
 
+/// The longest wait, in points, before another stretch after those that took no step.
+const IDLE: usize = 64;
+
 /// Folded steps between two exact evaluations of a rotated sine.
 pub(super) const ANCHOR: usize = 64;
 
@@ -65,41 +72,18 @@ impl<'a> Folded<'a> {
         let s = kernel.sources().len();
         let d = kernel.dense()?;
         debug_assert_eq!(d.width, n + s + 1);
-        let w = n + 3 * s + 1;
-        // Each state as a linear form over z = [y, u(t), u(t + h/2), u(t + h), 1]: the method's
-        // own formulas, applied to forms instead of numbers.
-        let x0: Vec<f64> = (0..n * w)
-            .map(|k| if k % w == k / w { 1.0 } else { 0.0 })
+        // A source constant within a step has one value at all three times: its three columns
+        // are summed into the u(t) one, and only the other (`moving`) sources keep columns for
+        // u(t + h/2) and u(t + h). z = [y, u(t), u_moving(t + h/2), u_moving(t + h), 1].
+        let moving: Vec<usize> = (0..s)
+            .filter(|&c| !program.sources[kernel.sources()[c].0 as usize].constant_in_step())
             .collect();
-        // The derivative forms at the state forms `x`, sources at `stage` (0: t, 1: t + h/2,
-        // 2: t + h), into `k`.
-        let f = |x: &[f64], stage: usize, k: &mut [f64]| {
-            k.fill(0.0);
-            for i in 0..n {
-                let a = &d.derivs[i * d.width..(i + 1) * d.width];
-                let out = &mut k[i * w..(i + 1) * w];
-                for (j, &aij) in a[..n].iter().enumerate() {
-                    if aij != 0.0 {
-                        for (o, xj) in out.iter_mut().zip(&x[j * w..(j + 1) * w]) {
-                            *o += aij * xj;
-                        }
-                    }
-                }
-                for (c, &b) in a[n..n + s].iter().enumerate() {
-                    out[n + stage * s + c] += b;
-                }
-                out[w - 1] += a[n + s];
-            }
+        let wc = n + s + 2 * moving.len() + 1;
+        let compact = match method {
+            Method::Exact => exact::step_rows(d, n, &kinds(program, kernel), &moving, h),
+            _ => composed(d, n, s, method, &moving, h),
         };
-        let mut x1 = x0.clone();
-        let mut stage_point = vec![0.0; n * w];
-        let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n * w]);
-        f(&x0, 0, &mut k[0]);
-        // Time 0 stands for t: a stage at h is the step's end.
-        method.advance(0.0, h, &mut x1, &mut stage_point, &mut k, |at, x, k| {
-            f(x, if at == h { 2 } else { 1 }, k)
-        });
-        let step = Blocks::new(&x1, w);
+        let step = Blocks::new(&compact, wc);
 
         let dw = d.width;
         let mut rows: Vec<f64> = Vec::new();
@@ -196,6 +180,7 @@ impl<'a> Folded<'a> {
             .collect();
         Some(Folded {
             program,
+            moving,
             sine_of,
             sines,
             kernel,
@@ -210,6 +195,19 @@ impl<'a> Folded<'a> {
             probes: Blocks::new(&probes, dw),
             smooth,
         })
+    }
+
+    /// The exact step for one step of another length than `h`.
+    fn exact_at(&self, h: f64) -> Blocks {
+        let d = self.kernel.dense().expect("folded from the dense maps");
+        let rows = exact::step_rows(
+            d,
+            self.n,
+            &kinds(self.program, self.kernel),
+            &self.moving,
+            h,
+        );
+        Blocks::new(&rows, self.z_len() + 1)
     }
 
     /// Number of distinct monitor values checked per point.
@@ -237,9 +235,9 @@ impl<'a> Folded<'a> {
         }
     }
 
-    /// u(t + h/2) and u(t + h) for a folded step from `t`. With `rotate`, `phases` holds each
-    /// sine's (sin, cos) at `t` and the sines are turned on from there; otherwise every source
-    /// is evaluated and `phases` anchored at t + h.
+    /// u(t + h/2) and u(t + h) of the moving sources for a folded step from `t`. With
+    /// `rotate`, `phases` holds each sine's (sin, cos) at `t` and the sines are turned on from
+    /// there; otherwise every source is evaluated and `phases` anchored at t + h.
     #[inline(always)]
     pub fn step_sources(
         &self,
@@ -250,7 +248,7 @@ impl<'a> Folded<'a> {
         uh: &mut [f64],
         u1: &mut [f64],
     ) {
-        for (k, &(source, _)) in self.kernel.sources().iter().enumerate() {
+        for ((&k, uh), u1) in self.moving.iter().zip(uh).zip(u1) {
             match self.sine_of[k] {
                 Some(j) if rotate => {
                     let sn = &self.sines[j];
@@ -258,25 +256,39 @@ impl<'a> Folded<'a> {
                     let (s0, c0) = phases[j];
                     let (s1, c1) = (s0 * cd + c0 * sd, c0 * cd - s0 * sd);
                     let (s2, c2) = (s1 * cd + c1 * sd, c1 * cd - s1 * sd);
-                    uh[k] = sn.amplitude * s1;
-                    u1[k] = sn.amplitude * s2;
+                    *uh = sn.amplitude * s1;
+                    *u1 = sn.amplitude * s2;
                     phases[j] = (s2, c2);
                 }
                 Some(j) => {
                     let sn = &self.sines[j];
-                    let source = &self.program.sources[source as usize];
-                    uh[k] = source.value(t + 0.5 * h, t);
+                    let source = &self.program.sources[self.kernel.sources()[k].0 as usize];
+                    *uh = source.value(t + 0.5 * h, t);
                     let (s1, c1) = (sn.omega * (t + h) + sn.phase).sin_cos();
-                    u1[k] = sn.amplitude * s1;
+                    *u1 = sn.amplitude * s1;
                     phases[j] = (s1, c1);
                 }
                 None => {
-                    let source = &self.program.sources[source as usize];
-                    uh[k] = source.value(t + 0.5 * h, t);
-                    u1[k] = source.value(t + h, t);
+                    let source = &self.program.sources[self.kernel.sources()[k].0 as usize];
+                    *uh = source.value(t + 0.5 * h, t);
+                    *u1 = source.value(t + h, t);
                 }
             }
         }
+    }
+
+    /// After a folded step to `t + h`: each moving source's u(t + h) as the next step's u(t).
+    #[inline(always)]
+    pub fn carry_sources(&self, z: &mut [f64]) {
+        let (n, s, r) = (self.n, self.s, self.moving.len());
+        for (m, &k) in self.moving.iter().enumerate() {
+            z[n + k] = z[n + s + r + m];
+        }
+    }
+
+    /// Length of z = [y, u(t), u_moving(t + h/2), u_moving(t + h)].
+    pub fn z_len(&self) -> usize {
+        self.n + self.s + 2 * self.moving.len()
     }
 
     /// The distinct monitor values at `[y, u0]` into `obs` (`observed()` long).
@@ -331,8 +343,9 @@ pub(super) fn solve(
     let p = f.program;
     let (n, s) = (f.n, f.s);
     let t0 = state.t;
-    // z = [y, u(t), u(t + h/2), u(t + h)]
-    let mut z = vec![0.0; n + 3 * s];
+    let r = f.moving.len();
+    // z = [y, u(t), u_moving(t + h/2), u_moving(t + h)]
+    let mut z = vec![0.0; f.z_len()];
     z[..n].copy_from_slice(&state.y);
     let mut y_new = vec![0.0; f.step_len()];
     let mut obs = vec![0.0; f.observed()];
@@ -360,7 +373,52 @@ pub(super) fn solve(
     let mut phases = vec![(0.0, 1.0); f.sines.len()];
     let mut since_anchor = 0usize;
 
-    'grid: for i in 0..=steps_total {
+    let mut stretch = Stretch::new(f.z_len());
+    // After a stretch that took no step, none is tried again before `idle_until`, and the
+    // wait doubles while they keep failing (an overloaded state, or rows the bound cannot
+    // hold from one step to the next, would only repeat): the attempts cost little then.
+    let (mut idle_until, mut idle) = (0usize, 1usize);
+    let mut i = 0;
+    'grid: while i <= steps_total {
+        // The stretch (`Stretch::run`): the points where this loop would change no lamp and
+        // compute nothing but the step, taken in a loop of that alone.
+        if countdown > 0 && i + 1 < steps_total && t == cached_t && i >= idle_until {
+            let mut at = At {
+                i,
+                t,
+                countdown,
+                cached_t,
+                since_anchor,
+                steps,
+            };
+            let end = (i + countdown).min(steps_total - 1);
+            stretch.refresh(f, &quiet, limit, &grid);
+            stretch.run(
+                f,
+                cfg.dt,
+                t0,
+                end,
+                &mut at,
+                &mut z,
+                &mut y_new,
+                &mut phases,
+                &mut lamps,
+            );
+            if at.i == i {
+                idle = (2 * idle).min(IDLE);
+                idle_until = i + idle;
+            } else {
+                idle = 1;
+            }
+            (i, t, countdown, cached_t, since_anchor, steps) = (
+                at.i,
+                at.t,
+                at.countdown,
+                at.cached_t,
+                at.since_anchor,
+                at.steps,
+            );
+        }
         let multiple = countdown == 0;
         // (`every` ≥ 1; a 0 would record interval 0 only, as `is_multiple_of` does.)
         countdown = if multiple {
@@ -373,7 +431,7 @@ pub(super) fn solve(
             let h = target - t;
             let cached = t == cached_t;
             if cached {
-                z.copy_within(n + 2 * s..n + 3 * s, n);
+                f.carry_sources(&mut z);
             }
             f.sources(t, t, cached, &mut z[n..n + s]);
             if grid.sampling_with(i, t, multiple) {
@@ -429,13 +487,23 @@ pub(super) fn solve(
                 break 'grid;
             }
             if f.fits(h) {
-                let (uh, u1) = z[n + s..].split_at_mut(s);
+                let (uh, u1) = z[n + s..].split_at_mut(r);
                 let rotate = cached && since_anchor < ANCHOR;
                 since_anchor = if rotate { since_anchor + 1 } else { 0 };
                 f.step_sources(t, h, rotate, &mut phases, uh, u1);
                 f.step(&z, &mut y_new);
                 z[..n].copy_from_slice(&y_new[..n]);
                 cached_t = t + h;
+            } else if cfg.method == Method::Exact {
+                // A step of another length is exact too: its matrix composed for it alone
+                // (a breakpoint or the run's end: a few per run).
+                if h > 0.0 {
+                    let (uh, u1) = z[n + s..].split_at_mut(r);
+                    f.step_sources(t, h, false, &mut phases, uh, u1);
+                    f.exact_at(h).apply(&z, &mut y_new);
+                    z[..n].copy_from_slice(&y_new[..n]);
+                }
+                cached_t = f64::NAN;
             } else {
                 slots[..n].copy_from_slice(&z[..n]);
                 p.eval_derivs(t, t, &mut slots, &mut k[0]);
@@ -452,6 +520,7 @@ pub(super) fn solve(
                 break;
             }
         }
+        i += 1;
     }
     state.t = t;
     state.y.copy_from_slice(&z[..n]);
@@ -461,6 +530,219 @@ pub(super) fn solve(
         outcome,
         state: z[..n].to_vec(),
     }
+}
+
+/// Where the fixed-step loop is: grid point `i` at time `t`, and its bookkeeping.
+struct At {
+    i: usize,
+    t: f64,
+    countdown: usize,
+    cached_t: f64,
+    since_anchor: usize,
+    steps: usize,
+}
+
+/// A run of points that are not recorded, each followed by a whole folded step (no breakpoint,
+/// not the last), while every entry of z = [y, u(t)] stays in its interval: within the quiet
+/// bound's reach of its anchor (so no row's lamp can change) and, for an observed state, within
+/// the overload level (so only its peak can change, which the stretch updates as `Lamps` does;
+/// NaN and ±∞ fail). There the general loop would compute nothing but the step and the states'
+/// peaks, so the stretch does only that, with the same arithmetic: the run and its lamps are
+/// the same with or without it.
+struct Stretch {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// The `Quiet::anchors` the intervals were drawn for (`u64::MAX`: none yet).
+    anchors: u64,
+    /// The next breakpoint and the grid's ε: a step to t1 needs t1 + ε < it, as `Grid::target`.
+    breakpoint: f64,
+    eps: f64,
+}
+
+impl Stretch {
+    fn new(len: usize) -> Stretch {
+        Stretch {
+            lo: vec![f64::NEG_INFINITY; len],
+            hi: vec![f64::INFINITY; len],
+            anchors: u64::MAX,
+            breakpoint: f64::INFINITY,
+            eps: 0.0,
+        }
+    }
+
+    /// The intervals from the bound's anchor and reach, the grid's next breakpoint.
+    fn refresh(&mut self, f: &Folded, quiet: &Quiet, limit: f64, grid: &Grid) {
+        self.breakpoint = grid.next_breakpoint();
+        self.eps = grid.eps;
+        if self.anchors == quiet.anchors {
+            return;
+        }
+        self.anchors = quiet.anchors;
+        let (lo, hi) = (&mut self.lo, &mut self.hi);
+        for ((lo, hi), a) in lo.iter_mut().zip(hi.iter_mut()).zip(&quiet.anchor) {
+            // (With `reach` = −∞, not yet anchored, lo = +∞ > hi = −∞: nothing passes. The
+            // rounding of z₀ ± reach, ≤ ½ ulp(z₀), moves a row by ≤ ‖r‖₁·ulp(max|z₀|), far inside
+            // the bound's margin of 1e-12·‖r‖₁·max|z₀|.)
+            *lo = (a - quiet.reach).max(-f64::MAX);
+            *hi = (a + quiet.reach).min(f64::MAX);
+        }
+        for &j in &f.state_obs {
+            lo[j] = lo[j].max(-limit);
+            hi[j] = hi[j].min(limit);
+        }
+    }
+
+    /// Steps from `at` while the points qualify, up to point `end`; leaves `at` at the first
+    /// point that does not (for the general loop).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn run(
+        &self,
+        f: &Folded,
+        dt: f64,
+        t0: f64,
+        end: usize,
+        at: &mut At,
+        z: &mut [f64],
+        y_new: &mut [f64],
+        phases: &mut [(f64, f64)],
+        lamps: &mut Lamps,
+    ) {
+        macro_rules! fixed {
+            ($($c:literal)*) => {
+                match f.step.cols {
+                    $($c => self.run_fixed::<$c>(f, dt, t0, end, at, z, y_new, phases, lamps),)*
+                    _ => {}
+                }
+            };
+        }
+        fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn run_fixed<const C: usize>(
+        &self,
+        f: &Folded,
+        dt: f64,
+        t0: f64,
+        end: usize,
+        at: &mut At,
+        z: &mut [f64],
+        y_new: &mut [f64],
+        phases: &mut [(f64, f64)],
+        lamps: &mut Lamps,
+    ) {
+        let n = f.n;
+        let ns = f.state_obs.len();
+        let (peak, peak_time) = (&mut lamps.peak[..ns], &mut lamps.peak_time[..ns]);
+        let r = f.moving.len();
+        let (lo, hi): (&[f64; C], &[f64; C]) = (
+            self.lo[..C].try_into().expect("C columns"),
+            self.hi[..C].try_into().expect("C columns"),
+        );
+        while at.i < end && at.t == at.cached_t {
+            f.carry_sources(z);
+            let zc: &[f64; C] = z[..C].try_into().expect("C columns");
+            let mut calm = true;
+            for j in 0..C {
+                calm &= lo[j] <= zc[j] && zc[j] <= hi[j];
+            }
+            let t1 = t0 + (at.i + 1) as f64 * dt;
+            let h = t1 - at.t;
+            if !(calm && t1 + self.eps < self.breakpoint && f.fits(h)) {
+                return;
+            }
+            for ((p, pt), &j) in peak.iter_mut().zip(peak_time.iter_mut()).zip(&f.state_obs) {
+                let a = zc[j].abs();
+                let new_peak = a > *p;
+                *pt = if new_peak { at.t } else { *pt };
+                *p = if new_peak { a } else { *p };
+            }
+            at.countdown -= 1;
+            let (uh, u1) = z[n + f.s..].split_at_mut(r);
+            let rotate = at.since_anchor < ANCHOR;
+            at.since_anchor = if rotate { at.since_anchor + 1 } else { 0 };
+            f.step_sources(at.t, h, rotate, phases, uh, u1);
+            f.step.apply_fixed::<C>(z, y_new);
+            z[..n].copy_from_slice(&y_new[..n]);
+            at.cached_t = at.t + h;
+            at.steps += 1;
+            at.t = t1;
+            at.i += 1;
+        }
+    }
+}
+
+/// The kernel's sources, one per column.
+fn kinds(program: &Program, kernel: &Kernel) -> Vec<Source> {
+    kernel
+        .sources()
+        .iter()
+        .map(|&(source, _)| program.sources[source as usize])
+        .collect()
+}
+
+/// The method's step composed as rows over [y, u(t), u_moving(t + h/2), u_moving(t + h), 1]:
+/// the method's own formulas applied to linear forms instead of numbers, over
+/// [y, u(t), u(t + h/2), u(t + h), 1], then each constant-within-a-step source's three
+/// columns summed.
+fn composed(
+    d: &DenseMaps,
+    n: usize,
+    s: usize,
+    method: Method,
+    moving: &[usize],
+    h: f64,
+) -> Vec<f64> {
+    let w = n + 3 * s + 1;
+    // Each state as a linear form over z = [y, u(t), u(t + h/2), u(t + h), 1]: the method's
+    // own formulas, applied to forms instead of numbers.
+    let x0: Vec<f64> = (0..n * w)
+        .map(|k| if k % w == k / w { 1.0 } else { 0.0 })
+        .collect();
+    // The derivative forms at the state forms `x`, sources at `stage` (0: t, 1: t + h/2,
+    // 2: t + h), into `k`.
+    let f = |x: &[f64], stage: usize, k: &mut [f64]| {
+        k.fill(0.0);
+        for i in 0..n {
+            let a = &d.derivs[i * d.width..(i + 1) * d.width];
+            let out = &mut k[i * w..(i + 1) * w];
+            for (j, &aij) in a[..n].iter().enumerate() {
+                if aij != 0.0 {
+                    for (o, xj) in out.iter_mut().zip(&x[j * w..(j + 1) * w]) {
+                        *o += aij * xj;
+                    }
+                }
+            }
+            for (c, &b) in a[n..n + s].iter().enumerate() {
+                out[n + stage * s + c] += b;
+            }
+            out[w - 1] += a[n + s];
+        }
+    };
+    let mut x1 = x0.clone();
+    let mut stage_point = vec![0.0; n * w];
+    let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n * w]);
+    f(&x0, 0, &mut k[0]);
+    // Time 0 stands for t: a stage at h is the step's end.
+    method.advance(0.0, h, &mut x1, &mut stage_point, &mut k, |at, x, k| {
+        f(x, if at == h { 2 } else { 1 }, k)
+    });
+    let r = moving.len();
+    let wc = n + s + 2 * r + 1;
+    let mut compact = Vec::with_capacity(n * wc);
+    for row in x1.chunks_exact(w) {
+        compact.extend_from_slice(&row[..n]);
+        for c in 0..s {
+            let (a, b, e) = (row[n + c], row[n + s + c], row[n + 2 * s + c]);
+            compact.push(if moving.contains(&c) { a } else { a + b + e });
+        }
+        compact.extend(moving.iter().map(|&c| row[n + s + c]));
+        compact.extend(moving.iter().map(|&c| row[n + 2 * s + c]));
+        compact.push(row[w - 1]);
+    }
+    compact
 }
 
 /// The lamps' statistics per distinct monitor value, as columns (what `AmpStats::observe` does
@@ -537,6 +819,8 @@ impl Lamps {
 /// the lamps are exactly those of a check at every point.
 struct Quiet {
     anchor: Vec<f64>,
+    /// How many times it has been anchored.
+    anchors: u64,
     /// The largest max|z − z₀| that is still quiet; −∞ (never quiet) until anchored.
     reach: f64,
 }
@@ -545,6 +829,7 @@ impl Quiet {
     fn new(len: usize) -> Quiet {
         Quiet {
             anchor: vec![0.0; len],
+            anchors: 0,
             reach: f64::NEG_INFINITY,
         }
     }
@@ -563,6 +848,7 @@ impl Quiet {
     #[inline(always)]
     fn anchor(&mut self, z: &[f64], obs: &[f64], f: &Folded, peak: &[f64], limit: f64) {
         self.anchor.copy_from_slice(z);
+        self.anchors += 1;
         let ns = f.state_obs.len();
         let (obs, reach, peak) = (&obs[ns..], &f.reach[..], &peak[ns..]);
         let big = z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -572,7 +858,8 @@ impl Quiet {
             // rightly; a NaN value never gets here: it ends the run as diverged.)
             d = d.min((p.min(limit) - o.abs() - r.margin - r.margin_per * big) * r.per);
         }
-        self.reach = d;
+        // Never +∞ (no rows, or only constant ones): a non-finite state must still fail.
+        self.reach = d.min(f64::MAX);
     }
 }
 
