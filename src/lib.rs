@@ -45,6 +45,8 @@ pub mod machine;
 pub mod modes;
 mod number;
 pub mod output;
+#[cfg(feature = "panel")]
+mod panel;
 pub mod parser;
 mod program;
 #[cfg(feature = "cli")]

@@ -130,6 +130,9 @@ pub struct Row<'a> {
     /// Whether each monitored amplifier (in `Compiled::amplifiers` order) was beyond the
     /// reference at this row; empty unless a recorder asked for them ([`Record::lamps`]).
     pub lamps: &'a [bool],
+    /// The monitored amplifiers' outputs in volts (same order as `lamps`; empty unless a
+    /// recorder asked for the lamps): the panel's live values at the amplifiers.
+    pub amps: &'a [f64],
 }
 
 /// Receives the rows of a run as they are computed: a [`Trace`] keeps them all; the CLI's

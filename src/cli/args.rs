@@ -32,6 +32,29 @@ pub enum Command {
     Check(CheckArgs),
     /// Draw the patch as an analog-computer circuit diagram (SVG, PNG or Graphviz DOT).
     Diagram(DiagramArgs),
+    /// The front panel in a browser: pots to turn, modes, a live scope, the lamps.
+    #[cfg(feature = "panel")]
+    Panel(PanelArgs),
+}
+
+#[cfg(feature = "panel")]
+#[derive(Debug, Args)]
+pub struct PanelArgs {
+    /// The patch file (watched: saved edits reload the panel; a save writes the pots back).
+    pub patch: PathBuf,
+    /// The port to listen on (0: any free port).
+    #[arg(long, default_value_t = 8231)]
+    pub port: u16,
+    /// Listen on this address instead of 127.0.0.1 (anyone who can reach it can change the
+    /// patch file's pot settings).
+    #[arg(long, value_name = "ADDR")]
+    pub bind: Option<std::net::IpAddr>,
+    /// Do not open the browser.
+    #[arg(long)]
+    pub no_open: bool,
+    /// Start with a pot at this setting: ID=VALUE (repeatable).
+    #[arg(long = "pot", value_name = "ID=VALUE", allow_hyphen_values = true)]
+    pub pots: Vec<String>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

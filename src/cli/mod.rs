@@ -38,6 +38,8 @@ mod diagram;
 mod freq;
 mod linear;
 mod outputs;
+#[cfg(feature = "panel")]
+mod panel;
 mod pots;
 mod roots;
 mod run;
@@ -82,6 +84,8 @@ pub fn main() -> i32 {
         args::Command::Roots(a) => roots::roots(&a, machine),
         args::Command::Check(a) => check::check(&a, machine),
         args::Command::Diagram(a) => diagram::diagram(&a, machine),
+        #[cfg(feature = "panel")]
+        args::Command::Panel(a) => panel::panel(&a, machine),
     };
     // A report that could not be shown (other than to a closed pipe) is an output failure,
     // unless the command failed already.
@@ -97,21 +101,25 @@ pub fn main() -> i32 {
 
 /// Prints an error to stderr, a patch's located diagnostics first with their source lines.
 pub fn report(e: &Error) {
+    err!("{}", describe(e, std::io::stderr().is_terminal()));
+}
+
+/// An error as `report` prints it (the panel shows the same text, without colour).
+pub(crate) fn describe(e: &Error, color: bool) -> String {
     match e {
         Error::Patch {
             diagnostics, files, ..
-        } => {
-            let color = std::io::stderr().is_terminal();
-            err!("{}", diagnostic::render(files, diagnostics, color));
-            errln!("error: {e}");
-        }
-        Error::Setup(s) => errln!("error: {}", setup::message(s)),
-        Error::Arg(a) => errln!("error: {}", setup::arg_message(a)),
+        } => format!(
+            "{}error: {e}\n",
+            diagnostic::render(files, diagnostics, color)
+        ),
+        Error::Setup(s) => format!("error: {}\n", setup::message(s)),
+        Error::Arg(a) => format!("error: {}\n", setup::arg_message(a)),
         Error::Output {
             problem: crate::error::OutputProblem::ReadOnly { .. },
             ..
-        } => errln!("error: {e} — add --force to replace it"),
-        _ => errln!("error: {e}"),
+        } => format!("error: {e} — add --force to replace it\n"),
+        _ => format!("error: {e}\n"),
     }
 }
 
@@ -142,15 +150,20 @@ pub fn load(
     machine: Option<&Machine>,
 ) -> Result<(SourceFile, Compiled), Error> {
     let file = SourceFile::load(path)?;
-    let color = std::io::stderr().is_terminal();
+    let c = compile(&file, machine)?;
+    if !c.warnings.is_empty() {
+        let color = std::io::stderr().is_terminal();
+        err!("{}", diagnostic::render(&c.files, &c.warnings, color));
+    }
+    Ok((file, c))
+}
+
+/// Compiles a loaded patch as every command does; an error carries every diagnostic of the
+/// file, including what `check` finds past a recoverable error (the patch's own timing).
+pub(crate) fn compile(file: &SourceFile, machine: Option<&Machine>) -> Result<Compiled, Error> {
     let options = options(machine);
-    match crate::compiler::compile_with(&file, &options) {
-        Ok(c) => {
-            if !c.warnings.is_empty() {
-                err!("{}", diagnostic::render(&c.files, &c.warnings, color));
-            }
-            Ok((file, c))
-        }
+    match crate::compiler::compile_with(file, &options) {
+        Ok(c) => Ok(c),
         // `report` renders the diagnostics where the error ends the command; they include
         // what `check` finds past a recoverable error (the patch's own timing), so every
         // command reports every error of the file.
@@ -159,7 +172,7 @@ pub fn load(
             mut diagnostics,
             files,
         }) => {
-            if let Ok((c, _)) = crate::compiler::compile_lenient(&file, &options) {
+            if let Ok((c, _)) = crate::compiler::compile_lenient(file, &options) {
                 diagnostics.extend(crate::check::timing_errors(&c));
             }
             Err(Error::Patch {

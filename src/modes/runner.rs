@@ -223,6 +223,7 @@ impl<R: Record, S: Sink> Recorder<'_, R, S> {
                 rep: (self.kind == Marking::RepOp).then_some(self.rep),
                 values,
                 lamps: &self.lamps,
+                amps,
             });
         }
         self.last = self.m0 + dm;

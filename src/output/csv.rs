@@ -161,6 +161,7 @@ pub fn replay(trace: &Trace, rec: &mut impl Record) {
             rep: trace.rep.get(i).copied(),
             values: &values,
             lamps: &[],
+            amps: &[],
         });
     }
 }
