@@ -22,6 +22,8 @@ mod machine;
 mod modes;
 mod nonlinear;
 mod overload;
+mod panel_api;
+mod panel_browser;
 mod parser;
 mod plot;
 mod realtime;

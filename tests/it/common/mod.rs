@@ -91,3 +91,5 @@ pub fn at(r: &analog::simulate::Run, channel: &str, t: f64) -> f64 {
 pub fn close(a: f64, b: f64, tol: f64) {
     assert!((a - b).abs() <= tol, "{a} vs {b} (tolerance {tol})");
 }
+
+pub mod panel;
