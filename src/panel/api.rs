@@ -2,7 +2,7 @@
 //! Every error is a 4xx or 5xx with `{"error": message}`, which the page shows.
 
 use super::assets;
-use super::state::{Mode, Msg, Shared};
+use super::state::{Mode, Shared};
 use axum::body::Bytes;
 use axum::extract::State;
 use axum::http::{header, StatusCode};
@@ -22,7 +22,10 @@ type Shared_ = State<Arc<Shared>>;
 /// The routes.
 pub fn router(shared: Arc<Shared>) -> Router {
     Router::new()
-        .route("/", get(|| async { page(assets::INDEX, "text/html; charset=utf-8") }))
+        .route(
+            "/",
+            get(|| async { page(assets::INDEX, "text/html; charset=utf-8") }),
+        )
         .route(
             "/panel.js",
             get(|| async { page(assets::JS, "text/javascript; charset=utf-8") }),
@@ -79,11 +82,7 @@ async fn diagram(State(s): Shared_) -> Response {
 
 async fn events(State(s): Shared_) -> Sse<impl Stream<Item = Result<Event, Infallible>>> {
     // Subscribe first, then replay the state and the last run: nothing falls between.
-    let rx = s.tx.subscribe();
-    let mut first = vec![Msg::new("state", &s.snapshot())];
-    if let Some(last) = &s.lock().last {
-        first.extend(last.events.iter().cloned());
-    }
+    let (first, rx) = s.subscribe();
     let live = BroadcastStream::new(rx).filter_map(|m| m.ok());
     let stream = tokio_stream::iter(first)
         .chain(live)
@@ -125,7 +124,11 @@ async fn mode(State(s): Shared_, body: Bytes) -> Response {
         Ok(c) => c,
         Err(r) => return r,
     };
-    for (name, v) in [("op_time", m.op_time), ("ic_time", m.ic_time), ("speed", m.speed)] {
+    for (name, v) in [
+        ("op_time", m.op_time),
+        ("ic_time", m.ic_time),
+        ("speed", m.speed),
+    ] {
         if let Some(v) = v {
             if !(v.is_finite() && v > 0.0) {
                 return error(
@@ -187,7 +190,10 @@ async fn export_csv(State(s): Shared_) -> Response {
         Ok(bytes) => (
             [
                 (header::CONTENT_TYPE, "text/csv; charset=utf-8"),
-                (header::CONTENT_DISPOSITION, "attachment; filename=\"trace.csv\""),
+                (
+                    header::CONTENT_DISPOSITION,
+                    "attachment; filename=\"trace.csv\"",
+                ),
             ],
             bytes,
         )
@@ -202,7 +208,10 @@ async fn export_png(State(s): Shared_) -> Response {
         Ok(Ok(bytes)) => (
             [
                 (header::CONTENT_TYPE, "image/png"),
-                (header::CONTENT_DISPOSITION, "attachment; filename=\"trace.png\""),
+                (
+                    header::CONTENT_DISPOSITION,
+                    "attachment; filename=\"trace.png\"",
+                ),
             ],
             bytes,
         )

@@ -99,13 +99,16 @@ pub fn run(shared: Arc<Shared>) {
                 .then(|| Duration::from_secs_f64(inner.ic_time / inner.speed))
         };
         match one(&shared, c, &job, run_id, rep) {
-            Ok(Some(last)) => {
-                shared.lock().last = Some(last);
-            }
-            Ok(None) => {}
+            Ok(()) => {}
             Err(e) => {
                 let text = crate::cli::describe(&e, false);
-                shared.send(Msg::new("fault", &Fault { run: run_id, error: text }));
+                shared.send(Msg::new(
+                    "fault",
+                    &Fault {
+                        run: run_id,
+                        error: text,
+                    },
+                ));
             }
         }
         // Done with this generation unless it went stale meanwhile.
@@ -187,14 +190,15 @@ struct End {
     warnings: Vec<String>,
 }
 
-/// One run (or, in IC, the initial conditions). `None` when it went stale before its end.
+/// One run (or, in IC, the initial conditions), streamed; a run that finishes becomes the
+/// last run.
 fn one(
     shared: &Shared,
     compiled: &mut Compiled,
     job: &Job,
     run_id: u64,
     rep: u32,
-) -> Result<Option<Last>, Error> {
+) -> Result<(), Error> {
     let setup = Setup::new(compiled, &job.request, PotRange::Machine)?;
     let channels = simulate::channel_meta(compiled);
     let names: Vec<String> = channels.iter().map(|c| c.name.clone()).collect();
@@ -208,7 +212,7 @@ fn one(
             channels: &names,
         },
     );
-    shared.send(start.clone());
+    shared.stream(start.clone(), true);
     let mut stream = Stream::new(shared, job, run_id, &channels, compiled.amplifiers.len());
     let run = simulate::record(compiled, &setup, &mut stream, &mut Discard)?;
     let stale = shared.generation.load(Ordering::SeqCst) != job.generation;
@@ -221,7 +225,12 @@ fn one(
     };
     let lamps: Vec<bool> = match job.mode {
         Mode::Ic => stream.ever.clone(),
-        _ => run.report.amps.iter().map(|a| a.first_over.is_some()).collect(),
+        _ => run
+            .report
+            .amps
+            .iter()
+            .map(|a| a.first_over.is_some())
+            .collect(),
     };
     let peaks = run.report.amps.iter().map(|a| a.peak).collect();
     let stats = (0..channels.len())
@@ -247,18 +256,17 @@ fn one(
             warnings: run.warnings.clone(),
         },
     );
-    shared.send(end.clone());
-    if stale {
-        return Ok(None);
-    }
-    let mut events = vec![start];
-    events.extend(rows);
-    events.push(end);
-    Ok(Some(Last {
-        events,
+    let last = (!stale).then(|| Last {
+        events: [start]
+            .into_iter()
+            .chain(rows)
+            .chain([end.clone()])
+            .collect(),
         trace: stream.trace,
         title: job.title.clone(),
-    }))
+    });
+    shared.finish(end, last);
+    Ok(())
 }
 
 /// The recorder of a panel run: keeps the trace, paces it to the wall clock if asked, and
@@ -349,7 +357,7 @@ impl<'a> Stream<'a> {
             true => {
                 let rest = self.chunk();
                 if let Some(m) = rest {
-                    self.shared.send(m);
+                    self.shared.stream(m, false);
                 }
                 self.sent = 0;
                 self.chunk()
@@ -357,7 +365,7 @@ impl<'a> Stream<'a> {
             false => {
                 let m = self.chunk();
                 if let Some(m) = &m {
-                    self.shared.send(m.clone());
+                    self.shared.stream(m.clone(), false);
                 }
                 m
             }
@@ -412,7 +420,7 @@ impl Record for Stream<'_> {
             if self.last_flush.elapsed() >= FLUSH {
                 self.last_flush = Instant::now();
                 if let Some(m) = self.chunk() {
-                    self.shared.send(m);
+                    self.shared.stream(m, false);
                 }
             }
         }

@@ -78,6 +78,7 @@ pub fn start(file: SourceFile, compiled: Compiled, opts: Options) -> Result<Pane
             realtime: false,
             speed: 1.0,
             last: None,
+            live: Vec::new(),
             saved: None,
         }),
         wake: Condvar::new(),
@@ -218,10 +219,12 @@ fn reload(shared: &Shared) {
 /// Makes a freshly compiled patch the running one.
 fn install(inner: &mut Inner, file: SourceFile, c: Compiled) {
     let old = inner.loaded.compiled.clone();
-    inner.overrides.retain(|id, _| match (old.pot(id), c.pot(id)) {
-        (Some(a), Some(b)) => a.setting == b.setting,
-        _ => false,
-    });
+    inner
+        .overrides
+        .retain(|id, _| match (old.pot(id), c.pot(id)) {
+            (Some(a), Some(b)) => a.setting == b.setting,
+            _ => false,
+        });
     inner.loaded = Loaded {
         warnings: crate::diagnostic::render(&c.files, &c.warnings, false),
         file,

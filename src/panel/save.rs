@@ -71,17 +71,16 @@ mod tests {
 
     #[test]
     fn only_the_values_change() {
-        let r = rewrite(
-            PATCH,
-            &[("Q01".into(), 0.5), ("Q02".into(), 0.1)],
-        )
-        .unwrap();
+        let r = rewrite(PATCH, &[("Q01".into(), 0.5), ("Q02".into(), 0.1)]).unwrap();
         assert_eq!(
             r.text,
             PATCH.replace("0.2500 <-", "0.5000 <-"),
             "Q02 was already 0.1 and keeps its text"
         );
-        assert_eq!(r.changed, vec![("Q01".into(), "0.2500".into(), "0.5000".into())]);
+        assert_eq!(
+            r.changed,
+            vec![("Q01".into(), "0.2500".into(), "0.5000".into())]
+        );
         let r = rewrite(PATCH, &[("Q02".into(), 0.75)]).unwrap();
         assert_eq!(r.text, PATCH.replace("setting=0.1", "setting=0.7500"));
     }

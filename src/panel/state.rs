@@ -89,6 +89,9 @@ pub struct Inner {
     pub speed: f64,
     /// The last finished run.
     pub last: Option<Last>,
+    /// The events of the run in progress so far (`run`, `rows`): a browser that connects
+    /// mid-run gets them first, so it misses nothing and sees nothing twice.
+    pub live: Vec<Arc<Msg>>,
     /// A message of the last save, for the page.
     pub saved: Option<String>,
 }
@@ -161,6 +164,40 @@ impl Shared {
         let _ = self.tx.send(msg);
     }
 
+    /// Sends an event of the run in progress, kept for a browser that connects mid-run;
+    /// `start` begins a new run.
+    pub fn stream(&self, msg: Arc<Msg>, start: bool) {
+        let mut inner = self.lock();
+        if start {
+            inner.live.clear();
+        }
+        inner.live.push(msg.clone());
+        let _ = self.tx.send(msg);
+    }
+
+    /// Sends a run's `end`; a run that finished becomes the one replayed to a new browser.
+    pub fn finish(&self, end: Arc<Msg>, last: Option<Last>) {
+        let mut inner = self.lock();
+        let _ = self.tx.send(end);
+        if last.is_some() {
+            inner.last = last;
+        }
+        inner.live.clear();
+    }
+
+    /// Subscribes a browser: the state, the last run and the run in progress so far, then
+    /// everything sent from now on.
+    pub fn subscribe(&self) -> (Vec<Arc<Msg>>, broadcast::Receiver<Arc<Msg>>) {
+        let inner = self.lock();
+        let rx = self.tx.subscribe();
+        let mut first = vec![Msg::new("state", &view(&inner))];
+        if let Some(last) = &inner.last {
+            first.extend(last.events.iter().cloned());
+        }
+        first.extend(inner.live.iter().cloned());
+        (first, rx)
+    }
+
     /// Sends the state to every browser.
     pub fn send_state(&self) {
         let msg = Msg::new("state", &self.snapshot());
@@ -169,7 +206,13 @@ impl Shared {
 
     /// The state as the page reads it.
     pub fn snapshot(&self) -> StateView {
-        let inner = self.lock();
+        view(&self.lock())
+    }
+}
+
+/// The state as the page reads it.
+fn view(inner: &Inner) -> StateView {
+    {
         let c = &inner.loaded.compiled;
         StateView {
             title: c.graph.title.clone(),

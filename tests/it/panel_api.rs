@@ -49,7 +49,11 @@ fn end_peak(s: &Server, end: &Value) -> f64 {
         .collect();
     let i = index(&Value::Array(names), "xdd_g");
     let st = &end["stats"][i];
-    st[0].as_f64().unwrap().abs().max(st[1].as_f64().unwrap().abs())
+    st[0]
+        .as_f64()
+        .unwrap()
+        .abs()
+        .max(st[1].as_f64().unwrap().abs())
 }
 
 fn lamp(s: &Server, end: &Value, amp: &str) -> bool {
@@ -105,7 +109,10 @@ fn a_pot_change_reruns_and_the_trace_is_the_library_s() {
         "{peak} vs the physics {}",
         physics_peak(0.5)
     );
-    assert!((peak - end_peak(&s, &first)).abs() > 0.01, "the trace changed");
+    assert!(
+        (peak - end_peak(&s, &first)).abs() > 0.01,
+        "the trace changed"
+    );
     assert!(lit, "the library's run lights A19 at Q15 = 0.5");
     assert!(lamp(&s, &end, "A19"), "and so does the panel's");
     assert!(end["summary"].as_str().unwrap().contains("Q15"));
@@ -123,14 +130,29 @@ fn the_stream_delivers_every_row() {
     let x = index(&names, "xdd_g");
     let (_, end) = ev.until(20.0, |e, v| {
         if e == "rows" && v["run"] == id {
-            t.extend(v["t"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()));
-            xdd.extend(v["v"][x].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()));
+            t.extend(
+                v["t"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|x| x.as_f64().unwrap()),
+            );
+            xdd.extend(
+                v["v"][x]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|x| x.as_f64().unwrap()),
+            );
         }
         e == "end" && v["run"] == id
     });
     // 6 s every 1 ms, both ends.
     assert_eq!(t.len(), 6001);
-    assert!(t.iter().enumerate().all(|(i, &t)| (t - i as f64 * 1e-3).abs() < 1e-9));
+    assert!(t
+        .iter()
+        .enumerate()
+        .all(|(i, &t)| (t - i as f64 * 1e-3).abs() < 1e-9));
     let peak = xdd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     assert_eq!(peak, library_fig13(0.0231).0);
     assert_eq!(peak, end_peak(&s, &end));
@@ -142,11 +164,36 @@ fn bad_requests_are_json_errors_and_the_file_is_untouched() {
     let before = std::fs::read(&s.patch).unwrap();
     let cases: &[(&str, &str, u16, &str)] = &[
         ("/api/pot", r#"{"id":"Q15""#, 400, "not the JSON"),
-        ("/api/pot", r#"{"id":"Q15","value":"x"}"#, 400, "not the JSON"),
-        ("/api/pot", r#"{"id":"Q15","value":0.5,"extra":1}"#, 400, "unknown field"),
-        ("/api/pot", r#"{"id":"Q51","value":0.5}"#, 422, "did you mean `Q15`"),
-        ("/api/pot", r#"{"id":"Q15","value":1.5}"#, 422, "between 0.0000 and 1.0000"),
-        ("/api/pot", r#"{"id":"Q15","value":-0.1}"#, 422, "between 0.0000 and 1.0000"),
+        (
+            "/api/pot",
+            r#"{"id":"Q15","value":"x"}"#,
+            400,
+            "not the JSON",
+        ),
+        (
+            "/api/pot",
+            r#"{"id":"Q15","value":0.5,"extra":1}"#,
+            400,
+            "unknown field",
+        ),
+        (
+            "/api/pot",
+            r#"{"id":"Q51","value":0.5}"#,
+            422,
+            "did you mean `Q15`",
+        ),
+        (
+            "/api/pot",
+            r#"{"id":"Q15","value":1.5}"#,
+            422,
+            "between 0.0000 and 1.0000",
+        ),
+        (
+            "/api/pot",
+            r#"{"id":"Q15","value":-0.1}"#,
+            422,
+            "between 0.0000 and 1.0000",
+        ),
         ("/api/mode", r#"{"mode":"run"}"#, 400, "unknown variant"),
         ("/api/mode", r#"{"op_time":-1}"#, 422, "positive"),
         ("/api/nothing", "{}", 404, "no such page"),
@@ -159,7 +206,13 @@ fn bad_requests_are_json_errors_and_the_file_is_untouched() {
     }
     // Nothing was taken: the pot is as the file has it, and the file is as it was.
     let state = s.json("/api/state");
-    let q15 = state["pots"].as_array().unwrap().iter().find(|p| p["id"] == "Q15").unwrap().clone();
+    let q15 = state["pots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["id"] == "Q15")
+        .unwrap()
+        .clone();
     assert_eq!(q15["value"], 0.0231);
     assert_eq!(std::fs::read(&s.patch).unwrap(), before);
 }
@@ -203,12 +256,21 @@ fn save_changes_only_the_pot_values() {
     // The saved file is the patch now: its settings are the panel's, none unsaved.
     let state = s.json("/api/state");
     assert_eq!(state["unsaved"], Value::Array(vec![]));
-    let q = state["pots"].as_array().unwrap().iter().find(|p| p["id"] == "Q15").unwrap().clone();
+    let q = state["pots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["id"] == "Q15")
+        .unwrap()
+        .clone();
     assert_eq!(q["patch"], 0.5);
     // A save with nothing changed writes nothing.
     let (status, v) = s.post("/api/save", "");
     assert_eq!(status, 200);
-    assert!(v["saved"].as_str().unwrap().contains("nothing written"), "{v}");
+    assert!(
+        v["saved"].as_str().unwrap().contains("nothing written"),
+        "{v}"
+    );
     assert_eq!(std::fs::read_to_string(&s.patch).unwrap(), expected);
 }
 
@@ -241,11 +303,21 @@ fn an_edit_reloads_and_a_broken_edit_keeps_the_last_good_patch() {
     assert_eq!(state["title"], "edited");
     s.pot("Q15", 0.1);
     let end = ev.end_with("Q15", 0.1);
-    assert_eq!(end_peak(&s, &end), library_fig13(0.1).0, "the last good patch runs");
+    assert_eq!(
+        end_peak(&s, &end),
+        library_fig13(0.1).0,
+        "the last good patch runs"
+    );
     // Mended: the error goes, the pot set on the panel stays.
     std::fs::write(&s.patch, &retitled).unwrap();
     let (_, state) = ev.until(10.0, |e, v| e == "state" && v["error"].is_null());
-    let q = state["pots"].as_array().unwrap().iter().find(|p| p["id"] == "Q15").unwrap().clone();
+    let q = state["pots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["id"] == "Q15")
+        .unwrap()
+        .clone();
     assert_eq!(q["value"], 0.1);
 }
 
@@ -262,7 +334,9 @@ fn rep_op_repeats_at_the_op_time() {
             reps.push(end);
         }
     }
-    assert!(reps.windows(2).all(|w| w[1]["rep"].as_u64() > w[0]["rep"].as_u64()));
+    assert!(reps
+        .windows(2)
+        .all(|w| w[1]["rep"].as_u64() > w[0]["rep"].as_u64()));
     // Each repetition is the patch's first second from IC, the same every time.
     let file = analog::source::SourceFile::load(&s.patch).unwrap();
     let mut c = analog::compiler::compile(&file).unwrap();
@@ -274,7 +348,12 @@ fn rep_op_repeats_at_the_op_time() {
         },
     )
     .unwrap();
-    let peak = run.trace.column("xdd_g").unwrap().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let peak = run
+        .trace
+        .column("xdd_g")
+        .unwrap()
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
     for r in &reps {
         assert_eq!(end_peak(&s, r), peak);
     }
@@ -354,9 +433,21 @@ fn the_address_is_local_unless_bound_and_a_bad_patch_is_the_cli_error() {
     assert_eq!(out.status.code(), Some(2));
     let run = crate::common::analog(&["run", "nope.patch"]);
     assert_eq!(out.stderr, run.stderr);
-    let out = crate::common::analog(&["panel", "patches/fig13.patch", "--no-open", "--port", "0", "--pot", "Q15=2"]);
+    let out = crate::common::analog(&[
+        "panel",
+        "patches/fig13.patch",
+        "--no-open",
+        "--port",
+        "0",
+        "--pot",
+        "Q15=2",
+    ]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(crate::common::stderr(&out).contains("--pot Q15=2"), "{}", crate::common::stderr(&out));
+    assert!(
+        crate::common::stderr(&out).contains("--pot Q15=2"),
+        "{}",
+        crate::common::stderr(&out)
+    );
 }
 
 #[test]
@@ -367,9 +458,24 @@ fn exports_are_the_library_s_csv_and_a_png() {
     let (status, csv) = s.get("/api/export.csv");
     assert_eq!(status, 200);
     let out = s.dir.path().join("cli.csv");
-    let cli = crate::common::analog(&["run", s.patch.to_str().unwrap(), "-q", "--csv", out.to_str().unwrap()]);
-    assert_eq!(cli.status.code(), Some(0), "{}", crate::common::stderr(&cli));
-    assert_eq!(csv, std::fs::read(&out).unwrap(), "the same bytes as `analog run --csv`");
+    let cli = crate::common::analog(&[
+        "run",
+        s.patch.to_str().unwrap(),
+        "-q",
+        "--csv",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        cli.status.code(),
+        Some(0),
+        "{}",
+        crate::common::stderr(&cli)
+    );
+    assert_eq!(
+        csv,
+        std::fs::read(&out).unwrap(),
+        "the same bytes as `analog run --csv`"
+    );
     let (status, png) = s.get("/api/export.png");
     assert_eq!(status, 200);
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");

@@ -149,21 +149,42 @@ async fn the_panel_in_a_browser() {
     assert_eq!(first["q15"], 0.0231);
     assert_eq!(first["peak"].as_f64().unwrap(), library_peak(0.0231));
     assert_eq!(first["a19"], false);
-    let title = c.find(Locator::Id("title")).await.unwrap().text().await.unwrap();
-    assert_eq!(title, "Figure 13: mode II isolator, 1-DOF payload, 1 g step");
+    let title = c
+        .find(Locator::Id("title"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert_eq!(
+        title,
+        "Figure 13: mode II isolator, 1-DOF payload, 1 g step"
+    );
     shot(&c, "panel-q15-0.0231.png").await;
 
     // Q15 typed in: 0.5. The trace changes and A19's lamp lights.
     let entry = c.find(Locator::Id("entry-Q15")).await.unwrap();
     entry.clear().await.unwrap();
     entry.send_keys("0.5\n").await.unwrap();
-    let moved = wait_js(&c, LAST, 20.0, |v| v["q15"] == 0.5 && v["outcome"] == "completed").await;
+    let moved = wait_js(&c, LAST, 20.0, |v| {
+        v["q15"] == 0.5 && v["outcome"] == "completed"
+    })
+    .await;
     assert_eq!(moved["peak"].as_f64().unwrap(), library_peak(0.5));
     assert_ne!(moved["peak"], first["peak"]);
     assert_eq!(moved["a19"], true, "A19's lamp is lit");
     let live = c.find(Locator::Id("live-A19")).await.unwrap();
-    assert!(live.text().await.unwrap().ends_with(" V"), "a live value at A19 in the diagram");
-    let dial = c.find(Locator::Id("dial-Q15")).await.unwrap().text().await.unwrap();
+    assert!(
+        live.text().await.unwrap().ends_with(" V"),
+        "a live value at A19 in the diagram"
+    );
+    let dial = c
+        .find(Locator::Id("dial-Q15"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
     assert_eq!(dial, "0.5000");
     shot(&c, "panel-q15-0.5.png").await;
 
@@ -175,25 +196,55 @@ async fn the_panel_in_a_browser() {
     )
     .await
     .unwrap();
-    let dragged = wait_js(&c, LAST, 20.0, |v| v["q15"] == 0.45 && v["outcome"] == "completed").await;
+    let dragged = wait_js(&c, LAST, 20.0, |v| {
+        v["q15"] == 0.45 && v["outcome"] == "completed"
+    })
+    .await;
     assert_eq!(dragged["peak"].as_f64().unwrap(), library_peak(0.45));
 
     // IC: the integrators at their initial conditions (all zero in fig13): one row of zeros.
-    c.find(Locator::Id("mode-ic")).await.unwrap().click().await.unwrap();
+    c.find(Locator::Id("mode-ic"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
     let ic = wait_js(&c, LAST, 20.0, |v| v["mode"] == "ic").await;
     assert_eq!(ic["peak"], 0.0);
     assert_eq!(ic["rows"], 1);
-    let class = c.find(Locator::Id("mode-ic")).await.unwrap().attr("class").await.unwrap();
+    let class = c
+        .find(Locator::Id("mode-ic"))
+        .await
+        .unwrap()
+        .attr("class")
+        .await
+        .unwrap();
     assert_eq!(class.as_deref(), Some("active"));
     // OP: the run again.
-    c.find(Locator::Id("mode-op")).await.unwrap().click().await.unwrap();
-    let op = wait_js(&c, LAST, 20.0, |v| v["mode"] == "op" && v["outcome"] == "completed" && v["run"] != ic["run"]).await;
+    c.find(Locator::Id("mode-op"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let op = wait_js(&c, LAST, 20.0, |v| {
+        v["mode"] == "op" && v["outcome"] == "completed" && v["run"] != ic["run"]
+    })
+    .await;
     assert_eq!(op["peak"].as_f64().unwrap(), library_peak(0.45));
 
     // Rep-op with persistence, X–Y.
-    c.find(Locator::Id("mode-repop")).await.unwrap().click().await.unwrap();
+    c.find(Locator::Id("mode-repop"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
     wait_js(&c, LAST, 20.0, |v| v["mode"] == "repop").await;
-    wait_js(&c, "return window.panel.persist.length", 20.0, |v| v.as_u64() >= Some(3)).await;
+    wait_js(&c, "return window.panel.persist.length", 20.0, |v| {
+        v.as_u64() >= Some(3)
+    })
+    .await;
     shot(&c, "panel-repop.png").await;
     c.execute(
         "const v = document.getElementById('view'); v.value = 'xy'; v.dispatchEvent(new Event('change')); \
@@ -205,28 +256,65 @@ async fn the_panel_in_a_browser() {
     .unwrap();
     tokio::time::sleep(Duration::from_millis(400)).await;
     shot(&c, "panel-xy.png").await;
-    c.find(Locator::Id("mode-hold")).await.unwrap().click().await.unwrap();
+    c.find(Locator::Id("mode-hold"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
     wait_js(&c, "return window.panel.state.mode", 10.0, |v| v == "hold").await;
 
     // The file edited: the panel reloads; broken, it shows the CLI's error.
     let good = std::fs::read_to_string(&s.patch).unwrap();
-    let retitled = good.replace("title \"Figure 13: mode II isolator, 1-DOF payload, 1 g step\"", "title \"Figure 13, edited\"");
+    let retitled = good.replace(
+        "title \"Figure 13: mode II isolator, 1-DOF payload, 1 g step\"",
+        "title \"Figure 13, edited\"",
+    );
     std::fs::write(&s.patch, &retitled).unwrap();
-    wait_js(&c, "return document.getElementById('title').textContent", 10.0, |v| v == "Figure 13, edited").await;
+    wait_js(
+        &c,
+        "return document.getElementById('title').textContent",
+        10.0,
+        |v| v == "Figure 13, edited",
+    )
+    .await;
     std::fs::write(&s.patch, retitled.replace("<- Q15*10", "<- Q15*7")).unwrap();
-    let err = wait_js(&c, "const e = document.getElementById('error'); return e.hidden ? null : e.textContent", 10.0, |v| v.is_string()).await;
+    let err = wait_js(
+        &c,
+        "const e = document.getElementById('error'); return e.hidden ? null : e.textContent",
+        10.0,
+        |v| v.is_string(),
+    )
+    .await;
     assert!(err.as_str().unwrap().contains("fig13.patch:70:"), "{err}");
     shot(&c, "panel-error.png").await;
     std::fs::write(&s.patch, &retitled).unwrap();
-    wait_js(&c, "return document.getElementById('error').hidden", 10.0, |v| v == true).await;
+    wait_js(
+        &c,
+        "return document.getElementById('error').hidden",
+        10.0,
+        |v| v == true,
+    )
+    .await;
 
     // Save: the file gets the panel's Q15 and nothing else changes.
-    c.find(Locator::Id("save")).await.unwrap().click().await.unwrap();
-    let msg = wait_js(&c, "return document.getElementById('message').textContent", 10.0, |v| {
-        v.as_str().is_some_and(|s| s.starts_with("saved"))
-    })
+    c.find(Locator::Id("save"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let msg = wait_js(
+        &c,
+        "return document.getElementById('message').textContent",
+        10.0,
+        |v| v.as_str().is_some_and(|s| s.starts_with("saved")),
+    )
     .await;
-    assert!(msg.as_str().unwrap().contains("Q15 0.0231 → 0.4500"), "{msg}");
+    assert!(
+        msg.as_str().unwrap().contains("Q15 0.0231 → 0.4500"),
+        "{msg}"
+    );
     let saved = std::fs::read_to_string(&s.patch).unwrap();
     assert_eq!(
         saved,

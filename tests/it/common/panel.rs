@@ -164,8 +164,10 @@ impl Events {
 
     /// The next finished run (`end`, completed) whose settings hold `id` = `value`.
     pub fn end_with(&self, id: &str, value: f64) -> Value {
-        self.until(20.0, |e, v| e == "end" && v["outcome"] == "completed" && setting(v, id) == Some(value))
-            .1
+        self.until(20.0, |e, v| {
+            e == "end" && v["outcome"] == "completed" && setting(v, id) == Some(value)
+        })
+        .1
     }
 }
 
