@@ -117,6 +117,16 @@ const LAST: &str = "const e = window.panel.lastEnd; if (!e) return null; \
             a19: document.getElementById('lamp-A19').classList.contains('lit'), \
             rows: window.panel.cur.t.length};";
 
+/// A number that came through the browser and WebDriver's JSON, which may round the last
+/// bit, against the library's.
+fn same(v: &Value, library: f64) {
+    let got = v["peak"].as_f64().unwrap();
+    assert!(
+        (got - library).abs() <= 1e-14 * library.abs(),
+        "the page's {got}, the library's {library}"
+    );
+}
+
 fn library_peak(q15: f64) -> f64 {
     let file = analog::source::SourceFile::load(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -147,7 +157,7 @@ async fn the_panel_in_a_browser() {
     // The first run, at the patch's Q15 = 0.0231: no lamp.
     let first = wait_js(&c, LAST, 20.0, |v| v["outcome"] == "completed").await;
     assert_eq!(first["q15"], 0.0231);
-    assert_eq!(first["peak"].as_f64().unwrap(), library_peak(0.0231));
+    same(&first, library_peak(0.0231));
     assert_eq!(first["a19"], false);
     let title = c
         .find(Locator::Id("title"))
@@ -170,7 +180,7 @@ async fn the_panel_in_a_browser() {
         v["q15"] == 0.5 && v["outcome"] == "completed"
     })
     .await;
-    assert_eq!(moved["peak"].as_f64().unwrap(), library_peak(0.5));
+    same(&moved, library_peak(0.5));
     assert_ne!(moved["peak"], first["peak"]);
     assert_eq!(moved["a19"], true, "A19's lamp is lit");
     let live = c.find(Locator::Id("live-A19")).await.unwrap();
@@ -200,7 +210,7 @@ async fn the_panel_in_a_browser() {
         v["q15"] == 0.45 && v["outcome"] == "completed"
     })
     .await;
-    assert_eq!(dragged["peak"].as_f64().unwrap(), library_peak(0.45));
+    same(&dragged, library_peak(0.45));
 
     // IC: the integrators at their initial conditions (all zero in fig13): one row of zeros.
     c.find(Locator::Id("mode-ic"))
@@ -231,7 +241,7 @@ async fn the_panel_in_a_browser() {
         v["mode"] == "op" && v["outcome"] == "completed" && v["run"] != ic["run"]
     })
     .await;
-    assert_eq!(op["peak"].as_f64().unwrap(), library_peak(0.45));
+    same(&op, library_peak(0.45));
 
     // Rep-op with persistence, X–Y.
     c.find(Locator::Id("mode-repop"))
