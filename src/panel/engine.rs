@@ -325,7 +325,7 @@ impl<'a> Stream<'a> {
         let stride = (n - self.sent).div_ceil(MAX_ROWS).max(1);
         let idx: Vec<usize> = (self.sent..n)
             .step_by(stride)
-            .chain((stride > 1 && (n - 1 - self.sent) % stride != 0).then_some(n - 1))
+            .chain((stride > 1 && !(n - 1 - self.sent).is_multiple_of(stride)).then_some(n - 1))
             .collect();
         let time = if self.trace.problem_time.len() == n {
             &self.trace.problem_time

@@ -197,11 +197,21 @@ async fn the_panel_in_a_browser() {
         .unwrap();
     assert_eq!(dial, "0.5000");
     shot(&c, "panel-q15-0.5.png").await;
+    c.execute(
+        "document.getElementById('diagram-panel').scrollIntoView()",
+        vec![],
+    )
+    .await
+    .unwrap();
+    shot(&c, "panel-diagram.png").await;
+    c.execute("window.scrollTo(0, 0)", vec![]).await.unwrap();
 
-    // The slider, as a drag: input events in quick succession; the newest one wins.
+    // The slider, as a drag: input events in quick succession, then the release; the newest
+    // value wins.
     c.execute(
         "const s = document.getElementById('slider-Q15'); \
-         for (const v of [0.1, 0.2, 0.3, 0.4, 0.45]) { s.value = v; s.dispatchEvent(new Event('input')); }",
+         for (const v of [0.1, 0.2, 0.3, 0.4, 0.45]) { s.value = v; s.dispatchEvent(new Event('input')); } \
+         s.dispatchEvent(new Event('change'));",
         vec![],
     )
     .await
@@ -258,7 +268,7 @@ async fn the_panel_in_a_browser() {
     shot(&c, "panel-repop.png").await;
     c.execute(
         "const v = document.getElementById('view'); v.value = 'xy'; v.dispatchEvent(new Event('change')); \
-         const x = document.getElementById('xch'); x.value = '1'; \
+         const x = document.getElementById('xch'); x.value = '1'; x.dispatchEvent(new Event('change')); \
          const y = document.getElementById('ych'); y.value = '2'; y.dispatchEvent(new Event('change'));",
         vec![],
     )
@@ -306,6 +316,15 @@ async fn the_panel_in_a_browser() {
         |v| v == true,
     )
     .await;
+    // The reload kept the setting made on the panel.
+    let q15 = c
+        .find(Locator::Id("entry-Q15"))
+        .await
+        .unwrap()
+        .prop("value")
+        .await
+        .unwrap();
+    assert_eq!(q15.as_deref(), Some("0.4500"));
 
     // Save: the file gets the panel's Q15 and nothing else changes.
     c.find(Locator::Id("save"))

@@ -15,7 +15,7 @@ const P = {
   lastEnd: null,
   pending: new Map(), // pot ID → latest value not yet sent
   inflight: false,
-  dragging: null,
+  dragAt: new Map(), // pot ID → when the slider last moved: the server's echo waits
 };
 window.panel = P;
 
@@ -82,12 +82,12 @@ function buildPots(s) {
     const slider = row.querySelector("input[type=range]");
     const entry = row.querySelector("input[type=number]");
     slider.addEventListener("input", () => {
-      P.dragging = p.id;
+      P.dragAt.set(p.id, performance.now());
       $("dial-" + p.id).textContent = dial(slider.value);
       entry.value = dial(slider.value);
       sendPot(p.id, Number(slider.value));
     });
-    slider.addEventListener("change", () => { P.dragging = null; });
+    slider.addEventListener("change", () => P.dragAt.delete(p.id));
     entry.addEventListener("change", () => {
       const v = Number(entry.value);
       if (entry.value.trim() === "" || !Number.isFinite(v)) {
@@ -101,7 +101,8 @@ function buildPots(s) {
 
 function showPots(s) {
   for (const p of s.pots) {
-    if (P.dragging === p.id) continue;
+    // A slider being dragged keeps its place; the newest value is on its way.
+    if (performance.now() - (P.dragAt.get(p.id) || -1e9) < 1000) continue;
     const slider = $("slider-" + p.id), entry = $("entry-" + p.id);
     if (!slider) continue;
     slider.value = p.value;
@@ -149,10 +150,15 @@ function onState(s) {
 }
 
 function buildChannels(s) {
+  const keep = [$("xch").value, $("ych").value];
   const opts = s.channels.map((c, i) => `<option value="${i}">${c.name}</option>`).join("");
   $("xch").innerHTML = opts;
   $("ych").innerHTML = opts;
   if (s.channels.length > 1) $("ych").value = "1";
+  if (Number(keep[0]) < s.channels.length && keep[1] !== "" && Number(keep[1]) < s.channels.length) {
+    $("xch").value = keep[0];
+    $("ych").value = keep[1];
+  }
   $("ranges").innerHTML =
     "<tr><th>channel</th><th>unit</th><th>min</th><th>max</th><th>peak |v|</th></tr>" +
     s.channels.map((c, i) =>
@@ -169,8 +175,12 @@ function buildLamps(s) {
   $("lamps").innerHTML = s.amplifiers
     .map((a) => `<span class="lamp" id="lamp-${a}">${a} <span id="amp-${a}"></span></span>`)
     .join("");
-  P.lit = s.amplifiers.map(() => false);
-  P.amps = s.amplifiers.map(() => 0);
+  // The same amplifiers (an edit elsewhere in the file): the lamps stay as they were.
+  if (P.lit.length !== s.amplifiers.length) {
+    P.lit = s.amplifiers.map(() => false);
+    P.amps = s.amplifiers.map(() => 0);
+  }
+  showLamps();
 }
 
 async function loadDiagram() {
