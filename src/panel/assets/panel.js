@@ -134,6 +134,13 @@ function onState(s) {
     P.persist = [];
   }
   showPots(s);
+  // The diagram shows each pot's setting: drawn again once the settings rest.
+  const key = s.pots.map((p) => p.value).join(",");
+  if (!rebuilt && key !== P.diagramKey) {
+    clearTimeout(P.diagramTimer);
+    P.diagramTimer = setTimeout(loadDiagram, 300);
+  }
+  P.diagramKey = key;
   for (const b of document.querySelectorAll("#modes button")) {
     b.classList.toggle("active", b.dataset.mode === s.mode);
   }
