@@ -94,7 +94,12 @@ pub fn start(file: SourceFile, compiled: Compiled, opts: Options) -> Result<Pane
         .map_err(|e| Error::Input(format!("cannot start the server: {e}")))?;
     let listener = runtime
         .block_on(tokio::net::TcpListener::bind(opts.addr))
-        .map_err(|e| Error::Input(format!("cannot listen on {}: {e}", opts.addr)))?;
+        .map_err(|e| {
+            Error::Input(format!(
+                "cannot listen on {}: {e}; --port 0 picks a free port",
+                opts.addr
+            ))
+        })?;
     let addr = listener
         .local_addr()
         .map_err(|e| Error::Input(format!("cannot listen on {}: {e}", opts.addr)))?;

@@ -480,3 +480,35 @@ fn exports_are_the_library_s_csv_and_a_png() {
     assert_eq!(status, 200);
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
+
+#[test]
+fn hold_stops_the_clock_and_op_goes_on_with_the_same_run() {
+    let s = start("fig13.patch", &[]);
+    let ev = s.events();
+    ev.end_with("Q15", 0.0231);
+    // 6 s at 4 machine seconds per second: 1.5 s of wall clock, held for a second midway.
+    let (status, v) = s.post("/api/mode", r#"{"realtime":true,"speed":4}"#);
+    assert_eq!(status, 200, "{v}");
+    let (_, run) = ev.until(10.0, |e, _| e == "run");
+    let t0 = Instant::now();
+    ev.until(10.0, |e, v| e == "rows" && v["run"] == run["run"]);
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let (status, _) = s.post("/api/mode", r#"{"mode":"hold"}"#);
+    assert_eq!(status, 200);
+    // Drain what was on its way, then nothing comes while held.
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    while ev.rx.try_recv().is_ok() {}
+    let held = ev.rx.recv_timeout(std::time::Duration::from_millis(800));
+    assert!(
+        !matches!(&held, Ok((e, _)) if e == "rows"),
+        "rows while held: {held:?}"
+    );
+    let (status, _) = s.post("/api/mode", r#"{"mode":"op"}"#);
+    assert_eq!(status, 200);
+    let (_, end) = ev.until(10.0, |e, _| e == "end");
+    assert_eq!(end["run"], run["run"], "OP went on with the held run");
+    assert_eq!(end["outcome"], "completed");
+    let took = t0.elapsed().as_secs_f64();
+    assert!(took > 1.5 + 0.8, "the hold stopped the clock: {took} s");
+    assert_eq!(end_peak(&s, &end), library_fig13(0.0231).0);
+}

@@ -385,6 +385,12 @@ function drawXY(g, W, H, traces) {
 
 function line(g, xs, ys, fx, fy, color) {
   g.strokeStyle = color; g.lineWidth = 1.5;
+  if (xs.length === 1 && ys.length === 1 && xs !== ys && P.state && $("view").value === "time") {
+    // IC: one held row, drawn as the level it holds.
+    const y = fy(ys[0]);
+    g.beginPath(); g.moveTo(fx(0), y); g.lineTo(g.canvas.width - 10, y); g.stroke();
+    return;
+  }
   g.beginPath();
   let pen = false;
   const n = Math.min(xs.length, ys.length);
