@@ -132,6 +132,7 @@ function onState(s) {
     buildLamps(s);
     loadDiagram();
     P.persist = [];
+    schedule();
   }
   showPots(s);
   // The diagram shows each pot's setting: drawn again once the settings rest.
