@@ -5,7 +5,7 @@ use super::assets;
 use super::state::{Mode, Shared};
 use axum::body::Bytes;
 use axum::extract::State;
-use axum::http::{header, StatusCode};
+use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
@@ -55,9 +55,27 @@ pub fn error(status: StatusCode, message: String) -> Response {
     (status, Json(serde_json::json!({ "error": message }))).into_response()
 }
 
+/// A change must say it is JSON: a page of another site cannot send that without the
+/// browser asking this server first (which it never allows), so it cannot turn a pot or save.
+#[allow(clippy::result_large_err)]
+fn json_only(headers: &HeaderMap) -> Result<(), Response> {
+    let kind = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or_default();
+    match kind.split(';').next().map(str::trim) {
+        Some("application/json") => Ok(()),
+        _ => Err(error(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "a change is sent as Content-Type: application/json".into(),
+        )),
+    }
+}
+
 /// The body as JSON of `T`, or a 400 saying what is wrong with it.
 #[allow(clippy::result_large_err)]
-fn parse<T: for<'de> Deserialize<'de>>(body: &Bytes) -> Result<T, Response> {
+fn parse<T: for<'de> Deserialize<'de>>(headers: &HeaderMap, body: &Bytes) -> Result<T, Response> {
+    json_only(headers)?;
     serde_json::from_slice(body).map_err(|e| {
         error(
             StatusCode::BAD_REQUEST,
@@ -98,8 +116,8 @@ struct PotChange {
     value: f64,
 }
 
-async fn pot(State(s): Shared_, body: Bytes) -> Response {
-    let change: PotChange = match parse(&body) {
+async fn pot(State(s): Shared_, headers: HeaderMap, body: Bytes) -> Response {
+    let change: PotChange = match parse(&headers, &body) {
         Ok(c) => c,
         Err(r) => return r,
     };
@@ -119,8 +137,8 @@ struct ModeChange {
     speed: Option<f64>,
 }
 
-async fn mode(State(s): Shared_, body: Bytes) -> Response {
-    let m: ModeChange = match parse(&body) {
+async fn mode(State(s): Shared_, headers: HeaderMap, body: Bytes) -> Response {
+    let m: ModeChange = match parse(&headers, &body) {
         Ok(c) => c,
         Err(r) => return r,
     };
@@ -176,7 +194,10 @@ async fn mode(State(s): Shared_, body: Bytes) -> Response {
     Json(s.snapshot()).into_response()
 }
 
-async fn save(State(s): Shared_) -> Response {
+async fn save(State(s): Shared_, headers: HeaderMap) -> Response {
+    if let Err(r) = json_only(&headers) {
+        return r;
+    }
     let s2 = s.clone();
     match tokio::task::spawn_blocking(move || super::save(&s2)).await {
         Ok(Ok(msg)) => Json(serde_json::json!({ "saved": msg })).into_response(),

@@ -204,6 +204,14 @@ fn bad_requests_are_json_errors_and_the_file_is_untouched() {
         let msg = v["error"].as_str().unwrap_or_default();
         assert!(msg.contains(text), "{path} {body}: {msg}");
     }
+    // A change that does not say it is JSON (a form of another site could send one).
+    let r = s
+        .agent
+        .post(format!("{}api/save", s.url))
+        .header("content-type", "text/plain")
+        .send("{}")
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 415);
     // Nothing was taken: the pot is as the file has it, and the file is as it was.
     let state = s.json("/api/state");
     let q15 = state["pots"]
