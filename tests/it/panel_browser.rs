@@ -197,6 +197,15 @@ async fn the_panel_in_a_browser() {
         .unwrap();
     assert_eq!(dial, "0.5000");
     shot(&c, "panel-q15-0.5.png").await;
+    // The diagram is drawn again with the new setting once the pots rest.
+    wait_js(
+        &c,
+        "const g = document.querySelector('#diagram g.symbol[data-id=\"Q15\"]'); \
+         return g ? g.textContent : null",
+        10.0,
+        |v| v.as_str().is_some_and(|t| t.contains("0.5000")),
+    )
+    .await;
     c.execute(
         "document.getElementById('diagram-panel').scrollIntoView()",
         vec![],
