@@ -194,6 +194,7 @@ mod tests {
                 rep,
                 values: &[b, a],
                 lamps: &[],
+                amps: &[],
             });
         }
     }

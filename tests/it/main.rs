@@ -24,6 +24,8 @@ mod machine;
 mod modes;
 mod nonlinear;
 mod overload;
+mod panel_api;
+mod panel_browser;
 mod params;
 mod parser;
 mod plot;
