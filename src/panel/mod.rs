@@ -168,12 +168,13 @@ fn word(q: Quantity) -> &'static str {
     }
 }
 
-/// Sets a pot on the panel (rounded to the dial's four digits); the value used, or why not.
+/// Sets a pot on the panel (as the machine's dial holds it); the value used, or why not.
 fn set_pot(shared: &Shared, id: &str, value: f64) -> Result<f64, String> {
-    let v = (value * 1e4).round() / 1e4;
+    let mut v = value;
     {
         let mut inner = shared.lock();
         let c = inner.loaded.compiled.clone();
+        v = c.dial(v);
         PotSlot::find(&c, id).map_err(|e| e.describe(&word))?;
         let mut request = inner.request();
         request.pots.retain(|(p, _)| p != id);
@@ -185,7 +186,12 @@ fn set_pot(shared: &Shared, id: &str, value: f64) -> Result<f64, String> {
         }
         request.pots.last_mut().expect("pushed").1 = v;
         Setup::new(&c, &request, PotRange::Machine).map_err(|e| e.describe(&word))?;
-        inner.overrides.insert(id.to_string(), v);
+        // Set back to the file's own setting: nothing to save for it.
+        if c.pot(id).is_some_and(|p| p.setting == v) {
+            inner.overrides.remove(id);
+        } else {
+            inner.overrides.insert(id.to_string(), v);
+        }
         inner.saved = None;
     }
     shared.changed();

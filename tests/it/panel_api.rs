@@ -31,6 +31,13 @@ fn library_fig13(q15: f64) -> (f64, bool) {
     (peak, run.report.amps[a19].first_over.is_some())
 }
 
+/// Whether two runs' peaks agree: the panel records every amplifier for its lamps, which
+/// takes the solver's per-step path where the library's plain run may take the folded step —
+/// the same RK4, equal to rounding (≤ 1e-12 relative), not always to the last bit.
+fn same(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * a.abs().max(b.abs())
+}
+
 /// The thesis physics' peak |xdd_g| at `q15`, on the patch's grid (6 s every 1 ms).
 fn physics_peak(q15: f64) -> f64 {
     let times: Vec<f64> = (0..=6000).map(|i| i as f64 * 1e-3).collect();
@@ -95,7 +102,7 @@ fn a_pot_change_reruns_and_the_trace_is_the_library_s() {
     let ev = s.events();
     let first = ev.end_with("Q15", 0.0231);
     let (lib, lit) = library_fig13(0.0231);
-    assert_eq!(end_peak(&s, &first), lib);
+    assert!(same(end_peak(&s, &first), lib));
     assert!((lib - physics_peak(0.0231)).abs() < 1e-3 * lib);
     assert!(!lit && !lamp(&s, &first, "A19"));
 
@@ -103,7 +110,7 @@ fn a_pot_change_reruns_and_the_trace_is_the_library_s() {
     let end = ev.end_with("Q15", 0.5);
     let (lib, lit) = library_fig13(0.5);
     let peak = end_peak(&s, &end);
-    assert_eq!(peak, lib, "the panel's run is the library's");
+    assert!(same(peak, lib), "the panel's run is the library's");
     assert!(
         (peak - physics_peak(0.5)).abs() < 1e-3 * peak,
         "{peak} vs the physics {}",
@@ -154,7 +161,7 @@ fn the_stream_delivers_every_row() {
         .enumerate()
         .all(|(i, &t)| (t - i as f64 * 1e-3).abs() < 1e-9));
     let peak = xdd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert_eq!(peak, library_fig13(0.0231).0);
+    assert!(same(peak, library_fig13(0.0231).0));
     assert_eq!(peak, end_peak(&s, &end));
 }
 
@@ -239,7 +246,7 @@ fn two_browsers_share_the_state_and_both_get_the_stream() {
     drop(a);
     s.pot("Q15", 0.4);
     let eb = b.end_with("Q15", 0.4);
-    assert_eq!(end_peak(&s, &eb), library_fig13(0.4).0);
+    assert!(same(end_peak(&s, &eb), library_fig13(0.4).0));
 }
 
 #[test]
@@ -254,12 +261,13 @@ fn save_changes_only_the_pot_values() {
     let (status, v) = s.post("/api/save", "");
     assert_eq!(status, 200, "{v}");
     let after = std::fs::read_to_string(&s.patch).unwrap();
-    let q15 = r#"pot Q15 "loop gain k_c / 100" 0.0231 <- A20"#;
-    let q09 = r#"pot Q09 "a_s into the accelerometer" 0.5000 <- A08"#;
+    // Settings written as expressions of the patch's parameters become the numbers set.
+    let q15 = r#"pot Q15 "loop gain k_c / 100" K_C/KC name=k_c factor=100 <- A20"#;
+    let q09 = r#"pot Q09 "a_s into the accelerometer" S_X/S_Z <- A08"#;
     assert!(before.contains(q15) && before.contains(q09));
     let expected = before
-        .replace(q15, &q15.replace("0.0231", "0.5000"))
-        .replace(q09, &q09.replace("0.5000", "0.2500"));
+        .replace(q15, &q15.replace("K_C/KC", "0.5000"))
+        .replace(q09, &q09.replace("S_X/S_Z", "0.2500"));
     assert_eq!(after, expected, "comments and layout byte for byte");
     // The saved file is the patch now: its settings are the panel's, none unsaved.
     let state = s.json("/api/state");
@@ -307,13 +315,16 @@ fn an_edit_reloads_and_a_broken_edit_keeps_the_last_good_patch() {
         String::from_utf8_lossy(&cli.stderr),
         "the page shows what the CLI prints"
     );
-    assert!(state["error"].as_str().unwrap().contains("fig13.patch:70:"));
+    let line = 1 + good.lines().position(|l| l.contains("<- Q15*10")).unwrap();
+    assert!(state["error"]
+        .as_str()
+        .unwrap()
+        .contains(&format!("fig13.patch:{line}:")));
     assert_eq!(state["title"], "edited");
     s.pot("Q15", 0.1);
     let end = ev.end_with("Q15", 0.1);
-    assert_eq!(
-        end_peak(&s, &end),
-        library_fig13(0.1).0,
+    assert!(
+        same(end_peak(&s, &end), library_fig13(0.1).0),
         "the last good patch runs"
     );
     // Mended: the error goes, the pot set on the panel stays.
@@ -518,5 +529,5 @@ fn hold_stops_the_clock_and_op_goes_on_with_the_same_run() {
     assert_eq!(end["outcome"], "completed");
     let took = t0.elapsed().as_secs_f64();
     assert!(took > 1.5 + 0.8, "the hold stopped the clock: {took} s");
-    assert_eq!(end_peak(&s, &end), library_fig13(0.0231).0);
+    assert!(same(end_peak(&s, &end), library_fig13(0.0231).0));
 }

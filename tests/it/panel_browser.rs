@@ -122,7 +122,7 @@ const LAST: &str = "const e = window.panel.lastEnd; if (!e) return null; \
 fn same(v: &Value, library: f64) {
     let got = v["peak"].as_f64().unwrap();
     assert!(
-        (got - library).abs() <= 1e-14 * library.abs(),
+        (got - library).abs() <= 1e-12 * library.abs(),
         "the page's {got}, the library's {library}"
     );
 }
@@ -315,7 +315,16 @@ async fn the_panel_in_a_browser() {
         |v| v.is_string(),
     )
     .await;
-    assert!(err.as_str().unwrap().contains("fig13.patch:70:"), "{err}");
+    let line = 1 + retitled
+        .lines()
+        .position(|l| l.contains("<- Q15*10"))
+        .unwrap();
+    assert!(
+        err.as_str()
+            .unwrap()
+            .contains(&format!("fig13.patch:{line}:")),
+        "{err}"
+    );
     shot(&c, "panel-error.png").await;
     std::fs::write(&s.patch, &retitled).unwrap();
     wait_js(
@@ -350,15 +359,15 @@ async fn the_panel_in_a_browser() {
     )
     .await;
     assert!(
-        msg.as_str().unwrap().contains("Q15 0.0231 → 0.4500"),
+        msg.as_str().unwrap().contains("Q15 K_C/KC → 0.4500"),
         "{msg}"
     );
     let saved = std::fs::read_to_string(&s.patch).unwrap();
     assert_eq!(
         saved,
         retitled.replace(
-            r#"pot Q15 "loop gain k_c / 100" 0.0231 <- A20"#,
-            r#"pot Q15 "loop gain k_c / 100" 0.4500 <- A20"#
+            r#"pot Q15 "loop gain k_c / 100" K_C/KC name=k_c factor=100 <- A20"#,
+            r#"pot Q15 "loop gain k_c / 100" 0.4500 name=k_c factor=100 <- A20"#
         )
     );
     c.close().await.unwrap();
