@@ -13,7 +13,7 @@ const MAX_POINTS: usize = 8192;
 
 /// The pen's path of one run on the X–Y recorder, recorded as the rows arrive in bounded
 /// memory: the rows at multiples of a stride (1, doubling whenever more than
-/// [`MAX_POINTS`] are held). A non-finite value or a new rep-op repetition lifts the pen.
+/// `MAX_POINTS` (8192) are held). A non-finite value or a new rep-op repetition lifts the pen.
 #[derive(Clone, Debug)]
 pub struct Xy {
     x: ChannelMeta,

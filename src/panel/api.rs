@@ -19,9 +19,11 @@ use tokio_stream::{Stream, StreamExt};
 
 type Shared_ = State<Arc<Shared>>;
 
-/// The routes.
-pub fn router(shared: Arc<Shared>) -> Router {
-    Router::new()
+/// The routes. On a loopback address only requests naming a loopback host are served: a
+/// page of another site whose name was made to point at 127.0.0.1 (DNS rebinding) sends its
+/// own host name, and is refused.
+pub fn router(shared: Arc<Shared>, loopback: bool) -> Router {
+    let routes = Router::new()
         .route(
             "/",
             get(|| async { page(assets::INDEX, "text/html; charset=utf-8") }),
@@ -43,7 +45,69 @@ pub fn router(shared: Arc<Shared>) -> Router {
         .route("/api/export.csv", get(export_csv))
         .route("/api/export.png", get(export_png))
         .fallback(|| async { error(StatusCode::NOT_FOUND, "no such page".into()) })
-        .with_state(shared)
+        .with_state(shared);
+    if loopback {
+        routes.layer(axum::middleware::from_fn(loopback_host))
+    } else {
+        routes
+    }
+}
+
+/// Refuses a request whose `Host` is not a loopback name (`localhost`, `127.0.0.1`, `[::1]`,
+/// with any port).
+async fn loopback_host(request: axum::extract::Request, next: axum::middleware::Next) -> Response {
+    let host = request
+        .headers()
+        .get(header::HOST)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or_default();
+    if is_loopback_host(host) {
+        next.run(request).await
+    } else {
+        error(
+            StatusCode::MISDIRECTED_REQUEST,
+            format!("this panel answers only to localhost, not to the host `{host}`"),
+        )
+    }
+}
+
+/// Whether a `Host` header names this machine's loopback interface.
+fn is_loopback_host(host: &str) -> bool {
+    let name = match host.strip_prefix('[') {
+        Some(rest) => rest.split(']').next().unwrap_or_default(),
+        None => host.rsplit_once(':').map_or(host, |(n, _)| n),
+    };
+    name.eq_ignore_ascii_case("localhost")
+        || name
+            .parse::<std::net::IpAddr>()
+            .is_ok_and(|ip| ip.is_loopback())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_loopback_host;
+
+    #[test]
+    fn only_loopback_hosts_are_served() {
+        for h in [
+            "127.0.0.1:8231",
+            "localhost:8231",
+            "LOCALHOST",
+            "[::1]:9",
+            "127.0.0.2:1",
+        ] {
+            assert!(is_loopback_host(h), "{h}");
+        }
+        for h in [
+            "evil.example:8231",
+            "",
+            "10.0.0.1:8231",
+            "localhost.evil.example",
+            "[::2]:1",
+        ] {
+            assert!(!is_loopback_host(h), "{h}");
+        }
+    }
 }
 
 fn page(body: &'static str, kind: &'static str) -> Response {

@@ -109,7 +109,7 @@ pub fn start(file: SourceFile, compiled: Compiled, opts: Options) -> Result<Pane
             opts.patch.display()
         ))
     })?;
-    let app = api::router(shared.clone());
+    let app = api::router(shared.clone(), addr.ip().is_loopback());
     let s = shared.clone();
     let server = std::thread::spawn(move || {
         runtime.block_on(async move {

@@ -531,3 +531,39 @@ fn hold_stops_the_clock_and_op_goes_on_with_the_same_run() {
     assert!(took > 1.5 + 0.8, "the hold stopped the clock: {took} s");
     assert!(same(end_peak(&s, &end), library_fig13(0.0231).0));
 }
+
+#[test]
+fn a_request_naming_another_host_is_refused() {
+    // DNS rebinding: a page of another site whose name now points at 127.0.0.1 sends its own
+    // host name. The panel answers 421 and nothing changes; a loopback name is served.
+    use std::io::{Read, Write};
+    let s = start("fig13.patch", &[]);
+    let before = std::fs::read(&s.patch).unwrap();
+    let authority = s.url.trim_start_matches("http://").trim_end_matches('/');
+    let ask = |host: &str, request: &str| {
+        let mut tcp = std::net::TcpStream::connect(authority).unwrap();
+        let body = r#"{"id":"Q15","value":0.5}"#;
+        write!(
+            tcp,
+            "{request} HTTP/1.1\r\nHost: {host}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+            body.len()
+        )
+        .unwrap();
+        let mut answer = String::new();
+        tcp.read_to_string(&mut answer).unwrap();
+        answer
+    };
+    for request in ["GET /api/state", "POST /api/pot", "POST /api/save"] {
+        let answer = ask("rebound.example:80", request);
+        assert!(answer.starts_with("HTTP/1.1 421"), "{request}: {answer}");
+        assert!(answer.contains("answers only to localhost"), "{answer}");
+    }
+    let state = s.json("/api/state");
+    assert_eq!(state["unsaved"], Value::Array(vec![]), "no pot was set");
+    assert_eq!(std::fs::read(&s.patch).unwrap(), before);
+    let answer = ask(
+        &format!("localhost:{}", authority.rsplit(':').next().unwrap()),
+        "GET /api/state",
+    );
+    assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
+}
