@@ -270,6 +270,21 @@ async fn the_panel_in_a_browser() {
         .await
         .unwrap();
     wait_js(&c, LAST, 20.0, |v| v["mode"] == "repop").await;
+    // The IC time between repetitions, typed on the page, is the server's.
+    c.execute(
+        "const t = document.getElementById('ic-time'); t.value = '0.2'; t.dispatchEvent(new Event('change'));",
+        vec![],
+    )
+    .await
+    .unwrap();
+    let t0 = Instant::now();
+    while s.json("/api/state")["ic_time"] != 0.2 {
+        assert!(
+            t0.elapsed().as_secs_f64() < 10.0,
+            "the IC time never reached the server"
+        );
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+    }
     wait_js(&c, "return window.panel.persist.length", 20.0, |v| {
         v.as_u64() >= Some(3)
     })

@@ -146,6 +146,7 @@ function onState(s) {
     b.classList.toggle("active", b.dataset.mode === s.mode);
   }
   if (document.activeElement !== $("op-time")) $("op-time").value = s.op_time;
+  if (document.activeElement !== $("ic-time")) $("ic-time").value = s.ic_time;
   if (document.activeElement !== $("speed")) $("speed").value = s.speed;
   $("realtime").checked = s.realtime;
   const err = $("error");
@@ -409,6 +410,7 @@ for (const b of document.querySelectorAll("#modes button")) {
   b.addEventListener("click", () => post("/api/mode", { mode: b.dataset.mode }));
 }
 $("op-time").addEventListener("change", () => post("/api/mode", { op_time: Number($("op-time").value) }));
+$("ic-time").addEventListener("change", () => post("/api/mode", { ic_time: Number($("ic-time").value) }));
 $("speed").addEventListener("change", () => post("/api/mode", { speed: Number($("speed").value) }));
 $("realtime").addEventListener("change", () => post("/api/mode", { realtime: $("realtime").checked }));
 $("save").addEventListener("click", async () => {
