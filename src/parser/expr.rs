@@ -216,42 +216,45 @@ impl<'t> Grammar<'t> {
 
     /// `term (('+' | '-') term)*`
     fn sum<'a>(&self, i: &'a str) -> R<'a> {
-        let (mut i, mut acc) = self.product(i)?;
-        loop {
-            match ws(one_of("+-")).parse(i) {
-                Ok((rest, c)) => {
-                    let (rest, rhs) = self.product(rest)?;
-                    let op = if c == '+' { Op::Add } else { Op::Sub };
-                    let span = self.join(&acc, &rhs);
-                    acc = Expr {
-                        kind: ExprKind::Bin(op, Box::new(acc), Box::new(rhs)),
-                        span,
-                    };
-                    i = rest;
-                }
-                Err(_) => return Ok((i, acc)),
+        self.left_assoc(i, "+-", Self::product, |c| {
+            if c == '+' {
+                Op::Add
+            } else {
+                Op::Sub
             }
-        }
+        })
     }
 
     /// `unary (('*' | '/') unary)*`
     fn product<'a>(&self, i: &'a str) -> R<'a> {
-        let (mut i, mut acc) = self.unary(i)?;
-        loop {
-            match ws(one_of("*/")).parse(i) {
-                Ok((rest, c)) => {
-                    let (rest, rhs) = self.unary(rest)?;
-                    let op = if c == '*' { Op::Mul } else { Op::Div };
-                    let span = self.join(&acc, &rhs);
-                    acc = Expr {
-                        kind: ExprKind::Bin(op, Box::new(acc), Box::new(rhs)),
-                        span,
-                    };
-                    i = rest;
-                }
-                Err(_) => return Ok((i, acc)),
+        self.left_assoc(i, "*/", Self::unary, |c| {
+            if c == '*' {
+                Op::Mul
+            } else {
+                Op::Div
             }
+        })
+    }
+
+    /// `next (op next)*`, folded to the left: the one shape of both binary levels.
+    fn left_assoc<'a>(
+        &self,
+        i: &'a str,
+        ops: &str,
+        next: fn(&Self, &'a str) -> R<'a>,
+        op: fn(char) -> Op,
+    ) -> R<'a> {
+        let (mut i, mut acc) = next(self, i)?;
+        while let Ok((rest, c)) = ws(one_of(ops)).parse(i) {
+            let (rest, rhs) = next(self, rest)?;
+            let span = self.join(&acc, &rhs);
+            acc = Expr {
+                kind: ExprKind::Bin(op(c), Box::new(acc), Box::new(rhs)),
+                span,
+            };
+            i = rest;
         }
+        Ok((i, acc))
     }
 
     /// `'-' unary | '+' unary | power`

@@ -50,6 +50,26 @@ fn run_with(
     (r, over)
 }
 
+/// Asserts `new` records every channel of `orig`, all rows, within 1e-6 of its peak.
+fn same_channels(what: &str, orig: &analog::simulate::Run, new: &analog::simulate::Run) {
+    assert_eq!(orig.trace.time, new.trace.time);
+    for (k, meta) in orig.trace.channels.iter().enumerate() {
+        let a = &orig.trace.columns[k];
+        let b = new.trace.column(&meta.name).expect("the same channels");
+        let peak = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            worst <= 1e-6 * peak.max(1e-300),
+            "{what} channel {}: differs by {worst} (peak {peak})",
+            meta.name
+        );
+    }
+}
+
 /// Scales `patch` at `pots` through the binary into a temporary file; checks the original is
 /// untouched, the rescaled patch runs without overload and records every channel (all rows)
 /// within 1e-6 of its peak. Returns the rescaled text and the report.
@@ -81,22 +101,7 @@ fn scaled(patch: &str, pots: &[(&str, f64)], overloaded: &[&str]) -> (String, St
     assert_eq!(over, overloaded, "the original overloads these");
     let (new, over) = run(&out, &[]);
     assert!(over.is_empty(), "the rescaled patch overloads {over:?}");
-    assert_eq!(orig.trace.time, new.trace.time);
-    for (k, meta) in orig.trace.channels.iter().enumerate() {
-        let a = &orig.trace.columns[k];
-        let b = new.trace.column(&meta.name).expect("the same channels");
-        let peak = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let worst = a
-            .iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max);
-        assert!(
-            worst <= 1e-6 * peak.max(1e-300),
-            "{patch} channel {}: differs by {worst} (peak {peak})",
-            meta.name
-        );
-    }
+    same_channels(patch, &orig, &new);
     (std::fs::read_to_string(&out).unwrap(), stdout(&o))
 }
 
@@ -172,17 +177,7 @@ fn a_param_given_becomes_the_patchs_own_and_the_scaled_patch_records_the_same() 
     assert_eq!(over, ["A19", "A14", "A17", "A15", "A13"]);
     let (new, over) = run(&out, &[]);
     assert!(over.is_empty(), "the rescaled patch overloads {over:?}");
-    for (k, meta) in orig.trace.channels.iter().enumerate() {
-        let a = &orig.trace.columns[k];
-        let b = new.trace.column(&meta.name).unwrap();
-        let peak = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let worst = a
-            .iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max);
-        assert!(worst <= 1e-6 * peak, "{}: {worst} of {peak}", meta.name);
-    }
+    same_channels("fig13 at K_C = 50", &orig, &new);
 }
 
 #[test]
