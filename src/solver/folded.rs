@@ -33,8 +33,8 @@ pub(super) struct Folded<'a> {
     state_obs: Vec<usize>,
     /// Index into the observed values of each monitor.
     obs_of: Vec<usize>,
-    /// How far each row's value (padding included) can move with `[y, u(t)]`.
-    reach: Vec<Reach>,
+    /// What the bound knows of the rows and the step.
+    bound: Bound,
     /// The probes' rows, each with its scale folded in.
     probes: Blocks,
     /// Sources whose value is a function of time alone (not of the step's start), so that
@@ -125,27 +125,16 @@ impl<'a> Folded<'a> {
                 Rep::Row(r) => state_obs.len() + r,
             });
         }
-        // A state whose derivative is identically 0 never moves (its step row is the unit row,
-        // so even its rounding is exact): the bound leaves its column out.
-        let fixed: Vec<bool> = (0..n + s)
-            .map(|j| j < n && d.derivs[j * dw..(j + 1) * dw].iter().all(|&v| v == 0.0))
-            .collect();
-        let norm = |r: &[f64]| -> Reach {
-            let (c, a) = r.split_last().expect("the constant column");
-            let l1: f64 = a
-                .iter()
-                .zip(&fixed)
-                .filter(|(_, &x)| !x)
-                .map(|(v, _)| v.abs())
-                .sum();
-            Reach::new(l1, c.abs(), program.overload)
-        };
-        let reach: Vec<Reach> = rows
-            .chunks_exact(dw)
-            .map(norm)
-            .chain(std::iter::repeat(Reach::new(0.0, 0.0, 0.0)))
-            .take((rows.len() / dw).div_ceil(4) * 4)
-            .collect();
+        let bound = Bound::new(
+            &compact,
+            wc,
+            n,
+            s,
+            &rows,
+            dw,
+            &kinds(program, kernel),
+            program.overload,
+        );
         let probes: Vec<f64> = d
             .probes
             .chunks_exact(dw)
@@ -191,7 +180,7 @@ impl<'a> Folded<'a> {
             rows: Blocks::new(&rows, dw),
             state_obs,
             obs_of,
-            reach,
+            bound,
             probes: Blocks::new(&probes, dw),
             smooth,
         })
@@ -339,6 +328,7 @@ pub(super) fn solve(
     cfg: &RunConfig,
     state: &mut State,
     sink: &mut impl Sink,
+    stretching: bool,
 ) -> RunReport {
     let p = f.program;
     let (n, s) = (f.n, f.s);
@@ -350,7 +340,7 @@ pub(super) fn solve(
     let mut y_new = vec![0.0; f.step_len()];
     let mut obs = vec![0.0; f.observed()];
     let mut lamps = Lamps::new(obs.len());
-    let mut quiet = Quiet::new(n + s);
+    let mut quiet = Quiet::new(f);
     let mut watched = vec![0.0; p.monitors.len()];
     let mut probes = vec![0.0; f.probes_len()];
     let n_probes = p.probes.len();
@@ -380,9 +370,8 @@ pub(super) fn solve(
     let (mut idle_until, mut idle) = (0usize, 1usize);
     let mut i = 0;
     'grid: while i <= steps_total {
-        // The stretch (`Stretch::run`): the points where this loop would change no lamp and
-        // compute nothing but the step, taken in a loop of that alone.
-        if countdown > 0 && i + 1 < steps_total && t == cached_t && i >= idle_until {
+        // The stretch (`Stretch::run`): the plain grid points, taken in a loop of that alone.
+        if stretching && i + 1 < steps_total && t == cached_t && i >= idle_until {
             let mut at = At {
                 i,
                 t,
@@ -390,21 +379,32 @@ pub(super) fn solve(
                 cached_t,
                 since_anchor,
                 steps,
+                done: false,
             };
-            let end = (i + countdown).min(steps_total - 1);
             stretch.refresh(f, &quiet, limit, &grid);
+            let mut watch = Watch {
+                sink: &mut *sink,
+                probes: &mut probes,
+                n_probes,
+                every: cfg.every,
+                obs: &mut obs,
+                lamps: &mut lamps,
+                quiet: &mut quiet,
+                limit,
+                blowup,
+            };
             stretch.run(
                 f,
                 cfg.dt,
                 t0,
-                end,
+                steps_total - 1,
                 &mut at,
                 &mut z,
                 &mut y_new,
                 &mut phases,
-                &mut lamps,
+                &mut watch,
             );
-            if at.i == i {
+            if at.i == i && !at.done {
                 idle = (2 * idle).min(IDLE);
                 idle_until = i + idle;
             } else {
@@ -418,6 +418,9 @@ pub(super) fn solve(
                 at.since_anchor,
                 at.steps,
             );
+            if at.done {
+                break 'grid;
+            }
         }
         let multiple = countdown == 0;
         // (`every` ≥ 1; a 0 would record interval 0 only, as `is_multiple_of` does.)
@@ -492,7 +495,7 @@ pub(super) fn solve(
                 since_anchor = if rotate { since_anchor + 1 } else { 0 };
                 f.step_sources(t, h, rotate, &mut phases, uh, u1);
                 f.step(&z, &mut y_new);
-                z[..n].copy_from_slice(&y_new[..n]);
+                copy_states(n, &y_new, &mut z);
                 cached_t = t + h;
             } else if cfg.method == Method::Exact {
                 // A step of another length is exact too: its matrix composed for it alone
@@ -540,15 +543,48 @@ struct At {
     cached_t: f64,
     since_anchor: usize,
     steps: usize,
+    /// The sink has seen enough: the run ends here.
+    done: bool,
 }
 
-/// A run of points that are not recorded, each followed by a whole folded step (no breakpoint,
-/// not the last), while every entry of z = [y, u(t)] stays in its interval: within the quiet
-/// bound's reach of its anchor (so no row's lamp can change) and, for an observed state, within
-/// the overload level (so only its peak can change, which the stretch updates as `Lamps` does;
-/// NaN and ±∞ fail). There the general loop would compute nothing but the step and the states'
-/// peaks, so the stretch does only that, with the same arithmetic: the run and its lamps are
-/// the same with or without it.
+/// What a stretch shares with the general loop besides the step: the recorder, the lamps and
+/// the bound.
+struct Watch<'w, S: Sink> {
+    sink: &'w mut S,
+    probes: &'w mut [f64],
+    n_probes: usize,
+    every: usize,
+    obs: &'w mut [f64],
+    lamps: &'w mut Lamps,
+    quiet: &'w mut Quiet,
+    limit: f64,
+    blowup: f64,
+}
+
+/// `z[..n] = y[..n]` for the few states of a folded program, without a call to `memmove`
+/// (a copy of unknown length is one; at ~20 ns a step it showed).
+#[inline(always)]
+fn copy_states(n: usize, y: &[f64], z: &mut [f64]) {
+    macro_rules! fixed {
+        ($($c:literal)*) => {
+            match n {
+                $($c => z[..$c].copy_from_slice(&y[..$c]),)*
+                _ => z[..n].copy_from_slice(&y[..n]),
+            }
+        };
+    }
+    fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+}
+
+/// A run of plain grid points (no breakpoint, not the last), each followed by a whole folded
+/// step: the general loop's work at such a point — record, lamps, bound, step — in a loop of
+/// that alone, specialised on the column count, with the same arithmetic, so that the run and
+/// its lamps are the same bits with or without it. Where every entry of z = [y, u(t)] stays in
+/// its interval — within the quiet bound's reach of its anchor (no row's lamp can change) and,
+/// for an observed state, within the overload level (only its peak can change; NaN and ±∞
+/// fail) — a point costs the states' peaks alone; elsewhere the rows are computed, the lamps
+/// updated and the bound anchored anew. A value beyond any physical one ends the stretch before
+/// anything changed, for the general loop to report.
 struct Stretch {
     lo: Vec<f64>,
     hi: Vec<f64>,
@@ -574,17 +610,28 @@ impl Stretch {
     fn refresh(&mut self, f: &Folded, quiet: &Quiet, limit: f64, grid: &Grid) {
         self.breakpoint = grid.next_breakpoint();
         self.eps = grid.eps;
+        self.intervals(f, quiet, limit);
+    }
+
+    /// The intervals, unless they are already those of the bound's anchor.
+    #[inline(always)]
+    fn intervals(&mut self, f: &Folded, quiet: &Quiet, limit: f64) {
         if self.anchors == quiet.anchors {
             return;
         }
         self.anchors = quiet.anchors;
         let (lo, hi) = (&mut self.lo, &mut self.hi);
-        for ((lo, hi), a) in lo.iter_mut().zip(hi.iter_mut()).zip(&quiet.anchor) {
+        for (((lo, hi), a), r) in lo
+            .iter_mut()
+            .zip(hi.iter_mut())
+            .zip(&quiet.anchor)
+            .zip(&quiet.radius)
+        {
             // (With `reach` = −∞, not yet anchored, lo = +∞ > hi = −∞: nothing passes. The
             // rounding of z₀ ± reach, ≤ ½ ulp(z₀), moves a row by ≤ ‖r‖₁·ulp(max|z₀|), far inside
             // the bound's margin of 1e-12·‖r‖₁·max|z₀|.)
-            *lo = (a - quiet.reach).max(-f64::MAX);
-            *hi = (a + quiet.reach).min(f64::MAX);
+            *lo = (a - r).max(-f64::MAX);
+            *hi = (a + r).min(f64::MAX);
         }
         for &j in &f.state_obs {
             lo[j] = lo[j].max(-limit);
@@ -596,8 +643,8 @@ impl Stretch {
     /// point that does not (for the general loop).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn run(
-        &self,
+    fn run<S: Sink>(
+        &mut self,
         f: &Folded,
         dt: f64,
         t0: f64,
@@ -606,12 +653,12 @@ impl Stretch {
         z: &mut [f64],
         y_new: &mut [f64],
         phases: &mut [(f64, f64)],
-        lamps: &mut Lamps,
+        watch: &mut Watch<S>,
     ) {
         macro_rules! fixed {
             ($($c:literal)*) => {
                 match f.step.cols {
-                    $($c => self.run_fixed::<$c>(f, dt, t0, end, at, z, y_new, phases, lamps),)*
+                    $($c => self.run_fixed::<$c, S>(f, dt, t0, end, at, z, y_new, phases, watch),)*
                     _ => {}
                 }
             };
@@ -621,8 +668,8 @@ impl Stretch {
 
     #[allow(clippy::too_many_arguments)]
     #[inline(never)]
-    fn run_fixed<const C: usize>(
-        &self,
+    fn run_fixed<const C: usize, S: Sink>(
+        &mut self,
         f: &Folded,
         dt: f64,
         t0: f64,
@@ -631,47 +678,94 @@ impl Stretch {
         z: &mut [f64],
         y_new: &mut [f64],
         phases: &mut [(f64, f64)],
-        lamps: &mut Lamps,
+        w: &mut Watch<S>,
     ) {
-        let n = f.n;
-        let ns = f.state_obs.len();
-        let (peak, peak_time) = (&mut lamps.peak[..ns], &mut lamps.peak_time[..ns]);
+        let (n, s) = (f.n, f.s);
         let r = f.moving.len();
-        let (lo, hi): (&[f64; C], &[f64; C]) = (
-            self.lo[..C].try_into().expect("C columns"),
-            self.hi[..C].try_into().expect("C columns"),
-        );
         while at.i < end && at.t == at.cached_t {
+            let t1 = t0 + (at.i + 1) as f64 * dt;
+            let h = t1 - at.t;
+            if !(t1 + self.eps < self.breakpoint && f.fits(h)) {
+                return;
+            }
+            // The sources as the general loop takes them: u(t + h) of the last step, and those
+            // with a breakpoint (a step's level after it) evaluated anew.
             f.carry_sources(z);
+            f.sources(at.t, at.t, true, &mut z[n..n + s]);
             let zc: &[f64; C] = z[..C].try_into().expect("C columns");
+            let (lo, hi): (&[f64; C], &[f64; C]) = (
+                self.lo[..C].try_into().expect("C columns"),
+                self.hi[..C].try_into().expect("C columns"),
+            );
             let mut calm = true;
             for j in 0..C {
                 calm &= lo[j] <= zc[j] && zc[j] <= hi[j];
             }
-            let t1 = t0 + (at.i + 1) as f64 * dt;
-            let h = t1 - at.t;
-            if !(calm && t1 + self.eps < self.breakpoint && f.fits(h)) {
-                return;
+            let sampled = at.countdown == 0;
+            if calm {
+                if sampled && record(f, at.t, z, w) {
+                    at.done = true;
+                    return;
+                }
+                let lamps = &mut *w.lamps;
+                for ((p, pt), &j) in lamps
+                    .peak
+                    .iter_mut()
+                    .zip(lamps.peak_time.iter_mut())
+                    .zip(&f.state_obs)
+                {
+                    let a = zc[j].abs();
+                    let new_peak = a > *p;
+                    *pt = if new_peak { at.t } else { *pt };
+                    *p = if new_peak { a } else { *p };
+                }
+            } else {
+                // The general loop's point with the rows computed (its order: the recorder, then
+                // the lamps); a value beyond any physical one is left to it, untouched.
+                f.observe(z, w.obs);
+                let mut bad = z[..n].iter().fold(0.0, |a, v| a + v * 0.0) != 0.0;
+                for o in w.obs.iter() {
+                    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                    let out = !(o.abs() <= w.blowup);
+                    bad |= out;
+                }
+                if bad {
+                    return;
+                }
+                if sampled && record(f, at.t, z, w) {
+                    at.done = true;
+                    return;
+                }
+                w.lamps.observe(w.obs, at.t, h, w.limit);
+                w.quiet
+                    .anchor(&z[..n + s], w.obs, f, &w.lamps.peak, w.limit);
+                self.intervals(f, w.quiet, w.limit);
             }
-            for ((p, pt), &j) in peak.iter_mut().zip(peak_time.iter_mut()).zip(&f.state_obs) {
-                let a = zc[j].abs();
-                let new_peak = a > *p;
-                *pt = if new_peak { at.t } else { *pt };
-                *p = if new_peak { a } else { *p };
-            }
-            at.countdown -= 1;
-            let (uh, u1) = z[n + f.s..].split_at_mut(r);
+            at.countdown = if sampled {
+                w.every.wrapping_sub(1)
+            } else {
+                at.countdown - 1
+            };
+            let (uh, u1) = z[n + s..].split_at_mut(r);
             let rotate = at.since_anchor < ANCHOR;
             at.since_anchor = if rotate { at.since_anchor + 1 } else { 0 };
             f.step_sources(at.t, h, rotate, phases, uh, u1);
             f.step.apply_fixed::<C>(z, y_new);
-            z[..n].copy_from_slice(&y_new[..n]);
+            copy_states(n, y_new, z);
             at.cached_t = at.t + h;
             at.steps += 1;
             at.t = t1;
             at.i += 1;
         }
     }
+}
+
+/// The recorder's values at a point of a stretch; whether the sink has seen enough.
+#[inline(always)]
+fn record<S: Sink>(f: &Folded, t: f64, z: &[f64], w: &mut Watch<S>) -> bool {
+    f.probes(z, w.probes);
+    w.sink.sample(t, &w.probes[..w.n_probes]);
+    w.sink.done()
 }
 
 /// The kernel's sources, one per column.
@@ -813,24 +907,56 @@ impl Lamps {
 
 /// A bound that proves no lamp can change at a point without computing its values. Each value
 /// is a linear form `r·z + c` over z = `[y, u(t)]`, so from the anchor `z₀`, where it was
-/// computed, it moves by at most ‖r‖₁·max|z − z₀|: while that stays below every value's slack
+/// computed, it moves by at most Σ|r_j|·|z_j − z₀_j|: while that stays below every value's slack
 /// (the way to its peak or to the overload level, whichever is nearer) no peak, first time or
-/// time over can change. The slack leaves a margin far above the rounding of either product, so
-/// the lamps are exactly those of a check at every point.
+/// time over can change. Each column has a radius: 0 for the *frozen* ones, which cannot move
+/// while the others stay put (a state whose step is the unit row; a state or step source at 0
+/// that reads only such columns — a loop switched off at its pot, a silenced generator), and one
+/// `reach` for the rest, the largest that keeps every row below its slack. A row that reads
+/// frozen columns only keeps its very bits, so only a lit one stops the bound. The slack leaves
+/// a margin far above the rounding of either product, so the lamps are exactly those of a check
+/// at every point.
 struct Quiet {
     anchor: Vec<f64>,
     /// How many times it has been anchored.
     anchors: u64,
-    /// The largest max|z − z₀| that is still quiet; −∞ (never quiet) until anchored.
-    reach: f64,
+    /// Per column, the largest |z_j − z₀_j| that is still quiet; −∞ (never quiet) until anchored.
+    radius: Vec<f64>,
+    /// The frozen columns `per` was computed for.
+    frozen: u64,
+    /// Per row, (1 − 1e-12) / Σ|r_j| over the columns not frozen; +∞ for none.
+    per: Vec<f64>,
 }
 
 impl Quiet {
-    fn new(len: usize) -> Quiet {
-        Quiet {
-            anchor: vec![0.0; len],
+    fn new(f: &Folded) -> Quiet {
+        let b = &f.bound;
+        let mut q = Quiet {
+            anchor: vec![0.0; b.cols],
             anchors: 0,
-            reach: f64::NEG_INFINITY,
+            radius: vec![f64::NEG_INFINITY; b.cols],
+            frozen: 0,
+            per: vec![0.0; b.margin.len()],
+        };
+        q.weigh(b, 0);
+        q
+    }
+
+    /// `per` for the columns `frozen`.
+    fn weigh(&mut self, b: &Bound, frozen: u64) {
+        self.frozen = frozen;
+        for (per, row) in self.per.iter_mut().zip(b.abs.chunks_exact(b.cols)) {
+            let l1: f64 = row
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| frozen >> j & 1 == 0)
+                .map(|(_, v)| v)
+                .sum();
+            *per = if l1 == 0.0 {
+                f64::INFINITY
+            } else {
+                (1.0 - 1e-12) / l1
+            };
         }
     }
 
@@ -838,8 +964,8 @@ impl Quiet {
     #[inline(always)]
     fn holds(&self, z: &[f64]) -> bool {
         let mut ok = true;
-        for (a, b) in z.iter().zip(&self.anchor) {
-            ok &= (a - b).abs() <= self.reach;
+        for ((a, b), r) in z.iter().zip(&self.anchor).zip(&self.radius) {
+            ok &= (a - b).abs() <= *r;
         }
         ok
     }
@@ -849,47 +975,142 @@ impl Quiet {
     fn anchor(&mut self, z: &[f64], obs: &[f64], f: &Folded, peak: &[f64], limit: f64) {
         self.anchor.copy_from_slice(z);
         self.anchors += 1;
+        let b = &f.bound;
+        let frozen = b.frozen(z);
+        if frozen != self.frozen {
+            self.weigh(b, frozen);
+        }
         let ns = f.state_obs.len();
-        let (obs, reach, peak) = (&obs[ns..], &f.reach[..], &peak[ns..]);
+        let (obs, peak) = (&obs[ns..], &peak[ns..]);
         let big = z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let mut d = f64::INFINITY;
-        for ((o, r), &p) in obs.iter().zip(reach).zip(peak) {
-            // (A NaN here — a constant value exactly at its threshold — is ignored by `min`,
-            // rightly; a NaN value never gets here: it ends the run as diverged.)
-            d = d.min((p.min(limit) - o.abs() - r.margin - r.margin_per * big) * r.per);
+        for (((o, &per), &(margin, margin_per)), &p) in
+            obs.iter().zip(&self.per).zip(&b.margin).zip(peak)
+        {
+            // A row of frozen columns only keeps its bits: no margin. (A NaN here — such a row
+            // exactly at its threshold — is ignored by `min`, rightly; a NaN value never gets
+            // here: it ends the run as diverged.)
+            let m = if per.is_finite() {
+                margin + margin_per * big
+            } else {
+                0.0
+            };
+            d = d.min((p.min(limit) - o.abs() - m) * per);
         }
-        // Never +∞ (no rows, or only constant ones): a non-finite state must still fail.
-        self.reach = d.min(f64::MAX);
+        // Never +∞ (no rows, or only frozen ones): a non-finite state must still fail.
+        let reach = d.min(f64::MAX);
+        for (j, r) in self.radius.iter_mut().enumerate() {
+            // A lit or unreachable row (reach < 0) holds nothing, frozen columns included.
+            *r = if reach >= 0.0 && frozen >> j & 1 == 1 {
+                0.0
+            } else {
+                reach
+            };
+        }
     }
 }
 
-/// One value's `r·z + c` seen from the bound: it moves by at most ‖r‖₁·max|Δz| (the fixed
-/// columns left out), and a margin for rounding is kept free.
-#[derive(Clone, Copy, Debug)]
-struct Reach {
-    /// 1 / ‖r‖₁, shrunk by 1e-12; +∞ for a constant value, so that it only stops the bound when
-    /// it is lit (its slack is negative).
-    per: f64,
-    /// The margin: `margin + margin_per · max|z₀|`. |r·z + c| ≤ ‖r‖₁·(max|z₀| + reach) + |c|
+/// What the bound knows of the distinct rows and of the step, for the whole run.
+struct Bound {
+    /// The columns it watches: `[y, u(t)]`.
+    cols: usize,
+    /// |r_j| of each row (padded rows too), row-major over `cols`.
+    abs: Vec<f64>,
+    /// Each row's rounding margin, `margin + margin_per · max|z₀|`: |r·z + c| ≤ ‖r‖₁·max|z| + |c|
     /// and ‖r‖₁·reach ≤ the limit; the rounding of either evaluation (≤ 49 terms, each off by
     /// ≲ 1.1e-16 of that) is far below 1e-12 of it.
-    margin: f64,
-    margin_per: f64,
+    margin: Vec<(f64, f64)>,
+    /// The states whose step row is the unit row: they never move, to the bit (bit j: column j;
+    /// no masks beyond 64 columns, where nothing is frozen).
+    fixed: u64,
+    /// The columns that may rest at 0: states whose step has no constant, step sources.
+    may_rest: u64,
+    /// Per state, the columns its step row reads (all bits when it reads a moving source).
+    reads: Vec<u64>,
 }
 
-impl Reach {
-    fn new(l1: f64, konst: f64, limit: f64) -> Reach {
-        if l1 == 0.0 {
-            return Reach {
-                per: f64::INFINITY,
-                margin: 0.0,
-                margin_per: 0.0,
-            };
+impl Bound {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        step: &[f64],
+        step_width: usize,
+        n: usize,
+        s: usize,
+        rows: &[f64],
+        row_width: usize,
+        sources: &[Source],
+        limit: f64,
+    ) -> Bound {
+        let cols = n + s;
+        let n_rows = (rows.len() / row_width).div_ceil(4) * 4;
+        let mut abs = vec![0.0; n_rows * cols];
+        let mut margin = vec![(0.0, 0.0); n_rows];
+        for (i, row) in rows.chunks_exact(row_width).enumerate() {
+            let (c, r) = row.split_last().expect("the constant column");
+            for (a, v) in abs[i * cols..(i + 1) * cols].iter_mut().zip(r) {
+                *a = v.abs();
+            }
+            let l1: f64 = r.iter().map(|v| v.abs()).sum();
+            margin[i] = (1e-12 * (c.abs() + limit), 1e-12 * l1);
         }
-        Reach {
-            per: (1.0 - 1e-12) / l1,
-            margin: 1e-12 * (konst + limit),
-            margin_per: 1e-12 * l1,
+        let (mut fixed, mut may_rest, mut reads) = (0u64, 0u64, vec![u64::MAX; n]);
+        if cols <= 64 {
+            for (j, row) in step.chunks_exact(step_width).enumerate() {
+                let (c, r) = row.split_last().expect("the constant column");
+                if r.iter()
+                    .enumerate()
+                    .all(|(k, &v)| v == if k == j { 1.0 } else { 0.0 })
+                    && *c == 0.0
+                {
+                    fixed |= 1 << j;
+                }
+                if *c == 0.0 {
+                    may_rest |= 1 << j;
+                }
+                if r[cols..].iter().all(|&v| v == 0.0) {
+                    reads[j] = r[..cols]
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, &v)| v != 0.0)
+                        .fold(0, |m, (k, _)| m | 1 << k);
+                }
+            }
+            for (k, source) in sources.iter().enumerate() {
+                if source.constant_in_step() {
+                    may_rest |= 1 << (n + k);
+                }
+            }
+        }
+        Bound {
+            cols,
+            abs,
+            margin,
+            fixed,
+            may_rest,
+            reads,
+        }
+    }
+
+    /// The columns frozen at `z`: the fixed states, and the largest set of columns at 0 that
+    /// may rest there whose states read only that set.
+    fn frozen(&self, z: &[f64]) -> u64 {
+        let mut rest = 0u64;
+        for (j, v) in z.iter().enumerate().take(self.cols.min(64)) {
+            if *v == 0.0 && self.may_rest >> j & 1 == 1 {
+                rest |= 1 << j;
+            }
+        }
+        loop {
+            let mut next = rest;
+            for (j, &r) in self.reads.iter().enumerate() {
+                if r & !rest != 0 {
+                    next &= !(1 << j);
+                }
+            }
+            if next == rest {
+                return rest | self.fixed;
+            }
+            rest = next;
         }
     }
 }

@@ -162,11 +162,30 @@ pub fn solve_with_policy(
     sink: &mut impl Sink,
     policy: Overload,
 ) -> RunReport {
+    solve_inner(program, cfg, state, sink, policy, true)
+}
+
+/// As [`solve`], with the folded step's stretches off, so that every point takes its general
+/// loop: for the test that a stretch changes no bit.
+#[doc(hidden)]
+pub fn solve_unstretched(program: &Program, cfg: &RunConfig, sink: &mut impl Sink) -> RunReport {
+    let state = &mut State::initial(program);
+    solve_inner(program, cfg, state, sink, Overload::Warn, false)
+}
+
+fn solve_inner(
+    program: &Program,
+    cfg: &RunConfig,
+    state: &mut State,
+    sink: &mut impl Sink,
+    policy: Overload,
+    stretching: bool,
+) -> RunReport {
     if policy != Overload::Warn || program.is_piecewise() {
         return events::solve(program, cfg, state, sink, policy);
     }
     if let Some(f) = folded::Folded::new(program, cfg.method, cfg.dt) {
-        return folded::solve(&f, cfg, state, sink);
+        return folded::solve(&f, cfg, state, sink, stretching);
     }
     let n = program.n_states;
     let t0 = state.t;

@@ -263,44 +263,68 @@ fn the_folded_lamps_are_the_per_step_lamps() {
     }
 }
 
-/// The folded step's stretch (unrecorded points taken with the product and the states' peaks
-/// alone) does the general loop's arithmetic: recording every step, where no stretch runs, and
-/// every 20 steps give the same bits at the common rows, the same final state and the same
-/// lamps, in fig13 at k_c = 50 (five lamps lit) and through the 1 g step.
+/// The folded step's stretch (plain grid points taken in a loop of the step, the recorder and
+/// the lamps alone) does the general loop's arithmetic: with and without it, every recorded row,
+/// the final state and every lamp are the same bits — fig13 at k_c = 50 (five lamps lit, the 1 g
+/// step), fig12 driven by its sine at k_c = 0 (the control loop's columns frozen at 0) and at
+/// k_c = 23.1, each recorded every step, every 7 steps (the point after the 1 g step at 0.1 s
+/// is not recorded) and every 20 steps.
 #[test]
 fn the_stretch_changes_no_bit() {
-    let file = SourceFile::load(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/patches/fig13.patch"
-    )))
-    .unwrap();
-    let run_every = |interval| {
+    use analog::setup::{PotRange, Setup};
+    use analog::solver::{self, Sink};
+    struct Rows(Vec<(f64, Vec<f64>)>);
+    impl Sink for Rows {
+        fn sample(&mut self, t: f64, values: &[f64]) {
+            self.0.push((t, values.to_vec()));
+        }
+    }
+    let cases = [
+        ("fig13", 0.5, 4.0, 5),
+        ("fig12", 0.0, 2.0, 0),
+        ("fig12", 0.231, 2.0, 0),
+    ];
+    for (name, q15, time, lit) in cases {
+        let file = SourceFile::load(std::path::Path::new(&format!(
+            "{}/patches/{name}.patch",
+            env!("CARGO_MANIFEST_DIR")
+        )))
+        .unwrap();
         let mut c = compile(&file).unwrap();
         let request = Request {
-            pots: vec![("Q15".into(), 0.5)],
-            time: Some(4.0),
+            pots: vec![("Q15".into(), q15)],
+            time: Some(time),
             dt: Some(1e-4),
-            interval: Some(interval),
             ..Default::default()
         };
-        run(&mut c, &request).unwrap()
-    };
-    let (every, sparse) = (run_every(1e-4), run_every(2e-3));
-    assert_eq!(every.report.steps, sparse.report.steps);
-    assert_eq!(every.report.state, sparse.report.state);
-    assert_eq!(every.report.amps, sparse.report.amps);
-    assert_eq!(
-        every.report.amps.iter().filter(|a| a.overloaded()).count(),
-        5
-    );
-    for ch in ["xdd_g", "y_in"] {
-        let (a, b) = (
-            every.trace.column(ch).unwrap(),
-            sparse.trace.column(ch).unwrap(),
-        );
-        assert_eq!(b.len(), 2001);
-        for (k, v) in b.iter().enumerate() {
-            assert_eq!(a[20 * k].to_bits(), v.to_bits(), "{ch} row {k}");
+        let setup = Setup::new(&c, &request, PotRange::Machine).unwrap();
+        setup.apply(&mut c).unwrap();
+        assert!(c.program.folds_its_step(), "{name} takes the folded step");
+        for every in [1, 7, 20] {
+            let cfg = solver::RunConfig {
+                every,
+                ..*setup.config()
+            };
+            let (mut a, mut b) = (Rows(Vec::new()), Rows(Vec::new()));
+            let with = solver::solve(&c.program, &cfg, &mut a);
+            let without = solver::solve_unstretched(&c.program, &cfg, &mut b);
+            let case = format!("{name} Q15 = {q15}, every {every}");
+            assert_eq!(with.outcome, Outcome::Completed, "{case}");
+            assert_eq!(with.steps, without.steps, "{case}");
+            assert_eq!(with.state, without.state, "{case}");
+            assert_eq!(with.amps, without.amps, "{case}");
+            assert_eq!(
+                with.amps.iter().filter(|a| a.overloaded()).count(),
+                lit,
+                "{case}"
+            );
+            assert_eq!(a.0.len(), (time / 1e-4 / every as f64).ceil() as usize + 1);
+            for (k, (x, y)) in a.0.iter().zip(&b.0).enumerate() {
+                assert_eq!(x.0.to_bits(), y.0.to_bits(), "{case}: time of row {k}");
+                for (u, v) in x.1.iter().zip(&y.1) {
+                    assert_eq!(u.to_bits(), v.to_bits(), "{case}: row {k}");
+                }
+            }
         }
     }
 }
