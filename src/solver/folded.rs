@@ -484,7 +484,7 @@ pub(super) fn solve(
                 lamps.observe(&obs[..seen], t, h.max(0.0), limit);
             }
             if !quiet_rows {
-                quiet.anchor(&z[..n + s], &obs, f, &lamps.peak, limit);
+                quiet.anchor(&z[..n + s], i, &obs, f, &lamps.peak, limit);
             }
             if i == steps_total {
                 break 'grid;
@@ -738,7 +738,7 @@ impl Stretch {
                 }
                 w.lamps.observe(w.obs, at.t, h, w.limit);
                 w.quiet
-                    .anchor(&z[..n + s], w.obs, f, &w.lamps.peak, w.limit);
+                    .anchor(&z[..n + s], at.i, w.obs, f, &w.lamps.peak, w.limit);
                 self.intervals(f, w.quiet, w.limit);
             }
             at.countdown = if sampled {
@@ -909,54 +909,40 @@ impl Lamps {
 /// is a linear form `r·z + c` over z = `[y, u(t)]`, so from the anchor `z₀`, where it was
 /// computed, it moves by at most Σ|r_j|·|z_j − z₀_j|: while that stays below every value's slack
 /// (the way to its peak or to the overload level, whichever is nearer) no peak, first time or
-/// time over can change. Each column has a radius: 0 for the *frozen* ones, which cannot move
-/// while the others stay put (a state whose step is the unit row; a state or step source at 0
-/// that reads only such columns — a loop switched off at its pot, a silenced generator), and one
-/// `reach` for the rest, the largest that keeps every row below its slack. A row that reads
-/// frozen columns only keeps its very bits, so only a lit one stops the bound. The slack leaves
-/// a margin far above the rounding of either product, so the lamps are exactly those of a check
-/// at every point.
+/// time over can change. Each column gets a radius, `reach · w_j`, its weight `w_j` the speed
+/// it moved at between the last two anchors (so that a 50 V generator and a millivolt state
+/// each get room for as many steps), and `reach` the largest that keeps every row below its
+/// slack. *Frozen* columns, which cannot move while the others stay put (a state whose step is
+/// the unit row; a state or step source at 0 that reads only such columns — a loop switched
+/// off at its pot, a silenced generator), get radius 0, and a row that reads only those keeps
+/// its very bits, so only a lit one stops the bound. Any weights give a sound bound; the slack
+/// leaves a margin far above the rounding of either product, so the lamps are exactly those of
+/// a check at every point.
 struct Quiet {
     anchor: Vec<f64>,
-    /// How many times it has been anchored.
+    /// How many times it has been anchored, and the grid point of the last anchor.
     anchors: u64,
+    at: usize,
     /// Per column, the largest |z_j − z₀_j| that is still quiet; −∞ (never quiet) until anchored.
     radius: Vec<f64>,
-    /// The frozen columns `per` was computed for.
+    /// Per column, its weight.
+    weight: Vec<f64>,
+    /// The zero columns and the frozen ones found for them, last time.
+    zeros: u64,
     frozen: u64,
-    /// Per row, (1 − 1e-12) / Σ|r_j| over the columns not frozen; +∞ for none.
-    per: Vec<f64>,
 }
 
 impl Quiet {
     fn new(f: &Folded) -> Quiet {
-        let b = &f.bound;
-        let mut q = Quiet {
-            anchor: vec![0.0; b.cols],
+        let cols = f.bound.cols;
+        Quiet {
+            anchor: vec![0.0; cols],
             anchors: 0,
-            radius: vec![f64::NEG_INFINITY; b.cols],
-            frozen: 0,
-            per: vec![0.0; b.margin.len()],
-        };
-        q.weigh(b, 0);
-        q
-    }
-
-    /// `per` for the columns `frozen`.
-    fn weigh(&mut self, b: &Bound, frozen: u64) {
-        self.frozen = frozen;
-        for (per, row) in self.per.iter_mut().zip(b.abs.chunks_exact(b.cols)) {
-            let l1: f64 = row
-                .iter()
-                .enumerate()
-                .filter(|&(j, _)| frozen >> j & 1 == 0)
-                .map(|(_, v)| v)
-                .sum();
-            *per = if l1 == 0.0 {
-                f64::INFINITY
-            } else {
-                (1.0 - 1e-12) / l1
-            };
+            at: 0,
+            radius: vec![f64::NEG_INFINITY; cols],
+            weight: vec![1.0; cols],
+            zeros: 0,
+            frozen: f.bound.frozen(0),
         }
     }
 
@@ -970,41 +956,72 @@ impl Quiet {
         ok
     }
 
-    /// Anchors at `z`, whose values `obs` the lamps (`peak`) have just seen.
+    /// Anchors at `z`, grid point `i`, whose values `obs` the lamps (`peak`) have just seen.
     #[inline(always)]
-    fn anchor(&mut self, z: &[f64], obs: &[f64], f: &Folded, peak: &[f64], limit: f64) {
+    #[allow(clippy::too_many_arguments)]
+    fn anchor(&mut self, z: &[f64], i: usize, obs: &[f64], f: &Folded, peak: &[f64], limit: f64) {
+        let b = &f.bound;
+        // The weights: each column's speed since the last anchor, at least 1e-6 of the fastest
+        // (a column that stood still may still move); all 1 the first time, or when none moved.
+        let steps = i.saturating_sub(self.at).max(1) as f64;
+        let mut fastest = 0.0f64;
+        for ((w, v), a) in self.weight.iter_mut().zip(z).zip(&self.anchor) {
+            *w = (v - a).abs() / steps;
+            fastest = fastest.max(*w);
+        }
+        // (NaN: a non-finite column; it fails every test below anyway.)
+        let floor = if self.anchors > 0 && fastest > 0.0 && fastest.is_finite() {
+            1e-6 * fastest
+        } else {
+            f64::INFINITY
+        };
+        for w in self.weight.iter_mut() {
+            *w = if *w >= floor { *w } else { floor.min(1.0) };
+        }
         self.anchor.copy_from_slice(z);
         self.anchors += 1;
-        let b = &f.bound;
-        let frozen = b.frozen(z);
-        if frozen != self.frozen {
-            self.weigh(b, frozen);
+        self.at = i;
+        let zeros = b.zeros(z);
+        if zeros != self.zeros {
+            self.zeros = zeros;
+            self.frozen = b.frozen(zeros);
         }
+        let frozen = self.frozen;
         let ns = f.state_obs.len();
         let (obs, peak) = (&obs[ns..], &peak[ns..]);
         let big = z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let mut d = f64::INFINITY;
-        for (((o, &per), &(margin, margin_per)), &p) in
-            obs.iter().zip(&self.per).zip(&b.margin).zip(peak)
+        for (((o, row), &(margin, margin_per)), &p) in obs
+            .iter()
+            .zip(b.abs.chunks_exact(b.cols))
+            .zip(&b.margin)
+            .zip(peak)
         {
-            // A row of frozen columns only keeps its bits: no margin. (A NaN here — such a row
-            // exactly at its threshold — is ignored by `min`, rightly; a NaN value never gets
-            // here: it ends the run as diverged.)
-            let m = if per.is_finite() {
-                margin + margin_per * big
+            let mut l = 0.0;
+            for (j, (a, w)) in row.iter().zip(&self.weight).enumerate() {
+                l += if frozen >> j & 1 == 0 { a * w } else { 0.0 };
+            }
+            // A row of frozen columns only keeps its bits: no margin, and only a lit one (its
+            // slack < 0) stops the bound. (A NaN here — such a row exactly at its threshold —
+            // is ignored by `min`, rightly; a NaN value never gets here: it ends the run as
+            // diverged.)
+            let (m, per) = if l > 0.0 {
+                (margin + margin_per * big, (1.0 - 1e-12) / l)
             } else {
-                0.0
+                (0.0, f64::INFINITY)
             };
             d = d.min((p.min(limit) - o.abs() - m) * per);
         }
         // Never +∞ (no rows, or only frozen ones): a non-finite state must still fail.
         let reach = d.min(f64::MAX);
-        for (j, r) in self.radius.iter_mut().enumerate() {
+        for (j, (r, w)) in self.radius.iter_mut().zip(&self.weight).enumerate() {
             // A lit or unreachable row (reach < 0) holds nothing, frozen columns included.
-            *r = if reach >= 0.0 && frozen >> j & 1 == 1 {
+            *r = if reach < 0.0 {
+                reach
+            } else if frozen >> j & 1 == 1 {
                 0.0
             } else {
-                reach
+                (reach * w).min(f64::MAX)
             };
         }
     }
@@ -1091,15 +1108,20 @@ impl Bound {
         }
     }
 
-    /// The columns frozen at `z`: the fixed states, and the largest set of columns at 0 that
-    /// may rest there whose states read only that set.
-    fn frozen(&self, z: &[f64]) -> u64 {
-        let mut rest = 0u64;
+    /// The columns of `z` at 0 that may rest there.
+    #[inline(always)]
+    fn zeros(&self, z: &[f64]) -> u64 {
+        let mut zeros = 0u64;
         for (j, v) in z.iter().enumerate().take(self.cols.min(64)) {
-            if *v == 0.0 && self.may_rest >> j & 1 == 1 {
-                rest |= 1 << j;
-            }
+            zeros |= u64::from(*v == 0.0) << j;
         }
+        zeros & self.may_rest
+    }
+
+    /// The columns frozen for the `zeros`: the fixed states, and the largest set of zeros
+    /// whose states read only that set.
+    fn frozen(&self, zeros: u64) -> u64 {
+        let mut rest = zeros;
         loop {
             let mut next = rest;
             for (j, &r) in self.reads.iter().enumerate() {
