@@ -6,7 +6,8 @@
 
 use super::exact;
 use super::grid::Grid;
-use super::{observe, AmpStats, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED};
+use super::lamps::Lamps;
+use super::{observe, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED};
 use crate::program::{DenseMaps, Kernel, Program, Source};
 
 /// Which of the monitor values come for free: a monitor whose row is ±(a state) or ±(another
@@ -743,72 +744,6 @@ fn composed(
         compact.push(row[w - 1]);
     }
     compact
-}
-
-/// The lamps' statistics per distinct monitor value, as columns (what `AmpStats::observe` does
-/// to one amplifier, done to all of them by selects). Monitors sharing a value share its stats.
-struct Lamps {
-    peak: Vec<f64>,
-    peak_time: Vec<f64>,
-    /// NaN while never over.
-    first_over: Vec<f64>,
-    time_over: Vec<f64>,
-}
-
-impl Lamps {
-    fn new(len: usize) -> Lamps {
-        Lamps {
-            peak: vec![0.0; len],
-            peak_time: vec![0.0; len],
-            first_over: vec![f64::NAN; len],
-            time_over: vec![0.0; len],
-        }
-    }
-
-    /// `AmpStats::observe` for every value, branch-free.
-    #[inline(always)]
-    fn observe(&mut self, obs: &[f64], t: f64, h: f64, limit: f64) {
-        let len = obs.len();
-        let (peak, peak_time) = (&mut self.peak[..len], &mut self.peak_time[..len]);
-        let (first, over) = (&mut self.first_over[..len], &mut self.time_over[..len]);
-        for i in 0..len {
-            let a = obs[i].abs();
-            let new_peak = a > peak[i];
-            peak_time[i] = if new_peak { t } else { peak_time[i] };
-            peak[i] = if new_peak { a } else { peak[i] };
-            let lit = a > limit;
-            first[i] = if lit && first[i].is_nan() {
-                t
-            } else {
-                first[i]
-            };
-            over[i] += if lit { h } else { 0.0 };
-        }
-    }
-
-    fn stats(&self, obs_of: &[usize]) -> Vec<AmpStats> {
-        obs_of
-            .iter()
-            .map(|&o| AmpStats {
-                peak: self.peak[o],
-                peak_time: self.peak_time[o],
-                first_over: (!self.first_over[o].is_nan()).then_some(self.first_over[o]),
-                time_over: self.time_over[o],
-            })
-            .collect()
-    }
-
-    /// Back from per-monitor stats (monitors sharing a value have equal stats).
-    fn from_stats(amps: &[AmpStats], obs_of: &[usize], len: usize) -> Lamps {
-        let mut l = Lamps::new(len);
-        for (a, &o) in amps.iter().zip(obs_of) {
-            l.peak[o] = a.peak;
-            l.peak_time[o] = a.peak_time;
-            l.first_over[o] = a.first_over.unwrap_or(f64::NAN);
-            l.time_over[o] = a.time_over;
-        }
-        l
-    }
 }
 
 /// A bound that proves no lamp can change at a point without computing its values. Each value

@@ -5,6 +5,7 @@ mod events;
 mod exact;
 mod folded;
 mod grid;
+mod lamps;
 mod method;
 mod overload;
 mod sink;
