@@ -188,6 +188,19 @@ impl Kernel {
         self.dense.as_ref()
     }
 
+    /// The slot count the rows' columns index.
+    pub(crate) fn n_slots(&self) -> usize {
+        self.n_slots
+    }
+
+    /// Row `i` of the derivatives (or, with `watched`, of the watched amplifier outputs) as
+    /// its columns (slots: the states' and the sources' outputs), values and constant.
+    pub(crate) fn sparse_row(&self, watched: bool, i: usize) -> (&[u32], &[f64], f64) {
+        let rows = if watched { &self.watched } else { &self.derivs };
+        let (s, e) = (rows.start[i] as usize, rows.start[i + 1] as usize);
+        (&rows.col[s..e], &rows.val[s..e], rows.konst[i])
+    }
+
     /// `deriv` (and `watched`, if given) from the states and source outputs in `slots`.
     #[inline(always)]
     fn eval(&self, slots: &[f64], deriv: &mut [f64], watched: Option<&mut [f64]>) {

@@ -9,6 +9,7 @@ mod lamps;
 mod method;
 mod overload;
 mod sink;
+mod sparse;
 
 pub use events::MAX_EVENTS_PER_STEP;
 pub use exact::MAX_HALF_TURN;
@@ -168,6 +169,9 @@ pub fn solve_with_policy(
     }
     if let Some(f) = folded::Folded::new(program, cfg.method, cfg.dt) {
         return folded::solve(&f, cfg, state, sink);
+    }
+    if let Some(f) = sparse::Sparse::new(program, cfg.method, cfg.dt) {
+        return sparse::solve(&f, cfg, state, sink);
     }
     let n = program.n_states;
     let t0 = state.t;

@@ -1,0 +1,532 @@
+//! The folded step of a large linear program (a sparse kernel, no dense maps): the method's
+//! whole step composed once per run into one sparse matrix,
+//! `y(t + h) = M · [y, u(t), u_moving(t + h/2), u_moving(t + h)] + m`, and the watched
+//! amplifiers that are not ± a state as sparse rows over `[y, u(t)]`. The same method, its
+//! products summed in another order: it agrees with the stage-by-stage step to rounding.
+//!
+//! The matrix is composed by `Method::advance` itself, run on probe vectors: the columns are
+//! coloured so that no two of one colour share a row of M's pattern (the states reachable in
+//! as many hops of the derivative rows as the method has stages), and one step of the probe
+//! with ones at a colour's columns gives each of them exactly. Cost: a step per colour (5 for a
+//! chain) and per source column.
+
+use super::grid::Grid;
+use super::lamps::Lamps;
+use super::{observe, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED};
+use crate::program::{Kernel, Program};
+use std::collections::HashMap;
+
+/// Composition gives up (the plain loop runs) beyond this many probe steps ...
+const MAX_GROUPS: usize = 64;
+/// ... or when the step has more than this many times the derivative rows' nonzeros plus n:
+/// a dense coupling fills in.
+const MAX_FILL: usize = 8;
+
+/// Compressed sparse rows over a z vector, each with a constant.
+struct Csr {
+    start: Vec<usize>,
+    col: Vec<u32>,
+    val: Vec<f64>,
+    konst: Vec<f64>,
+}
+
+impl Csr {
+    fn new() -> Csr {
+        Csr {
+            start: vec![0],
+            col: Vec::new(),
+            val: Vec::new(),
+            konst: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, terms: impl IntoIterator<Item = (u32, f64)>, konst: f64) {
+        for (c, v) in terms {
+            if v != 0.0 {
+                self.col.push(c);
+                self.val.push(v);
+            }
+        }
+        self.konst.push(konst);
+        self.start.push(self.col.len());
+    }
+
+    fn rows(&self) -> usize {
+        self.konst.len()
+    }
+
+    fn row(&self, i: usize) -> (&[u32], &[f64]) {
+        let (s, e) = (self.start[i], self.start[i + 1]);
+        (&self.col[s..e], &self.val[s..e])
+    }
+
+    /// `out = rows · z + konst`, each entry summed in column order.
+    #[inline(always)]
+    fn apply(&self, z: &[f64], out: &mut [f64]) {
+        for ((o, w), &k) in out.iter_mut().zip(self.start.windows(2)).zip(&self.konst) {
+            let (cols, vals) = (&self.col[w[0]..w[1]], &self.val[w[0]..w[1]]);
+            let mut acc = k;
+            for (&c, &v) in cols.iter().zip(vals) {
+                acc += v * z[c as usize];
+            }
+            *o = acc;
+        }
+    }
+}
+
+pub(super) struct Sparse<'a> {
+    program: &'a Program,
+    kernel: &'a Kernel,
+    n: usize,
+    s: usize,
+    /// The step length the matrix was composed for.
+    h: f64,
+    /// n rows over z = [y, u(t), u_moving(t + h/2), u_moving(t + h)].
+    step: Csr,
+    /// The distinct computed monitor rows, over `[y, u(t)]`.
+    rows: Csr,
+    /// Monitor values to check, in order: the states gathered from `state_obs`, then `rows`.
+    state_obs: Vec<usize>,
+    /// Index into the observed values of each monitor.
+    obs_of: Vec<usize>,
+    /// Sources whose value is a function of time alone, so that u(t + h) of one step serves as
+    /// u(t) of the next.
+    smooth: Vec<bool>,
+    /// The sources not constant within a step (columns for u(t + h/2) and u(t + h)).
+    moving: Vec<usize>,
+}
+
+impl<'a> Sparse<'a> {
+    /// Composes the step for `h`, or `None`: no sparse-only kernel, the exact method, or a
+    /// step that would fill in.
+    pub fn new(program: &'a Program, method: Method, h: f64) -> Option<Sparse<'a>> {
+        let kernel = program.kernel.as_ref()?;
+        if kernel.dense().is_some() {
+            return None;
+        }
+        let hops = match method {
+            Method::Euler => 1,
+            Method::Heun => 2,
+            Method::Rk4 => 4,
+            Method::Exact => return None,
+        };
+        let n = program.n_states;
+        let s = kernel.sources().len();
+        // Column of each slot: states keep theirs, source k's output is n + k.
+        let mut col_of = vec![u32::MAX; kernel.n_slots()];
+        for (j, c) in col_of.iter_mut().enumerate().take(n) {
+            *c = j as u32;
+        }
+        for (k, &(_, slot)) in kernel.sources().iter().enumerate() {
+            col_of[slot as usize] = (n + k) as u32;
+        }
+        let mapped = |watched: bool, i: usize| {
+            let (cols, vals, konst) = kernel.sparse_row(watched, i);
+            let terms: Vec<(u32, f64)> = cols
+                .iter()
+                .map(|&c| col_of[c as usize])
+                .zip(vals.iter().copied())
+                .collect();
+            (terms, konst)
+        };
+        let mut derivs = Csr::new();
+        for i in 0..n {
+            let (terms, konst) = mapped(false, i);
+            if terms.iter().any(|&(c, _)| c == u32::MAX) {
+                return None;
+            }
+            derivs.push(terms, konst);
+        }
+        let moving: Vec<usize> = (0..s)
+            .filter(|&c| !program.sources[kernel.sources()[c].0 as usize].constant_in_step())
+            .collect();
+        let step = compose(&derivs, n, s, method, hops, &moving, h)?;
+
+        // Monitors: ± one state is read off the state; the other rows are computed once per
+        // distinct row up to sign (found by hashing, sign fixed by the first term).
+        let mut rows = Csr::new();
+        let mut state_obs = Vec::new();
+        let mut state_at: HashMap<usize, usize> = HashMap::new();
+        let mut row_at: HashMap<(Vec<(u32, u64)>, u64), usize> = HashMap::new();
+        let mut reps = Vec::with_capacity(program.monitors.len());
+        for m in 0..program.monitors.len() {
+            let (terms, konst) = mapped(true, m);
+            if terms.iter().any(|&(c, _)| c == u32::MAX) {
+                return None;
+            }
+            if let [(j, v)] = terms[..] {
+                if (j as usize) < n && v.abs() == 1.0 && konst == 0.0 {
+                    let next = state_obs.len();
+                    let o = *state_at.entry(j as usize).or_insert(next);
+                    if o == next {
+                        state_obs.push(j as usize);
+                    }
+                    reps.push((true, o));
+                    continue;
+                }
+            }
+            let flip = terms.first().map_or(konst, |t| t.1) < 0.0;
+            let sign = if flip { -1.0 } else { 1.0 };
+            let key = (
+                terms
+                    .iter()
+                    .map(|&(c, v)| (c, (sign * v + 0.0).to_bits()))
+                    .collect(),
+                (sign * konst + 0.0).to_bits(),
+            );
+            let next = rows.rows();
+            let r = *row_at.entry(key).or_insert(next);
+            if r == next {
+                rows.push(terms, konst);
+            }
+            reps.push((false, r));
+        }
+        let ns = state_obs.len();
+        let obs_of = reps
+            .iter()
+            .map(|&(state, o)| if state { o } else { ns + o })
+            .collect();
+        let smooth = kernel
+            .sources()
+            .iter()
+            .map(|&(source, _)| program.sources[source as usize].smooth())
+            .collect();
+        Some(Sparse {
+            program,
+            kernel,
+            n,
+            s,
+            h,
+            step,
+            rows,
+            state_obs,
+            obs_of,
+            smooth,
+            moving,
+        })
+    }
+
+    /// Whether a step of `h` may use the composed matrix (the grid's steps differ from `dt`
+    /// only by the rounding of `t0 + i·dt`).
+    #[inline]
+    fn fits(&self, h: f64) -> bool {
+        (h - self.h).abs() <= 1e-9 * self.h
+    }
+
+    /// The sources at `t` into `u`; a smooth one keeps its value when `cached` says `u`
+    /// already holds this very time.
+    #[inline]
+    fn sources(&self, t: f64, cached: bool, u: &mut [f64]) {
+        for ((u, &(source, _)), &smooth) in
+            u.iter_mut().zip(self.kernel.sources()).zip(&self.smooth)
+        {
+            if !(cached && smooth) {
+                *u = self.program.sources[source as usize].value(t, t);
+            }
+        }
+    }
+
+    /// The moving sources at t + h/2 and t + h of a step from `t`, into their columns of z.
+    #[inline]
+    fn step_sources(&self, t: f64, h: f64, z: &mut [f64]) {
+        let (n, s, r) = (self.n, self.s, self.moving.len());
+        for (m, &k) in self.moving.iter().enumerate() {
+            let source = &self.program.sources[self.kernel.sources()[k].0 as usize];
+            z[n + s + m] = source.value(t + 0.5 * h, t);
+            z[n + s + r + m] = source.value(t + h, t);
+        }
+    }
+
+    /// After a folded step to `t + h`: each moving source's u(t + h) as the next step's u(t).
+    #[inline]
+    fn carry_sources(&self, z: &mut [f64]) {
+        let (n, s, r) = (self.n, self.s, self.moving.len());
+        for (m, &k) in self.moving.iter().enumerate() {
+            z[n + k] = z[n + s + r + m];
+        }
+    }
+
+    fn observed(&self) -> usize {
+        self.state_obs.len() + self.rows.rows()
+    }
+
+    /// The distinct monitor values at `[y, u(t)]` into `obs`.
+    #[inline]
+    fn observe(&self, z: &[f64], obs: &mut [f64]) {
+        let (states, rows) = obs.split_at_mut(self.state_obs.len());
+        for (o, &j) in states.iter_mut().zip(&self.state_obs) {
+            *o = z[j];
+        }
+        self.rows.apply(z, rows);
+    }
+}
+
+/// The step as rows over z = [y, u(t), u_moving(t + h/2), u_moving(t + h)], composed by
+/// `Method::advance` on probes (see the module's comment), or `None` when it would fill in.
+fn compose(
+    derivs: &Csr,
+    n: usize,
+    s: usize,
+    method: Method,
+    hops: usize,
+    moving: &[usize],
+    h: f64,
+) -> Option<Csr> {
+    let budget = MAX_FILL * (derivs.col.len() + n);
+    // The pattern of the states' part: row i reaches the states within `hops` of it.
+    let mut pattern = Csr::new();
+    let mut stamp = vec![usize::MAX; n];
+    let mut level: Vec<u32> = Vec::new();
+    let mut next: Vec<u32> = Vec::new();
+    let mut row: Vec<u32> = Vec::new();
+    for i in 0..n {
+        row.clear();
+        level.clear();
+        stamp[i] = i;
+        row.push(i as u32);
+        level.push(i as u32);
+        for _ in 0..hops {
+            next.clear();
+            for &r in &level {
+                for &c in derivs.row(r as usize).0 {
+                    let c = c as usize;
+                    if c < n && stamp[c] != i {
+                        stamp[c] = i;
+                        next.push(c as u32);
+                    }
+                }
+            }
+            row.extend_from_slice(&next);
+            std::mem::swap(&mut level, &mut next);
+        }
+        row.sort_unstable();
+        pattern.col.extend_from_slice(&row);
+        pattern.start.push(pattern.col.len());
+        if pattern.col.len() > budget {
+            return None;
+        }
+    }
+    // Greedy colouring of the columns: two columns sharing a row get different colours. The
+    // work is Σ (row length)², bounded with the fill.
+    let mut by_col: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for i in 0..n {
+        for &j in pattern.row(i).0 {
+            by_col[j as usize].push(i as u32);
+        }
+    }
+    let mut color = vec![usize::MAX; n];
+    let mut taken = [usize::MAX; MAX_GROUPS];
+    let mut colors = 0;
+    let mut work = 0usize;
+    for j in 0..n {
+        for &i in &by_col[j] {
+            let cols = pattern.row(i as usize).0;
+            work += cols.len();
+            for &c in cols {
+                if let Some(t) = taken.get_mut(color[c as usize]) {
+                    *t = j;
+                }
+            }
+        }
+        if work > MAX_GROUPS * budget {
+            return None;
+        }
+        let c = taken.iter().position(|&t| t != j)?;
+        color[j] = c;
+        colors = colors.max(c + 1);
+    }
+    drop(by_col);
+
+    // The probes: each colour over y, each source column over u (a source constant within the
+    // step at all three of its times, a moving one at each time alone), the constant.
+    let r = moving.len();
+    let mut probes: Vec<(Vec<(usize, usize)>, bool)> = (0..colors).map(|_| (vec![], false)).collect();
+    let mut source_cols = Vec::new();
+    for c in 0..s {
+        if moving.contains(&c) {
+            source_cols.push(vec![(0, c)]);
+        } else {
+            source_cols.push(vec![(0, c), (1, c), (2, c)]);
+        }
+    }
+    for &c in moving {
+        source_cols.push(vec![(1, c)]);
+    }
+    for &c in moving {
+        source_cols.push(vec![(2, c)]);
+    }
+    probes.extend(source_cols.into_iter().map(|u| (u, false)));
+    probes.push((vec![], true));
+    if probes.len() > 2 * MAX_GROUPS {
+        return None;
+    }
+    let mut outs: Vec<Vec<f64>> = Vec::with_capacity(probes.len());
+    let mut y = vec![0.0; n];
+    let mut slots = vec![0.0; n];
+    let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n]);
+    for (g, (us, one)) in probes.iter().enumerate() {
+        let mut u = vec![[0.0; 3]; s];
+        for &(stage, c) in us {
+            u[c][stage] = 1.0;
+        }
+        let one = if *one { 1.0 } else { 0.0 };
+        // The derivatives at the stage point `x`, sources at `stage` (0: t, 1: t + h/2, 2:
+        // t + h), of the probe.
+        let f = |x: &[f64], stage: usize, k: &mut [f64]| {
+            for (i, k) in k.iter_mut().enumerate() {
+                let (cols, vals) = derivs.row(i);
+                let mut acc = derivs.konst[i] * one;
+                for (&c, &v) in cols.iter().zip(vals) {
+                    let c = c as usize;
+                    acc += v * if c < n { x[c] } else { u[c - n][stage] };
+                }
+                *k = acc;
+            }
+        };
+        for (j, y) in y.iter_mut().enumerate() {
+            *y = if g < colors && color[j] == g { 1.0 } else { 0.0 };
+        }
+        f(&y, 0, &mut k[0]);
+        // Time 0 stands for t: a stage at h is the step's end.
+        method.advance(0.0, h, &mut y, &mut slots, &mut k, |at, x, k| {
+            f(x, if at == h { 2 } else { 1 }, k)
+        });
+        outs.push(y.clone());
+    }
+    let (sources_at, konst_at) = (colors, probes.len() - 1);
+    let mut step = Csr::new();
+    for i in 0..n {
+        let states = pattern
+            .row(i)
+            .0
+            .iter()
+            .map(|&j| (j, outs[color[j as usize]][i]));
+        let inputs = (0..s + 2 * r).map(|c| ((n + c) as u32, outs[sources_at + c][i]));
+        step.push(states.chain(inputs), outs[konst_at][i]);
+        if step.col.len() > budget {
+            return None;
+        }
+    }
+    Some(step)
+}
+
+/// The fixed-step loop of `super::solve_with_policy` on the sparse folded step: per point the
+/// sources once per distinct time, every lamp (the states' read off the state, the other
+/// distinct rows by one product) updated branch-free, one product for the step; the signals
+/// at output times from the full evaluation, as the plain loop. A step of another length (a
+/// source breakpoint, the last step) takes the stage-by-stage kernel step.
+pub(super) fn solve(
+    f: &Sparse,
+    cfg: &RunConfig,
+    state: &mut State,
+    sink: &mut impl Sink,
+) -> RunReport {
+    let p = f.program;
+    let (n, s, r) = (f.n, f.s, f.moving.len());
+    let t0 = state.t;
+    let mut z = vec![0.0; n + s + 2 * r];
+    z[..n].copy_from_slice(&state.y);
+    let mut y_new = vec![0.0; n];
+    let mut obs = vec![0.0; f.observed()];
+    let mut lamps = Lamps::new(obs.len());
+    let mut watched = vec![0.0; p.monitors.len()];
+    let mut probes = vec![0.0; p.probes.len()];
+    let limit = p.overload;
+    let blowup = DIVERGED * limit;
+    let mut slots = p.initial_slots();
+    let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n]);
+
+    let mut grid = Grid::new(cfg, t0, &p.breakpoints);
+    let steps_total = grid.last;
+    let mut t = t0;
+    let mut steps = 0;
+    let mut outcome = Outcome::Completed;
+    // Grid intervals until the next recorded one: a countdown, not a division per step.
+    let mut countdown = 0usize;
+    // The time u(t + h) of the last step was taken at.
+    let mut cached_t = f64::NAN;
+    'grid: for i in 0..=steps_total {
+        let multiple = countdown == 0;
+        countdown = if multiple {
+            cfg.every.wrapping_sub(1)
+        } else {
+            countdown - 1
+        };
+        loop {
+            let (target, last) = grid.target(i, t);
+            let h = target - t;
+            let cached = t == cached_t;
+            if cached {
+                f.carry_sources(&mut z);
+            }
+            f.sources(t, cached, &mut z[n..n + s]);
+            if grid.sampling_with(i, t, multiple) {
+                slots[..n].copy_from_slice(&z[..n]);
+                p.eval(t, t, &mut slots, &mut k[0]);
+                for (v, &(slot, scale)) in probes.iter_mut().zip(&p.probes) {
+                    *v = slots[slot as usize] * scale;
+                }
+                sink.sample(t, &probes);
+                if sink.done() {
+                    break 'grid;
+                }
+            }
+            // Every lamp at every point, by selects. A non-finite or blown-up value (NaN fails
+            // `<=`) or state takes the per-amplifier path, which names the first one in
+            // monitor order as the plain loop does.
+            f.observe(&z, &mut obs);
+            let mut bad = z[..n].iter().fold(0.0, |a, v| a + v * 0.0) != 0.0;
+            for o in &obs {
+                // Negated on purpose: NaN must count as bad, and `>` would let it pass.
+                #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                let out = !(o.abs() <= blowup);
+                bad |= out;
+            }
+            if bad {
+                let mut amps = lamps.stats(&f.obs_of);
+                for (w, &o) in watched.iter_mut().zip(&f.obs_of) {
+                    *w = obs[o];
+                }
+                let diverged = observe(&watched, &z[..n], &mut amps, t, h.max(0.0), limit, blowup);
+                lamps = Lamps::from_stats(&amps, &f.obs_of, obs.len());
+                if let Some(m) = diverged {
+                    outcome = Outcome::Diverged { monitor: m, t };
+                    break 'grid;
+                }
+            } else {
+                lamps.observe(&obs, t, h.max(0.0), limit);
+            }
+            if i == steps_total {
+                break 'grid;
+            }
+            if f.fits(h) {
+                f.step_sources(t, h, &mut z);
+                f.step.apply(&z, &mut y_new);
+                z[..n].copy_from_slice(&y_new);
+                cached_t = t + h;
+            } else {
+                slots[..n].copy_from_slice(&z[..n]);
+                p.eval_derivs(t, t, &mut slots, &mut k[0]);
+                cfg.method
+                    .advance(t, h, &mut z[..n], &mut slots, &mut k, |at, slots, k| {
+                        p.eval_derivs(at, t, slots, k)
+                    });
+                cached_t = f64::NAN;
+            }
+            steps += 1;
+            t = target;
+            grid.reached(t);
+            if last {
+                break;
+            }
+        }
+    }
+    state.t = t;
+    state.y.copy_from_slice(&z[..n]);
+    RunReport {
+        steps,
+        amps: lamps.stats(&f.obs_of),
+        outcome,
+        state: z[..n].to_vec(),
+    }
+}
