@@ -60,6 +60,11 @@ impl Csr {
         (&self.col[s..e], &self.val[s..e])
     }
 
+    /// Row `i`'s columns (of a pattern, which has no values).
+    fn cols(&self, i: usize) -> &[u32] {
+        &self.col[self.start[i]..self.start[i + 1]]
+    }
+
     /// `out = rows · z + konst`, each entry summed in column order.
     #[inline(always)]
     fn apply(&self, z: &[f64], out: &mut [f64]) {
@@ -310,7 +315,7 @@ fn compose(
     // work is Σ (row length)², bounded with the fill.
     let mut by_col: Vec<Vec<u32>> = vec![Vec::new(); n];
     for i in 0..n {
-        for &j in pattern.row(i).0 {
+        for &j in pattern.cols(i) {
             by_col[j as usize].push(i as u32);
         }
     }
@@ -320,7 +325,7 @@ fn compose(
     let mut work = 0usize;
     for j in 0..n {
         for &i in &by_col[j] {
-            let cols = pattern.row(i as usize).0;
+            let cols = pattern.cols(i as usize);
             work += cols.len();
             for &c in cols {
                 if let Some(t) = taken.get_mut(color[c as usize]) {
@@ -397,8 +402,7 @@ fn compose(
     let mut step = Csr::new();
     for i in 0..n {
         let states = pattern
-            .row(i)
-            .0
+            .cols(i)
             .iter()
             .map(|&j| (j, outs[color[j as usize]][i]));
         let inputs = (0..s + 2 * r).map(|c| ((n + c) as u32, outs[sources_at + c][i]));
@@ -475,9 +479,11 @@ pub(super) fn solve(
             // `<=`) or state takes the per-amplifier path, which names the first one in
             // monitor order as the plain loop does.
             f.observe(&z, &mut obs);
-            let mut bad = z[..n].iter().fold(0.0, |a, v| a + v * 0.0) != 0.0;
+            // Negated on purpose: NaN must count as bad, and `>` would let it pass. (Or-ed
+            // comparisons, not a sum: this loop vectorises.)
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            let mut bad = z[..n].iter().fold(false, |b, v| b | !(v.abs() <= f64::MAX));
             for o in &obs {
-                // Negated on purpose: NaN must count as bad, and `>` would let it pass.
                 #[allow(clippy::neg_cmp_op_on_partial_ord)]
                 let out = !(o.abs() <= blowup);
                 bad |= out;
@@ -528,5 +534,64 @@ pub(super) fn solve(
         amps: lamps.stats(&f.obs_of),
         outcome,
         state: z[..n].to_vec(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rows of `n` states, each `(column, value)` terms and no constant.
+    fn rows(n: usize, terms: impl Fn(usize) -> Vec<(u32, f64)>) -> Csr {
+        let mut d = Csr::new();
+        for i in 0..n {
+            d.push(terms(i), 0.0);
+        }
+        d
+    }
+
+    /// The lag chain's RK4 step has a band of five (four hops back) and equals the dense
+    /// composition of I + hA + (hA)²/2 + (hA)³/6 + (hA)⁴/24 computed here by matrix products.
+    #[test]
+    fn a_chains_step_is_the_rk4_polynomial() {
+        let (n, h) = (200, 0.1);
+        let d = rows(n, |i| {
+            let mut t = vec![(i as u32, -0.5)];
+            if i > 0 {
+                t.insert(0, ((i - 1) as u32, 1.0));
+            }
+            t
+        });
+        let m = compose(&d, n, 0, Method::Rk4, 4, &[], h).expect("folds");
+        let a = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+            h * if i == j { -0.5 } else if j + 1 == i { 1.0 } else { 0.0 }
+        });
+        let eye = nalgebra::DMatrix::<f64>::identity(n, n);
+        let a2 = &a * &a;
+        let a3 = &a2 * &a;
+        let want = &eye + &a + &a2 / 2.0 + &a3 / 6.0 + &a3 * &a / 24.0;
+        for i in 0..n {
+            let (cols, vals) = m.row(i);
+            assert_eq!(cols.len(), (i + 1).min(5), "row {i}");
+            for (&c, &v) in cols.iter().zip(vals) {
+                let w = want[(i, c as usize)];
+                assert!((v - w).abs() <= 1e-15 * w.abs().max(1e-300), "{i},{c}: {v} vs {w}");
+            }
+        }
+    }
+
+    /// An arrow (state 0 reads every state, every state reads state 0) fills the step in:
+    /// it is not folded.
+    #[test]
+    fn a_coupling_that_fills_in_is_not_folded() {
+        let n = 400;
+        let d = rows(n, |i| {
+            if i == 0 {
+                (0..n as u32).map(|j| (j, 0.1)).collect()
+            } else {
+                vec![(0, 0.1), (i as u32, -1.0)]
+            }
+        });
+        assert!(compose(&d, n, 0, Method::Rk4, 4, &[], 0.01).is_none());
     }
 }

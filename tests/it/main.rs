@@ -35,6 +35,7 @@ mod realtime;
 mod scale;
 mod scale_assist;
 mod subcircuit;
+mod sparse_fold;
 mod sweep;
 mod switching;
 mod thesis;

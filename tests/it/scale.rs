@@ -67,7 +67,7 @@ fn run_for(c: &mut Compiled, time: f64, dt: f64, method: Method) -> Run {
 
 /// The first `n` stages of the lag chain (in y form) stepped by RK4 in plain code: stage i only
 /// reads stages before it, so a truncated chain gives exactly the stages it has.
-fn rk4_reference(n: usize, h: f64, steps: usize) -> Vec<f64> {
+pub fn rk4_reference(n: usize, h: f64, steps: usize) -> Vec<f64> {
     let f = |y: &[f64]| -> Vec<f64> {
         (0..n)
             .map(|i| {
@@ -93,7 +93,7 @@ fn rk4_reference(n: usize, h: f64, steps: usize) -> Vec<f64> {
 }
 
 /// yₙ(t) of the lag chain from rest: C·k⁻ⁿ·e^(−kt)·Σ_{j≥n} (kt)ʲ/j! (an Erlang tail).
-fn closed_form(n: usize, t: f64) -> f64 {
+pub fn closed_form(n: usize, t: f64) -> f64 {
     let x = K * t;
     let mut term = 1.0;
     for j in 1..=n {
