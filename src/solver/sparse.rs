@@ -79,6 +79,70 @@ impl Csr {
     }
 }
 
+/// The step's rows in groups of four, each group's terms padded to its longest row and stored
+/// lane by lane (so that four rows are summed side by side, four independent chains instead of
+/// one). A padding term reads `zero`, an entry of z that is always +0, times −0: it adds −0,
+/// which leaves every sum as it was, so each row is summed exactly as `Csr::apply` sums it.
+struct Packed {
+    /// Each group's first term.
+    start: Vec<usize>,
+    col: Vec<[u32; 4]>,
+    val: Vec<[f64; 4]>,
+    konst: Vec<[f64; 4]>,
+}
+
+impl Packed {
+    fn new(rows: &Csr, zero: u32) -> Packed {
+        let n = rows.rows();
+        let mut p = Packed {
+            start: vec![0],
+            col: Vec::new(),
+            val: Vec::new(),
+            konst: Vec::new(),
+        };
+        for g in 0..n.div_ceil(4) {
+            let lanes = 4 * g..(4 * g + 4).min(n);
+            let width = lanes.clone().map(|i| rows.row(i).0.len()).max().unwrap_or(0);
+            let mut konst = [0.0; 4];
+            for k in 0..width {
+                let (mut c, mut v) = ([zero; 4], [-0.0; 4]);
+                for (l, i) in lanes.clone().enumerate() {
+                    let (cols, vals) = rows.row(i);
+                    if k < cols.len() {
+                        (c[l], v[l]) = (cols[k], vals[k]);
+                    }
+                    konst[l] = rows.konst[i];
+                }
+                p.col.push(c);
+                p.val.push(v);
+            }
+            p.konst.push(konst);
+            p.start.push(p.col.len());
+        }
+        p
+    }
+
+    /// `out = rows · z + konst` (`out` as long as the rows).
+    #[inline(always)]
+    fn apply(&self, z: &[f64], out: &mut [f64]) {
+        for ((o, w), k) in out
+            .chunks_mut(4)
+            .zip(self.start.windows(2))
+            .zip(&self.konst)
+        {
+            let mut acc = *k;
+            for (c, v) in self.col[w[0]..w[1]].iter().zip(&self.val[w[0]..w[1]]) {
+                for l in 0..4 {
+                    acc[l] += v[l] * z[c[l] as usize];
+                }
+            }
+            for (o, a) in o.iter_mut().zip(acc) {
+                *o = a;
+            }
+        }
+    }
+}
+
 pub(super) struct Sparse<'a> {
     program: &'a Program,
     kernel: &'a Kernel,
@@ -86,12 +150,15 @@ pub(super) struct Sparse<'a> {
     s: usize,
     /// The step length the matrix was composed for.
     h: f64,
-    /// n rows over z = [y, u(t), u_moving(t + h/2), u_moving(t + h)].
-    step: Csr,
+    /// n rows over z = [y, u(t), u_moving(t + h/2), u_moving(t + h), 0].
+    step: Packed,
     /// The distinct computed monitor rows, over `[y, u(t)]`.
     rows: Csr,
     /// Monitor values to check, in order: the states gathered from `state_obs`, then `rows`.
     state_obs: Vec<usize>,
+    /// Whether the monitor values are just `y[..state_obs.len()]` (no rows, states in order):
+    /// then they are read in place.
+    in_place: bool,
     /// Index into the observed values of each monitor.
     obs_of: Vec<usize>,
     /// Sources whose value is a function of time alone, so that u(t + h) of one step serves as
@@ -125,51 +192,46 @@ impl<'a> Sparse<'a> {
         for (k, &(_, slot)) in kernel.sources().iter().enumerate() {
             col_of[slot as usize] = (n + k) as u32;
         }
-        let mapped = |watched: bool, i: usize| {
-            let (cols, vals, konst) = kernel.sparse_row(watched, i);
-            let terms: Vec<(u32, f64)> = cols
-                .iter()
-                .map(|&c| col_of[c as usize])
-                .zip(vals.iter().copied())
-                .collect();
-            (terms, konst)
-        };
-        let mut derivs = Csr::new();
-        for i in 0..n {
-            let (terms, konst) = mapped(false, i);
-            if terms.iter().any(|&(c, _)| c == u32::MAX) {
-                return None;
+        let mut mapped = Csr::new();
+        for (watched, rows) in [(false, n), (true, program.monitors.len())] {
+            for i in 0..rows {
+                let (cols, vals, konst) = kernel.sparse_row(watched, i);
+                let cols = cols.iter().map(|&c| col_of[c as usize]);
+                mapped.push(cols.zip(vals.iter().copied()), konst);
             }
-            derivs.push(terms, konst);
         }
+        if mapped.col.contains(&u32::MAX) {
+            return None;
+        }
+        // The derivatives are the first n rows, the monitors the others.
+        let derivs = &mapped;
         let moving: Vec<usize> = (0..s)
             .filter(|&c| !program.sources[kernel.sources()[c].0 as usize].constant_in_step())
             .collect();
-        let step = compose(&derivs, n, s, method, hops, &moving, h)?;
+        let step = compose(derivs, n, s, method, hops, &moving, h)?;
+        let step = Packed::new(&step, (n + s + 2 * moving.len()) as u32);
 
         // Monitors: ± one state is read off the state; the other rows are computed once per
         // distinct row up to sign (found by hashing, sign fixed by the first term).
         let mut rows = Csr::new();
         let mut state_obs = Vec::new();
-        let mut state_at: HashMap<usize, usize> = HashMap::new();
+        let mut state_at = vec![usize::MAX; n];
         let mut row_at: HashMap<(Vec<(u32, u64)>, u64), usize> = HashMap::new();
         let mut reps = Vec::with_capacity(program.monitors.len());
         for m in 0..program.monitors.len() {
-            let (terms, konst) = mapped(true, m);
-            if terms.iter().any(|&(c, _)| c == u32::MAX) {
-                return None;
-            }
-            if let [(j, v)] = terms[..] {
-                if (j as usize) < n && v.abs() == 1.0 && konst == 0.0 {
-                    let next = state_obs.len();
-                    let o = *state_at.entry(j as usize).or_insert(next);
-                    if o == next {
-                        state_obs.push(j as usize);
+            let ((cols, vals), konst) = (mapped.row(n + m), mapped.konst[n + m]);
+            if let ([j], [v]) = (cols, vals) {
+                let j = *j as usize;
+                if j < n && v.abs() == 1.0 && konst == 0.0 {
+                    if state_at[j] == usize::MAX {
+                        state_at[j] = state_obs.len();
+                        state_obs.push(j);
                     }
-                    reps.push((true, o));
+                    reps.push((true, state_at[j]));
                     continue;
                 }
             }
+            let terms: Vec<(u32, f64)> = cols.iter().copied().zip(vals.iter().copied()).collect();
             let flip = terms.first().map_or(konst, |t| t.1) < 0.0;
             let sign = if flip { -1.0 } else { 1.0 };
             let key = (
@@ -187,6 +249,7 @@ impl<'a> Sparse<'a> {
             reps.push((false, r));
         }
         let ns = state_obs.len();
+        let in_place = rows.rows() == 0 && state_obs.iter().enumerate().all(|(i, &j)| i == j);
         let obs_of = reps
             .iter()
             .map(|&(state, o)| if state { o } else { ns + o })
@@ -205,6 +268,7 @@ impl<'a> Sparse<'a> {
             step,
             rows,
             state_obs,
+            in_place,
             obs_of,
             smooth,
             moving,
@@ -255,14 +319,18 @@ impl<'a> Sparse<'a> {
         self.state_obs.len() + self.rows.rows()
     }
 
-    /// The distinct monitor values at `[y, u(t)]` into `obs`.
+    /// The distinct monitor values at `[y, u(t)]`: in place, or computed into `obs`.
     #[inline]
-    fn observe(&self, z: &[f64], obs: &mut [f64]) {
+    fn observe<'z>(&self, z: &'z [f64], obs: &'z mut [f64]) -> &'z [f64] {
+        if self.in_place {
+            return &z[..self.state_obs.len()];
+        }
         let (states, rows) = obs.split_at_mut(self.state_obs.len());
         for (o, &j) in states.iter_mut().zip(&self.state_obs) {
             *o = z[j];
         }
         self.rows.apply(z, rows);
+        obs
     }
 }
 
@@ -313,10 +381,20 @@ fn compose(
     }
     // Greedy colouring of the columns: two columns sharing a row get different colours. The
     // work is Σ (row length)², bounded with the fill.
-    let mut by_col: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut by_col = Csr::new();
+    by_col.start = vec![0; n + 1];
+    for &j in &pattern.col {
+        by_col.start[j as usize + 1] += 1;
+    }
+    for j in 0..n {
+        by_col.start[j + 1] += by_col.start[j];
+    }
+    by_col.col = vec![0; pattern.col.len()];
+    let mut fill = by_col.start.clone();
     for i in 0..n {
         for &j in pattern.cols(i) {
-            by_col[j as usize].push(i as u32);
+            by_col.col[fill[j as usize]] = i as u32;
+            fill[j as usize] += 1;
         }
     }
     let mut color = vec![usize::MAX; n];
@@ -324,7 +402,7 @@ fn compose(
     let mut colors = 0;
     let mut work = 0usize;
     for j in 0..n {
-        for &i in &by_col[j] {
+        for &i in by_col.cols(j) {
             let cols = pattern.cols(i as usize);
             work += cols.len();
             for &c in cols {
@@ -428,9 +506,11 @@ pub(super) fn solve(
     let p = f.program;
     let (n, s, r) = (f.n, f.s, f.moving.len());
     let t0 = state.t;
-    let mut z = vec![0.0; n + s + 2 * r];
+    // z = [y, u(t), u_moving(t + h/2), u_moving(t + h), 0]; the step writes the next y into
+    // `z_next`, and the two are swapped.
+    let mut z = vec![0.0; n + s + 2 * r + 1];
     z[..n].copy_from_slice(&state.y);
-    let mut y_new = vec![0.0; n];
+    let mut z_next = z.clone();
     let mut obs = vec![0.0; f.observed()];
     let mut lamps = Lamps::new(obs.len());
     let mut watched = vec![0.0; p.monitors.len()];
@@ -478,12 +558,12 @@ pub(super) fn solve(
             // Every lamp at every point, by selects. A non-finite or blown-up value (NaN fails
             // `<=`) or state takes the per-amplifier path, which names the first one in
             // monitor order as the plain loop does.
-            f.observe(&z, &mut obs);
+            let seen = f.observe(&z, &mut obs);
             // Negated on purpose: NaN must count as bad, and `>` would let it pass. (Or-ed
             // comparisons, not a sum: this loop vectorises.)
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
             let mut bad = z[..n].iter().fold(false, |b, v| b | !(v.abs() <= f64::MAX));
-            for o in &obs {
+            for o in seen {
                 #[allow(clippy::neg_cmp_op_on_partial_ord)]
                 let out = !(o.abs() <= blowup);
                 bad |= out;
@@ -491,7 +571,7 @@ pub(super) fn solve(
             if bad {
                 let mut amps = lamps.stats(&f.obs_of);
                 for (w, &o) in watched.iter_mut().zip(&f.obs_of) {
-                    *w = obs[o];
+                    *w = seen[o];
                 }
                 let diverged = observe(&watched, &z[..n], &mut amps, t, h.max(0.0), limit, blowup);
                 lamps = Lamps::from_stats(&amps, &f.obs_of, obs.len());
@@ -500,15 +580,16 @@ pub(super) fn solve(
                     break 'grid;
                 }
             } else {
-                lamps.observe(&obs, t, h.max(0.0), limit);
+                lamps.observe(seen, t, h.max(0.0), limit);
             }
             if i == steps_total {
                 break 'grid;
             }
             if f.fits(h) {
                 f.step_sources(t, h, &mut z);
-                f.step.apply(&z, &mut y_new);
-                z[..n].copy_from_slice(&y_new);
+                f.step.apply(&z, &mut z_next[..n]);
+                z_next[n..].copy_from_slice(&z[n..]);
+                std::mem::swap(&mut z, &mut z_next);
                 cached_t = t + h;
             } else {
                 slots[..n].copy_from_slice(&z[..n]);
