@@ -89,6 +89,8 @@ struct Packed {
     col: Vec<[u32; 4]>,
     val: Vec<[f64; 4]>,
     konst: Vec<[f64; 4]>,
+    /// One more than the largest column: `apply` checks z against it once, not per term.
+    width: usize,
 }
 
 impl Packed {
@@ -99,10 +101,15 @@ impl Packed {
             col: Vec::new(),
             val: Vec::new(),
             konst: Vec::new(),
+            width: zero as usize + 1,
         };
         for g in 0..n.div_ceil(4) {
             let lanes = 4 * g..(4 * g + 4).min(n);
-            let width = lanes.clone().map(|i| rows.row(i).0.len()).max().unwrap_or(0);
+            let width = lanes
+                .clone()
+                .map(|i| rows.row(i).0.len())
+                .max()
+                .unwrap_or(0);
             let mut konst = [0.0; 4];
             for k in 0..width {
                 let (mut c, mut v) = ([zero; 4], [-0.0; 4]);
@@ -119,12 +126,19 @@ impl Packed {
             p.konst.push(konst);
             p.start.push(p.col.len());
         }
+        p.width = p
+            .col
+            .iter()
+            .flatten()
+            .map(|&c| c as usize + 1)
+            .fold(p.width, usize::max);
         p
     }
 
     /// `out = rows · z + konst` (`out` as long as the rows).
     #[inline(always)]
     fn apply(&self, z: &[f64], out: &mut [f64]) {
+        assert!(z.len() >= self.width, "z covers every column");
         for ((o, w), k) in out
             .chunks_mut(4)
             .zip(self.start.windows(2))
@@ -133,7 +147,10 @@ impl Packed {
             let mut acc = *k;
             for (c, v) in self.col[w[0]..w[1]].iter().zip(&self.val[w[0]..w[1]]) {
                 for l in 0..4 {
-                    acc[l] += v[l] * z[c[l] as usize];
+                    // SAFETY: every column is below `width` (`new` computed it over all of
+                    // them; the fields are private and never written after) and `z` is at
+                    // least that long, asserted above.
+                    acc[l] += v[l] * unsafe { *z.get_unchecked(c[l] as usize) };
                 }
             }
             for (o, a) in o.iter_mut().zip(acc) {
@@ -423,7 +440,8 @@ fn compose(
     // The probes: each colour over y, each source column over u (a source constant within the
     // step at all three of its times, a moving one at each time alone), the constant.
     let r = moving.len();
-    let mut probes: Vec<(Vec<(usize, usize)>, bool)> = (0..colors).map(|_| (vec![], false)).collect();
+    let mut probes: Vec<(Vec<(usize, usize)>, bool)> =
+        (0..colors).map(|_| (vec![], false)).collect();
     let mut source_cols = Vec::new();
     for c in 0..s {
         if moving.contains(&c) {
@@ -443,48 +461,63 @@ fn compose(
     if probes.len() > 2 * MAX_GROUPS {
         return None;
     }
-    let mut outs: Vec<Vec<f64>> = Vec::with_capacity(probes.len());
-    let mut y = vec![0.0; n];
-    let mut slots = vec![0.0; n];
-    let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n]);
-    for (g, (us, one)) in probes.iter().enumerate() {
-        let mut u = vec![[0.0; 3]; s];
+    // All probes in one step of the method: entry i·G + g of each vector is state i under
+    // probe g (the method's formulas act entry by entry, so they apply to each probe alone).
+    let groups = probes.len();
+    let mut u = vec![0.0; 3 * s * groups];
+    let mut one = vec![0.0; groups];
+    for (g, (us, konst)) in probes.iter().enumerate() {
         for &(stage, c) in us {
-            u[c][stage] = 1.0;
+            u[(3 * c + stage) * groups + g] = 1.0;
         }
-        let one = if *one { 1.0 } else { 0.0 };
-        // The derivatives at the stage point `x`, sources at `stage` (0: t, 1: t + h/2, 2:
-        // t + h), of the probe.
-        let f = |x: &[f64], stage: usize, k: &mut [f64]| {
-            for (i, k) in k.iter_mut().enumerate() {
-                let (cols, vals) = derivs.row(i);
-                let mut acc = derivs.konst[i] * one;
-                for (&c, &v) in cols.iter().zip(vals) {
-                    let c = c as usize;
-                    acc += v * if c < n { x[c] } else { u[c - n][stage] };
-                }
-                *k = acc;
-            }
-        };
-        for (j, y) in y.iter_mut().enumerate() {
-            *y = if g < colors && color[j] == g { 1.0 } else { 0.0 };
-        }
-        f(&y, 0, &mut k[0]);
-        // Time 0 stands for t: a stage at h is the step's end.
-        method.advance(0.0, h, &mut y, &mut slots, &mut k, |at, x, k| {
-            f(x, if at == h { 2 } else { 1 }, k)
-        });
-        outs.push(y.clone());
+        one[g] = if *konst { 1.0 } else { 0.0 };
     }
+    // The derivatives at the stage point `x`, sources at `stage` (0: t, 1: t + h/2, 2: t + h),
+    // of every probe.
+    let f = |x: &[f64], stage: usize, k: &mut [f64]| {
+        for (i, k) in k.chunks_exact_mut(groups).enumerate() {
+            let (cols, vals) = derivs.row(i);
+            for (k, o) in k.iter_mut().zip(&one) {
+                *k = derivs.konst[i] * o;
+            }
+            for (&c, &v) in cols.iter().zip(vals) {
+                let c = c as usize;
+                let from = if c < n {
+                    &x[c * groups..(c + 1) * groups]
+                } else {
+                    let at = (3 * (c - n) + stage) * groups;
+                    &u[at..at + groups]
+                };
+                for (k, x) in k.iter_mut().zip(from) {
+                    *k += v * x;
+                }
+            }
+        }
+    };
+    let mut y = vec![0.0; n * groups];
+    for (j, &c) in color.iter().enumerate() {
+        y[j * groups + c] = 1.0;
+    }
+    let mut slots = vec![0.0; n * groups];
+    let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n * groups]);
+    f(&y, 0, &mut k[0]);
+    // Time 0 stands for t: a stage at h is the step's end.
+    method.advance(0.0, h, &mut y, &mut slots, &mut k, |at, x, k| {
+        f(x, if at == h { 2 } else { 1 }, k)
+    });
+    drop((slots, k));
+    let out = |i: usize, g: usize| y[i * groups + g];
     let (sources_at, konst_at) = (colors, probes.len() - 1);
     let mut step = Csr::new();
+    step.col.reserve(pattern.col.len() + n * (s + 2 * r));
+    step.val.reserve(pattern.col.len() + n * (s + 2 * r));
     for i in 0..n {
         let states = pattern
             .cols(i)
             .iter()
-            .map(|&j| (j, outs[color[j as usize]][i]));
-        let inputs = (0..s + 2 * r).map(|c| ((n + c) as u32, outs[sources_at + c][i]));
-        step.push(states.chain(inputs), outs[konst_at][i]);
+            .map(|&j| (j, out(i, color[j as usize])));
+        let inputs = (0..s + 2 * r).map(|c| ((n + c) as u32, out(i, sources_at + c)));
+        step.push(states.chain(inputs), out(i, konst_at));
         if step.col.len() > budget {
             return None;
         }
@@ -645,7 +678,13 @@ mod tests {
         });
         let m = compose(&d, n, 0, Method::Rk4, 4, &[], h).expect("folds");
         let a = nalgebra::DMatrix::from_fn(n, n, |i, j| {
-            h * if i == j { -0.5 } else if j + 1 == i { 1.0 } else { 0.0 }
+            h * if i == j {
+                -0.5
+            } else if j + 1 == i {
+                1.0
+            } else {
+                0.0
+            }
         });
         let eye = nalgebra::DMatrix::<f64>::identity(n, n);
         let a2 = &a * &a;
@@ -656,7 +695,10 @@ mod tests {
             assert_eq!(cols.len(), (i + 1).min(5), "row {i}");
             for (&c, &v) in cols.iter().zip(vals) {
                 let w = want[(i, c as usize)];
-                assert!((v - w).abs() <= 1e-15 * w.abs().max(1e-300), "{i},{c}: {v} vs {w}");
+                assert!(
+                    (v - w).abs() <= 1e-15 * w.abs().max(1e-300),
+                    "{i},{c}: {v} vs {w}"
+                );
             }
         }
     }

@@ -67,7 +67,11 @@ fn low_order_reference(method: Method, n: usize, h: f64, steps: usize) -> Vec<f6
 fn rk4_chain_of_10_000_elements_is_plain_rk4() {
     let p = program(&lag_chain(5_000));
     let (dt, steps) = (1e-2, 200);
-    let r = solver::solve(&p, &config(steps as f64 * dt, dt, Method::Rk4), &mut Discard);
+    let r = solver::solve(
+        &p,
+        &config(steps as f64 * dt, dt, Method::Rk4),
+        &mut Discard,
+    );
     assert_eq!(r.outcome, Outcome::Completed);
     assert_eq!(r.steps, steps);
     let reference = rk4_reference(100, dt, steps);
@@ -82,7 +86,11 @@ fn rk4_chain_of_10_000_elements_is_plain_rk4() {
     // RK4 moves a signal four stages per step.
     assert!(r.state[4 * steps..].iter().all(|&v| v == 0.0));
     // The plain loop over the ops: every state to rounding.
-    let plain = solver::solve(&p.without_kernel(), &config(2.0, dt, Method::Rk4), &mut Discard);
+    let plain = solver::solve(
+        &p.without_kernel(),
+        &config(2.0, dt, Method::Rk4),
+        &mut Discard,
+    );
     for (i, (a, b)) in r.state.iter().zip(&plain.state).enumerate() {
         assert!(
             (a - b).abs() <= 1e-12 * b.abs() + 1e-300,
@@ -101,10 +109,17 @@ fn heun_and_euler_chains_are_plain_heun_and_euler() {
         let reference = low_order_reference(method, 60, dt, steps);
         for (i, want) in reference.iter().enumerate() {
             let y = y_of(&r.state, i + 1);
-            assert!(close(y, *want, 1e-12), "{method} stage {}: {y:e} vs {want:e}", i + 1);
+            assert!(
+                close(y, *want, 1e-12),
+                "{method} stage {}: {y:e} vs {want:e}",
+                i + 1
+            );
         }
         let hops = if method == Method::Heun { 2 } else { 1 };
-        assert!(r.state[hops * steps..].iter().all(|&v| v == 0.0), "{method}");
+        assert!(
+            r.state[hops * steps..].iter().all(|&v| v == 0.0),
+            "{method}"
+        );
     }
 }
 
@@ -113,7 +128,11 @@ fn heun_and_euler_chains_are_plain_heun_and_euler() {
 fn gain_chain(stages: usize) -> String {
     let mut s = String::from("pot P0 0.5 <- +REF\n");
     for i in 1..=stages {
-        let prev = if i == 1 { "P0".to_string() } else { format!("A{}", i - 1) };
+        let prev = if i == 1 {
+            "P0".to_string()
+        } else {
+            format!("A{}", i - 1)
+        };
         writeln!(s, "integrator A{i} <- {prev}*10, Q{i}").unwrap();
         writeln!(s, "pot Q{i} 0.5 <- A{i}").unwrap();
     }
@@ -146,7 +165,10 @@ fn overloaded_chain_lights_the_lamps_of_the_plain_loop() {
     // lights at the first grid point past that, and stays lit to the end.
     let cross = -(0.9f64).ln() / K;
     let first = folded.amps[0].first_over.expect("stage 1 overloads");
-    assert!(first > cross && first <= cross + 1e-3 + 1e-12, "{first} vs {cross}");
+    assert!(
+        first > cross && first <= cross + 1e-3 + 1e-12,
+        "{first} vs {cross}"
+    );
     let points_over = ((1.0 - first) / 1e-3).round() as usize;
     assert!((folded.amps[0].time_over - points_over as f64 * 1e-3).abs() < 1e-9);
 }
@@ -186,7 +208,11 @@ fn a_step_between_grid_points_and_a_sine_in_a_large_patch() {
     // stage 2 also by a sine. ẋ₁ = −(u + x₁/2): x₁ = −20·(1 − e^{−(t − 0.2505)/2}) after the step.
     let mut s = String::from("step S01 time=0.2505 level=10\nsine F01 amplitude=5 freq=2\n");
     for i in 1..=400 {
-        let prev = if i == 1 { "S01".to_string() } else { format!("A{}", i - 1) };
+        let prev = if i == 1 {
+            "S01".to_string()
+        } else {
+            format!("A{}", i - 1)
+        };
         let sine = if i == 2 { ", F01" } else { "" };
         writeln!(s, "integrator A{i} <- {prev}, Q{i}{sine}").unwrap();
         writeln!(s, "pot Q{i} 0.5 <- A{i}").unwrap();
@@ -204,19 +230,32 @@ fn a_step_between_grid_points_and_a_sine_in_a_large_patch() {
     assert_eq!(folded.steps, 1001);
     assert_eq!(folded.steps, plain.steps);
     for (i, (x, y)) in folded.state.iter().zip(&plain.state).enumerate() {
-        assert!((x - y).abs() <= 1e-12 * y.abs() + 1e-300, "state {i}: {x:e} vs {y:e}");
+        assert!(
+            (x - y).abs() <= 1e-12 * y.abs() + 1e-300,
+            "state {i}: {x:e} vs {y:e}"
+        );
     }
     assert_eq!(a.0.len(), 101);
     assert_eq!(a.0.len(), b.0.len());
     for ((ta, va), (tb, vb)) in a.0.iter().zip(&b.0) {
         assert_eq!(ta, tb);
         for (x, y) in va.iter().zip(vb) {
-            assert!((x - y).abs() <= 1e-12 * y.abs() + 1e-300, "t = {ta}: {x} vs {y}");
+            assert!(
+                (x - y).abs() <= 1e-12 * y.abs() + 1e-300,
+                "t = {ta}: {x} vs {y}"
+            );
         }
     }
     let want = -20.0 * (1.0 - (-(1.0 - 0.2505) / 2.0f64).exp());
-    assert!(close(folded.state[0], want, 1e-10), "{} vs {want}", folded.state[0]);
+    assert!(
+        close(folded.state[0], want, 1e-10),
+        "{} vs {want}",
+        folded.state[0]
+    );
     // Before the step stage 1 is at rest.
-    let before = a.0.iter().find(|(t, _)| *t > 0.24).expect("a sample at 0.25");
+    let before =
+        a.0.iter()
+            .find(|(t, _)| *t > 0.24)
+            .expect("a sample at 0.25");
     assert_eq!(before.1[0], 0.0);
 }
