@@ -5,9 +5,11 @@ mod events;
 mod exact;
 mod folded;
 mod grid;
+mod lamps;
 mod method;
 mod overload;
 mod sink;
+mod sparse;
 
 pub use events::MAX_EVENTS_PER_STEP;
 pub use exact::MAX_HALF_TURN;
@@ -186,6 +188,9 @@ fn solve_inner(
     }
     if let Some(f) = folded::Folded::new(program, cfg.method, cfg.dt) {
         return folded::solve(&f, cfg, state, sink, stretching);
+    }
+    if let Some(f) = sparse::Sparse::new(program, cfg.method, cfg.dt) {
+        return sparse::solve(&f, cfg, state, sink);
     }
     let n = program.n_states;
     let t0 = state.t;

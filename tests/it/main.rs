@@ -34,6 +34,7 @@ mod pots_rounding;
 mod realtime;
 mod scale;
 mod scale_assist;
+mod sparse_fold;
 mod subcircuit;
 mod sweep;
 mod switching;
