@@ -683,16 +683,20 @@ impl Stretch {
     ) {
         let (n, s) = (f.n, f.s);
         let r = f.moving.len();
-        while at.i < end && at.t == at.cached_t {
+        if at.t != at.cached_t {
+            return;
+        }
+        // The sources as the general loop takes them: u(t + h) of the last step, and those with
+        // a breakpoint (a step's level after one) evaluated anew. No step of the stretch
+        // crosses a breakpoint, so after this first point carrying u(t + h) is the same.
+        f.carry_sources(z);
+        f.sources(at.t, at.t, true, &mut z[n..n + s]);
+        while at.i < end {
             let t1 = t0 + (at.i + 1) as f64 * dt;
             let h = t1 - at.t;
             if !(t1 + self.eps < self.breakpoint && f.fits(h)) {
                 return;
             }
-            // The sources as the general loop takes them: u(t + h) of the last step, and those
-            // with a breakpoint (a step's level after it) evaluated anew.
-            f.carry_sources(z);
-            f.sources(at.t, at.t, true, &mut z[n..n + s]);
             let zc: &[f64; C] = z[..C].try_into().expect("C columns");
             let (lo, hi): (&[f64; C], &[f64; C]) = (
                 self.lo[..C].try_into().expect("C columns"),
@@ -757,6 +761,10 @@ impl Stretch {
             at.steps += 1;
             at.t = t1;
             at.i += 1;
+            if at.t != at.cached_t {
+                return;
+            }
+            f.carry_sources(z);
         }
     }
 }
