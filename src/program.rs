@@ -137,8 +137,11 @@ pub struct Program {
     pub(crate) discrete: Vec<u32>,
 }
 
-/// The derivatives and the monitored amplifier outputs of a linear program as sparse linear
-/// forms over the state slots and the source slots: `row_i = konst_i + Σ val · slots[col]`.
+/// The derivatives and the monitored amplifier outputs of a program without piecewise ops as
+/// sparse linear forms over the state slots, the source slots and the output slots of its
+/// smooth functions: `row_i = konst_i + Σ val · slots[col]`. Each function's inputs are such
+/// forms too, over the functions before it; a stage writes the sources, then the functions in
+/// op order, then evaluates the rows.
 ///
 /// Built only by `Program::prepare`, which checks every index against the program's slot
 /// count (`SparseRows::valid`) and records that count here; its fields are private to this
@@ -149,28 +152,53 @@ pub struct Kernel {
     /// Index into `Program::sources` and output slot of each source (written before the rows
     /// are evaluated).
     sources: Vec<(u32, u32)>,
+    /// The smooth functions in op order: `slots[out] = f(inputs[x] · slots, inputs[y] · slots)`.
+    funcs: Vec<KernelFunc>,
+    inputs: SparseRows,
     derivs: SparseRows,
     watched: SparseRows,
     /// The slot count every column of `derivs` and `watched` was checked against; `eval`
     /// refuses a shorter slot vector.
     n_slots: usize,
     /// The same maps dense, row-major over the columns (states, sources, 1): what the solver
-    /// folds a whole step from (`solver::folded`). `None` for a large program, whose kernel
-    /// is sparse only.
+    /// folds a whole step from (`solver::folded`). `None` for a large or a nonlinear
+    /// program, whose kernel is sparse only.
     dense: Option<DenseMaps>,
+}
+
+/// A smooth function of a kernel: its output slot and its input rows in `Kernel::inputs`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct KernelFunc {
+    out: u32,
+    f: Func,
+    x: u32,
+    y: u32,
 }
 
 impl Kernel {
     /// A kernel of rows whose indices have been checked against `n_slots` slots, or `None`.
     fn new(
         sources: Vec<(u32, u32)>,
+        (funcs, inputs): (Vec<KernelFunc>, SparseRows),
         derivs: SparseRows,
         watched: SparseRows,
         n_slots: usize,
         dense: Option<DenseMaps>,
     ) -> Option<Kernel> {
-        (derivs.valid(n_slots) && watched.valid(n_slots)).then_some(Kernel {
+        let rows = inputs.konst.len();
+        let funcs_valid = funcs
+            .iter()
+            .all(|f| (f.out as usize) < n_slots && (f.x as usize) < rows && (f.y as usize) < rows);
+        let inputs_valid = funcs.is_empty() || inputs.valid(n_slots);
+        let ok = funcs_valid
+            && inputs_valid
+            && (funcs.is_empty() || dense.is_none())
+            && derivs.valid(n_slots)
+            && watched.valid(n_slots);
+        ok.then_some(Kernel {
             sources,
+            funcs,
+            inputs,
             derivs,
             watched,
             n_slots,
@@ -201,10 +229,20 @@ impl Kernel {
         (&rows.col[s..e], &rows.val[s..e], rows.konst[i])
     }
 
-    /// `deriv` (and `watched`, if given) from the states and source outputs in `slots`.
+    /// The functions' outputs into `slots`, then `deriv` (and `watched`, if given), from the
+    /// states and source outputs in `slots`.
     #[inline(always)]
-    fn eval(&self, slots: &[f64], deriv: &mut [f64], watched: Option<&mut [f64]>) {
+    fn eval(&self, slots: &mut [f64], deriv: &mut [f64], watched: Option<&mut [f64]>) {
         assert!(slots.len() >= self.n_slots, "the program's own slot vector");
+        for f in &self.funcs {
+            // SAFETY: as in `SparseRows::eval`; `Kernel::new` also checked that `x` and `y`
+            // are rows of `inputs` and `out` is below `n_slots`.
+            unsafe {
+                let u = self.inputs.row(f.x as usize, slots);
+                let v = self.inputs.row(f.y as usize, slots);
+                *slots.get_unchecked_mut(f.out as usize) = f.f.apply(u, v);
+            }
+        }
         self.derivs.eval(slots, deriv);
         if let Some(w) = watched {
             self.watched.eval(slots, w);
@@ -268,20 +306,27 @@ impl SparseRows {
             // checked `valid(n_slots)`: every row range lies within `col`/`val` and every
             // column is below `n_slots`. The fields are private to this module and never
             // written after that, and `Kernel::eval`, the only caller, asserts
-            // `slots.len() >= n_slots`.
-            unsafe {
-                let (s, e) = (
-                    *self.start.get_unchecked(i) as usize,
-                    *self.start.get_unchecked(i + 1) as usize,
-                );
-                let mut acc = *self.konst.get_unchecked(i);
-                for k in s..e {
-                    acc += self.val.get_unchecked(k)
-                        * slots.get_unchecked(*self.col.get_unchecked(k) as usize);
-                }
-                *o = acc;
-            }
+            // `slots.len() >= n_slots`. `i` is below `konst.len()`.
+            unsafe { *o = self.row(i, slots) }
         }
+    }
+
+    /// Row `i` at `slots`.
+    ///
+    /// # Safety
+    /// `i < konst.len()`, the rows `valid(n)` and `slots.len() >= n` (see `eval`).
+    #[inline(always)]
+    unsafe fn row(&self, i: usize, slots: &[f64]) -> f64 {
+        let (s, e) = (
+            *self.start.get_unchecked(i) as usize,
+            *self.start.get_unchecked(i + 1) as usize,
+        );
+        let mut acc = *self.konst.get_unchecked(i);
+        for k in s..e {
+            acc += self.val.get_unchecked(k)
+                * slots.get_unchecked(*self.col.get_unchecked(k) as usize);
+        }
+        acc
     }
 }
 
@@ -393,12 +438,16 @@ impl Program {
         Ok(())
     }
 
-    /// The composed linear map of every slot and derivative over (states, sources, 1), if every
-    /// op is linear and the program is small.
+    /// The composed linear map of every slot and derivative over (states, sources, 1), dense
+    /// if every op is linear and the program is small; sparse (and over the smooth functions'
+    /// outputs too) otherwise. None with piecewise ops, clamps or delays.
     fn build_kernel(&self) -> Option<Kernel> {
-        if !(self.clamps.is_empty() && self.delays.is_empty()) {
+        if !(self.clamps.is_empty() && self.delays.is_empty())
+            || self.ops.iter().any(|op| matches!(op, Op::Piece { .. }))
+        {
             return None;
         }
+        let smooth = self.ops.iter().any(|op| matches!(op, Op::Func { .. }));
         let n = self.n_states;
         let sources: Vec<(u32, u32)> = self
             .ops
@@ -409,7 +458,7 @@ impl Program {
             })
             .collect();
         let cols = n + sources.len() + 1;
-        if cols > KERNEL_MAX + 1 || self.n_slots > 4096 {
+        if smooth || cols > KERNEL_MAX + 1 || self.n_slots > 4096 {
             return self.build_sparse_kernel(sources);
         }
         let mut rows = vec![0.0; self.n_slots * cols];
@@ -485,13 +534,23 @@ impl Program {
         for &(p, _) in &self.probes {
             dense.probes.extend_from_slice(row(p));
         }
-        Kernel::new(sources, derivs, watched, self.n_slots, Some(dense))
+        let no_funcs = (Vec::new(), SparseRows::default());
+        Kernel::new(
+            sources,
+            no_funcs,
+            derivs,
+            watched,
+            self.n_slots,
+            Some(dense),
+        )
     }
 
-    /// The kernel of a large linear program: the same composition with sparse rows (columns are
-    /// slots: the states and the sources' outputs), so that a stage costs one CSR product over
-    /// the derivatives' nonzeros instead of the whole op list. `None` when composing fills the
-    /// rows in beyond a few times the program's own terms (a dense coupling).
+    /// The kernel of a large or a nonlinear program: the same composition with sparse rows
+    /// (columns are slots: the states, the sources' outputs and the smooth functions'
+    /// outputs), so that a stage costs the functions' input rows, the functions, and one CSR
+    /// product over the derivatives' nonzeros instead of the whole op list. `None` when
+    /// composing fills the rows in beyond a few times the program's own terms (a dense
+    /// coupling).
     fn build_sparse_kernel(&self, sources: Vec<(u32, u32)>) -> Option<Kernel> {
         let n = self.n_states;
         let budget = 4 * (self.src.len() + self.n_slots);
@@ -534,6 +593,19 @@ impl Program {
         };
         let terms =
             |s: u32, e: u32| (s as usize..e as usize).map(|k| (self.src[k] as usize, self.coef[k]));
+        let push = |rows_out: &mut SparseRows, row: &[(u32, f64)], k: f64| {
+            if rows_out.start.is_empty() {
+                rows_out.start.push(0);
+            }
+            for &(c, v) in row {
+                rows_out.col.push(c);
+                rows_out.val.push(v);
+            }
+            rows_out.konst.push(k);
+            rows_out.start.push(rows_out.col.len() as u32);
+        };
+        let mut funcs = Vec::new();
+        let mut inputs = SparseRows::default();
         for op in &self.ops {
             let (out, row, k) = match *op {
                 Op::Linear { out, start, end } => {
@@ -541,7 +613,28 @@ impl Program {
                     (out, row, k)
                 }
                 Op::Const { out, value } => (out, Vec::new(), value),
-                Op::Func { .. } | Op::Piece { .. } => return None,
+                Op::Func { out, f, x, y } => {
+                    // Its inputs as rows over the columns so far; the output a new column.
+                    let mut input = |slot: u32| {
+                        let r = rows.get(slot as usize)?;
+                        nnz += r.len();
+                        push(&mut inputs, r, konst[slot as usize]);
+                        Some(inputs.konst.len() as u32 - 1)
+                    };
+                    let xi = input(x)?;
+                    let yi = match f.binary() && y != x {
+                        true => input(y)?,
+                        false => xi,
+                    };
+                    funcs.push(KernelFunc {
+                        out,
+                        f,
+                        x: xi,
+                        y: yi,
+                    });
+                    (out, vec![(out, 1.0)], 0.0)
+                }
+                Op::Piece { .. } => return None,
                 Op::Source { out, source } => {
                     sources.iter().position(|&s| s.0 == source)?;
                     (out, vec![(out, 1.0)], 0.0)
@@ -573,17 +666,6 @@ impl Program {
             rows[out as usize] = row;
             konst[out as usize] = k;
         }
-        let push = |rows_out: &mut SparseRows, row: &[(u32, f64)], k: f64| {
-            if rows_out.start.is_empty() {
-                rows_out.start.push(0);
-            }
-            for &(c, v) in row {
-                rows_out.col.push(c);
-                rows_out.val.push(v);
-            }
-            rows_out.konst.push(k);
-            rows_out.start.push(rows_out.col.len() as u32);
-        };
         let mut derivs = SparseRows::default();
         for &(s, e) in &self.derivs {
             let (row, k) = combine(&rows, &konst, &mut terms(s, e));
@@ -593,10 +675,17 @@ impl Program {
         for &m in &self.monitors {
             push(&mut watched, &rows[m as usize], konst[m as usize]);
         }
-        if derivs.col.len() > u32::MAX as usize / 2 {
+        if derivs.col.len().max(inputs.col.len()) > u32::MAX as usize / 2 {
             return None;
         }
-        Kernel::new(sources, derivs, watched, self.n_slots, None)
+        Kernel::new(
+            sources,
+            (funcs, inputs),
+            derivs,
+            watched,
+            self.n_slots,
+            None,
+        )
     }
 
     #[inline(always)]

@@ -21,11 +21,27 @@ pub enum Func {
 }
 
 impl Func {
+    /// The function of `slots[x]` (and `slots[y]`, which only a multiplier reads).
     #[inline]
     pub fn eval(&self, slots: &[f64], x: u32, y: u32) -> f64 {
-        let u = slots[x as usize];
+        let v = if self.binary() {
+            slots[y as usize]
+        } else {
+            0.0
+        };
+        self.apply(slots[x as usize], v)
+    }
+
+    /// Whether the function reads its second input.
+    pub fn binary(&self) -> bool {
+        matches!(self, Func::Mul { .. })
+    }
+
+    /// The function of the input values `u` and `v` (`v` ignored unless `binary`).
+    #[inline(always)]
+    pub fn apply(&self, u: f64, v: f64) -> f64 {
         match *self {
-            Func::Mul { scale } => u * slots[y as usize] * scale,
+            Func::Mul { scale } => u * v * scale,
             Func::Sin { r } => r * (std::f64::consts::PI * u / r).sin(),
             Func::Cos { r } => r * (std::f64::consts::PI * u / r).cos(),
             Func::Log { r } => r * (u.max(r / 100.0) / r).log10() / 2.0,

@@ -22,6 +22,7 @@ mod golden_plots;
 mod library;
 mod machine;
 mod modes;
+mod nl_kernel;
 mod nonlinear;
 mod overload;
 mod panel_api;

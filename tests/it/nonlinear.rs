@@ -196,8 +196,8 @@ fn nonlinear_patch_reports_an_approximate_linearisation() {
     ))
     .unwrap();
     assert!(!analog::analysis::linear::linearise(&c).unwrap().exact);
-    // Nonlinear programs take no sparse kernel.
-    assert!(!c.program.has_kernel());
+    // Smooth nonlinear programs take a sparse kernel, and no folded step.
+    assert!(c.program.has_kernel() && !c.program.folds_its_step());
     let c = compile(&SourceFile::new(
         "t.patch",
         "integrator A01 ic=10 <- A01\nrecord x <- A01\n",
