@@ -120,8 +120,9 @@ pub struct Program {
     pub(crate) breakpoints: Vec<f64>,
     /// Overload level in volts.
     pub(crate) overload: f64,
-    /// The derivatives as one dense matrix over (states, sources, 1), when the program is
-    /// linear and small; filled by `prepare`. Used for the stages that need no signal values.
+    /// The derivatives as linear forms over (states, sources, smooth functions' outputs, 1),
+    /// when the program has no piecewise op; filled by `prepare`. Used for the stages that
+    /// need no signal values.
     pub(crate) kernel: Option<Kernel>,
     /// Integrators with feedback limiting.
     pub(crate) clamps: Vec<Clamp>,
@@ -351,8 +352,8 @@ impl Program {
         self.n_states
     }
 
-    /// Whether `prepare` composed the program into a kernel (a linear program, small enough
-    /// or sparse enough), so that the solver's stages skip the op list.
+    /// Whether `prepare` composed the program into a kernel (no piecewise ops, clamps or
+    /// delays, and sparse enough), so that the solver's stages skip the op list.
     pub fn has_kernel(&self) -> bool {
         self.kernel.is_some()
     }
