@@ -167,7 +167,8 @@ pub struct Kernel {
     dense: Option<DenseMaps>,
 }
 
-/// A smooth function of a kernel: its output slot and its input rows in `Kernel::inputs`.
+/// A smooth function of a kernel: its output slot and its input rows in `Kernel::inputs` (`y == x`
+/// for a squarer and for the one-input functions).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct KernelFunc {
     out: u32,
@@ -240,7 +241,11 @@ impl Kernel {
             // are rows of `inputs` and `out` is below `n_slots`.
             unsafe {
                 let u = self.inputs.row(f.x as usize, slots);
-                let v = self.inputs.row(f.y as usize, slots);
+                // A squarer or a one-input function reads one row.
+                let v = match f.y == f.x {
+                    true => u,
+                    false => self.inputs.row(f.y as usize, slots),
+                };
                 *slots.get_unchecked_mut(f.out as usize) = f.f.apply(u, v);
             }
         }
