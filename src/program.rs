@@ -218,6 +218,12 @@ impl Kernel {
         self.dense.as_ref()
     }
 
+    /// Whether the rows are the whole program (no smooth function between them): only then
+    /// may a step be folded from them.
+    pub(crate) fn is_linear(&self) -> bool {
+        self.funcs.is_empty()
+    }
+
     /// The slot count the rows' columns index.
     pub(crate) fn n_slots(&self) -> usize {
         self.n_slots

@@ -186,11 +186,11 @@ pub(super) struct Sparse<'a> {
 }
 
 impl<'a> Sparse<'a> {
-    /// Composes the step for `h`, or `None`: no sparse-only kernel, the exact method, or a
-    /// step that would fill in.
+    /// Composes the step for `h`, or `None`: no sparse-only linear kernel, the exact method,
+    /// or a step that would fill in.
     pub fn new(program: &'a Program, method: Method, h: f64) -> Option<Sparse<'a>> {
         let kernel = program.kernel.as_ref()?;
-        if kernel.dense().is_some() {
+        if kernel.dense().is_some() || !kernel.is_linear() {
             return None;
         }
         let hops = match method {
