@@ -16,8 +16,10 @@ use std::fmt::Write;
 
 const SIZES: [usize; 4] = [100, 1_000, 10_000, 100_000];
 
-/// Steps per measured run: enough that the run's setup (one slot vector) is noise.
-const STEPS: usize = 100;
+/// Steps per measured run: enough that the run's setup — composing the folded step, about 1 %
+/// of a run at 10 000 elements (`run_1_rk4_step` measures it) — does not count: the goal is the
+/// cost per element-step.
+const STEPS: usize = 1000;
 const DT: f64 = 1e-3;
 
 /// A chain of first-order lags of `elements` + 1 elements (an integrator and a pot per stage,
@@ -43,9 +45,9 @@ fn prepared(file: &SourceFile) -> Program {
     compile(file).expect("the lag chain compiles").program
 }
 
-fn config() -> RunConfig {
+fn config(steps: usize) -> RunConfig {
     RunConfig {
-        time: STEPS as f64 * DT,
+        time: steps as f64 * DT,
         dt: DT,
         every: usize::MAX,
         method: Method::Rk4,
@@ -74,20 +76,22 @@ fn compile_time(c: &mut Criterion) {
 }
 
 fn step_time(c: &mut Criterion) {
-    let mut g = c.benchmark_group("run_100_rk4_steps");
-    for n in SIZES {
-        let program = prepared(&SourceFile::new("chain.patch", lag_chain(n)));
-        g.sample_size(sample_size(n));
-        g.throughput(Throughput::Elements(n as u64));
-        g.bench_with_input(BenchmarkId::from_parameter(n), &program, |b, p| {
-            b.iter(|| {
-                let r = solver::solve(black_box(p), &config(), &mut Discard);
-                assert_eq!(r.steps, STEPS);
-                r.state[0]
-            })
-        });
+    for (name, steps) in [("run_1000_rk4_steps", STEPS), ("run_1_rk4_step", 1)] {
+        let mut g = c.benchmark_group(name);
+        for n in SIZES {
+            let program = prepared(&SourceFile::new("chain.patch", lag_chain(n)));
+            g.sample_size(sample_size(n));
+            g.throughput(Throughput::Elements(n as u64));
+            g.bench_with_input(BenchmarkId::from_parameter(n), &program, |b, p| {
+                b.iter(|| {
+                    let r = solver::solve(black_box(p), &config(steps), &mut Discard);
+                    assert_eq!(r.steps, steps);
+                    r.state[0]
+                })
+            });
+        }
+        g.finish();
     }
-    g.finish();
 }
 
 /// The same chain hand-written: `stages` lags x_i' = −(x_{i−1} + 0.5·x_i), fed by 0.5 × REF,
@@ -126,7 +130,7 @@ fn hand_chain(stages: usize, reference: f64, steps: usize) -> f64 {
 }
 
 fn hand_step_time(c: &mut Criterion) {
-    let mut g = c.benchmark_group("hand_written_100_rk4_steps");
+    let mut g = c.benchmark_group("hand_written_1000_rk4_steps");
     for n in SIZES {
         g.sample_size(sample_size(n));
         g.throughput(Throughput::Elements(n as u64));
@@ -156,7 +160,7 @@ fn memory(n: usize) {
     let program = prepared(&file);
     let compiled_in = t.elapsed();
     let t = std::time::Instant::now();
-    let r = solver::solve(&program, &config(), &mut Discard);
+    let r = solver::solve(&program, &config(STEPS), &mut Discard);
     let ran_in = t.elapsed();
     let peak = peak_kib();
     println!(
