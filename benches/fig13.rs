@@ -5,6 +5,9 @@
 //! would hand-code to go fast. The literal form (divisions left in) is kept for comparison.
 //!
 //!     cargo bench --bench fig13 -- --warm-up-time 1 --measurement-time 3
+//!
+//! Before criterion's groups it prints the emulator and the folded baseline run by turns, each
+//! at its fastest of 40 runs, and their ratio.
 
 use analog::compiler::compile;
 use analog::setup::{PotRange, Request, Setup};
@@ -39,18 +42,38 @@ fn bench(c: &mut Criterion) {
         ..Default::default()
     };
     let settings = Setup::new(&compiled, &request, PotRange::Machine).expect("fig13's settings");
+    let emulator = || {
+        let mut c = compiled.clone();
+        run_single_op(&mut c, &settings, &mut Discard)
+            .unwrap()
+            .steps
+    };
+    // On a shared virtual machine a neighbour's burst lands on one function's samples and not
+    // the other's: the two, run by turns, each at its fastest, are the steadier ratio.
+    let (mut best_emulator, mut best_hand) = (f64::INFINITY, f64::INFINITY);
+    for k in 0..60 {
+        if k < 20 {
+            // Warm-up: neither is timed.
+            black_box(emulator());
+            black_box(hand_folded(black_box(23.1), black_box(1e-4), 100_000));
+            continue;
+        }
+        let t = std::time::Instant::now();
+        black_box(emulator());
+        best_emulator = best_emulator.min(t.elapsed().as_secs_f64());
+        let t = std::time::Instant::now();
+        black_box(hand_folded(black_box(23.1), black_box(1e-4), 100_000));
+        best_hand = best_hand.min(t.elapsed().as_secs_f64());
+    }
+    eprintln!(
+        "by turns, fastest of 40: emulator {:.3} ms, hand_folded_rk4 {:.3} ms, ratio {:.3}",
+        best_emulator * 1e3,
+        best_hand * 1e3,
+        best_emulator / best_hand
+    );
     let mut g = c.benchmark_group("fig13_10s_dt1e-4");
     g.sample_size(20);
-    g.bench_function("emulator", |b| {
-        b.iter(|| {
-            let mut c = compiled.clone();
-            black_box(
-                run_single_op(&mut c, &settings, &mut Discard)
-                    .unwrap()
-                    .steps,
-            )
-        })
-    });
+    g.bench_function("emulator", |b| b.iter(|| black_box(emulator())));
     g.bench_function("emulator_recording", |b| {
         b.iter(|| {
             let mut c = compiled.clone();

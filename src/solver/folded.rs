@@ -1002,7 +1002,7 @@ impl Bound {
         limit: f64,
     ) -> Bound {
         let cols = n + s;
-        let n_rows = (rows.len() / row_width).div_ceil(4) * 4;
+        let n_rows = (rows.len() / row_width).div_ceil(LANES) * LANES;
         let mut abs = vec![0.0; n_rows * cols];
         let mut margin = vec![(0.0, 0.0); n_rows];
         for (i, row) in rows.chunks_exact(row_width).enumerate() {
@@ -1080,15 +1080,19 @@ impl Bound {
     }
 }
 
-/// A small matrix with a constant column, stored in blocks of four rows column by column:
-/// `out = M·z + k` as 4-wide columns times broadcast entries of z, a loop the compiler
-/// vectorises with no remainder (the rows are padded with zeros to a multiple of four).
+/// Rows per block of `Blocks`: two, one SSE2 register of the baseline x86-64 target (wider
+/// blocks only pad more rows with zeros).
+const LANES: usize = 2;
+
+/// A small matrix with a constant column, stored in blocks of `LANES` rows column by column:
+/// `out = M·z + k` as `LANES`-wide columns times broadcast entries of z, a loop the compiler
+/// vectorises with no remainder (the rows are padded with zeros to a multiple of `LANES`).
 struct Blocks {
     /// Columns of M (the constant excluded).
     cols: usize,
     /// Block b's column j at `b * cols + j`.
-    data: Vec<[f64; 4]>,
-    konst: Vec<[f64; 4]>,
+    data: Vec<[f64; LANES]>,
+    konst: Vec<[f64; LANES]>,
 }
 
 impl Blocks {
@@ -1096,21 +1100,21 @@ impl Blocks {
     fn new(rows: &[f64], width: usize) -> Blocks {
         let cols = width - 1;
         let n = rows.len() / width;
-        let blocks = n.div_ceil(4);
-        let mut data = vec![[0.0; 4]; blocks * cols];
-        let mut konst = vec![[0.0; 4]; blocks];
+        let blocks = n.div_ceil(LANES);
+        let mut data = vec![[0.0; LANES]; blocks * cols];
+        let mut konst = vec![[0.0; LANES]; blocks];
         for (i, row) in rows.chunks_exact(width).enumerate() {
             for (j, &v) in row[..cols].iter().enumerate() {
-                data[(i / 4) * cols + j][i % 4] = v;
+                data[(i / LANES) * cols + j][i % LANES] = v;
             }
-            konst[i / 4][i % 4] = row[cols];
+            konst[i / LANES][i % LANES] = row[cols];
         }
         Blocks { cols, data, konst }
     }
 
-    /// Rows, padded to a multiple of four.
+    /// Rows, padded to a multiple of `LANES`.
     fn padded(&self) -> usize {
-        4 * self.konst.len()
+        LANES * self.konst.len()
     }
 
     /// `out = M·z + k`, each entry summed in column order (so every size gives the same bits).
@@ -1135,12 +1139,12 @@ impl Blocks {
         for (blk, (k, o)) in self
             .data
             .chunks_exact(C)
-            .zip(self.konst.iter().zip(out.chunks_exact_mut(4)))
+            .zip(self.konst.iter().zip(out.chunks_exact_mut(LANES)))
         {
-            let blk: &[[f64; 4]; C] = blk.try_into().expect("C columns");
+            let blk: &[[f64; LANES]; C] = blk.try_into().expect("C columns");
             let mut acc = *k;
             for j in 0..C {
-                for l in 0..4 {
+                for l in 0..LANES {
                     acc[l] += blk[j][l] * z[j];
                 }
             }
@@ -1150,11 +1154,16 @@ impl Blocks {
 
     fn apply_any(&self, z: &[f64], out: &mut [f64]) {
         let z = &z[..self.cols];
-        for (b, (k, o)) in self.konst.iter().zip(out.chunks_exact_mut(4)).enumerate() {
+        for (b, (k, o)) in self
+            .konst
+            .iter()
+            .zip(out.chunks_exact_mut(LANES))
+            .enumerate()
+        {
             let blk = &self.data[b * self.cols..(b + 1) * self.cols];
             let mut acc = *k;
             for (c, &x) in blk.iter().zip(z) {
-                for l in 0..4 {
+                for l in 0..LANES {
                     acc[l] += c[l] * x;
                 }
             }
