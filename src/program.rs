@@ -10,6 +10,7 @@ pub use piece::Piece;
 pub use piecewise::{Func, Guarded};
 pub use source::Source;
 
+use crate::ir::NO_SLOT;
 use nalgebra::DMatrix;
 use std::collections::HashMap;
 
@@ -120,9 +121,9 @@ pub struct Program {
     pub(crate) breakpoints: Vec<f64>,
     /// Overload level in volts.
     pub(crate) overload: f64,
-    /// The derivatives as linear forms over (states, sources, smooth functions' outputs, 1),
-    /// when the program has no piecewise op; filled by `prepare`. Used for the stages that
-    /// need no signal values.
+    /// The derivatives as linear forms over (states, sources, the nonlinear ops' outputs,
+    /// delay outputs, discrete slots, 1); filled by `prepare`. Used for the stages that need
+    /// no signal values.
     pub(crate) kernel: Option<Kernel>,
     /// Integrators with feedback limiting.
     pub(crate) clamps: Vec<Clamp>,
@@ -153,8 +154,9 @@ pub struct Kernel {
     /// Index into `Program::sources` and output slot of each source (written before the rows
     /// are evaluated).
     sources: Vec<(u32, u32)>,
-    /// The smooth functions in op order: `slots[out] = f(inputs[x] · slots, inputs[y] · slots)`.
-    funcs: Vec<KernelFunc>,
+    /// The smooth functions and the piecewise ops in op order: e.g. `slots[out] =
+    /// f(inputs[x] · slots, inputs[y] · slots)`.
+    funcs: Vec<KernelOp>,
     inputs: SparseRows,
     derivs: SparseRows,
     watched: SparseRows,
@@ -177,20 +179,50 @@ struct KernelFunc {
     y: u32,
 }
 
+/// A piecewise op of a kernel, on the mode frozen in `slots[mode]`: its inputs' rows in
+/// `Kernel::inputs` are written into their own slots `x` and `y` (`y_row` is `None` when `y`
+/// is no slot or a discrete one, read as it is), then `slots[out] = pieces[piece]` there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct KernelPiece {
+    out: u32,
+    piece: u32,
+    x: u32,
+    x_row: u32,
+    y: u32,
+    y_row: Option<u32>,
+    mode: u32,
+}
+
+/// The nonlinear ops of a kernel, in op order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum KernelOp {
+    Func(KernelFunc),
+    Piece(KernelPiece),
+}
+
 impl Kernel {
     /// A kernel of rows whose indices have been checked against `n_slots` slots, or `None`.
     fn new(
         sources: Vec<(u32, u32)>,
-        (funcs, inputs): (Vec<KernelFunc>, SparseRows),
+        (funcs, inputs): (Vec<KernelOp>, SparseRows),
         derivs: SparseRows,
         watched: SparseRows,
         n_slots: usize,
         dense: Option<DenseMaps>,
     ) -> Option<Kernel> {
         let rows = inputs.konst.len();
-        let funcs_valid = funcs
-            .iter()
-            .all(|f| (f.out as usize) < n_slots && (f.x as usize) < rows && (f.y as usize) < rows);
+        let slot = |s: u32| (s as usize) < n_slots;
+        let row = |r: u32| (r as usize) < rows;
+        let funcs_valid = funcs.iter().all(|op| match *op {
+            KernelOp::Func(f) => slot(f.out) && row(f.x) && row(f.y),
+            KernelOp::Piece(p) => {
+                slot(p.out)
+                    && slot(p.x)
+                    && row(p.x_row)
+                    && p.y_row.is_none_or(|r| slot(p.y) && row(r))
+                    && slot(p.mode)
+            }
+        });
         let inputs_valid = funcs.is_empty() || inputs.valid(n_slots);
         let ok = funcs_valid
             && inputs_valid
@@ -237,22 +269,44 @@ impl Kernel {
         (&rows.col[s..e], &rows.val[s..e], rows.konst[i])
     }
 
-    /// The functions' outputs into `slots`, then `deriv` (and `watched`, if given), from the
-    /// states and source outputs in `slots`.
+    /// The functions' and the pieces' outputs into `slots`, then `deriv` (and `watched`, if
+    /// given), from the states, source outputs and frozen columns (delay outputs, discrete
+    /// slots) in `slots`. `pieces` and `tables` are the program's.
     #[inline(always)]
-    fn eval(&self, slots: &mut [f64], deriv: &mut [f64], watched: Option<&mut [f64]>) {
+    fn eval(
+        &self,
+        (pieces, tables): (&[Piece], &[Vec<(f64, f64)>]),
+        slots: &mut [f64],
+        deriv: &mut [f64],
+        watched: Option<&mut [f64]>,
+    ) {
         assert!(slots.len() >= self.n_slots, "the program's own slot vector");
-        for f in &self.funcs {
-            // SAFETY: as in `SparseRows::eval`; `Kernel::new` also checked that `x` and `y`
-            // are rows of `inputs` and `out` is below `n_slots`.
-            unsafe {
-                let u = self.inputs.row(f.x as usize, slots);
-                // A squarer or a one-input function reads one row.
-                let v = match f.y == f.x {
-                    true => u,
-                    false => self.inputs.row(f.y as usize, slots),
-                };
-                *slots.get_unchecked_mut(f.out as usize) = f.f.apply(u, v);
+        for op in &self.funcs {
+            match *op {
+                // SAFETY: as in `SparseRows::eval`; `Kernel::new` also checked that `x` and
+                // `y` are rows of `inputs` and `out` is below `n_slots`.
+                KernelOp::Func(f) => unsafe {
+                    let u = self.inputs.row(f.x as usize, slots);
+                    // A squarer or a one-input function reads one row.
+                    let v = match f.y == f.x {
+                        true => u,
+                        false => self.inputs.row(f.y as usize, slots),
+                    };
+                    *slots.get_unchecked_mut(f.out as usize) = f.f.apply(u, v);
+                },
+                KernelOp::Piece(p) => {
+                    // SAFETY: as for a function: `Kernel::new` checked the rows and the slots.
+                    unsafe {
+                        *slots.get_unchecked_mut(p.x as usize) =
+                            self.inputs.row(p.x_row as usize, slots);
+                        if let Some(r) = p.y_row {
+                            *slots.get_unchecked_mut(p.y as usize) =
+                                self.inputs.row(r as usize, slots);
+                        }
+                    }
+                    let at = piece::At::new(slots, p.x, p.y, p.mode, tables);
+                    slots[p.out as usize] = pieces[p.piece as usize].value(&at);
+                }
             }
         }
         self.derivs.eval(slots, deriv);
@@ -363,8 +417,8 @@ impl Program {
         self.n_states
     }
 
-    /// Whether `prepare` composed the program into a kernel (no piecewise ops, clamps or
-    /// delays, and sparse enough), so that the solver's stages skip the op list.
+    /// Whether `prepare` composed the program into a kernel (sparse enough), so that the
+    /// solver's stages (an event solver's trial stages 2–4) skip the op list.
     pub fn has_kernel(&self) -> bool {
         self.kernel.is_some()
     }
@@ -452,14 +506,13 @@ impl Program {
 
     /// The composed linear map of every slot and derivative over (states, sources, 1), dense
     /// if every op is linear and the program is small; sparse (and over the smooth functions'
-    /// outputs too) otherwise. None with piecewise ops, clamps or delays.
+    /// and piecewise ops' outputs, the delay outputs and the discrete slots too) otherwise.
     fn build_kernel(&self) -> Option<Kernel> {
-        if !(self.clamps.is_empty() && self.delays.is_empty())
-            || self.ops.iter().any(|op| matches!(op, Op::Piece { .. }))
-        {
-            return None;
-        }
-        let smooth = self.ops.iter().any(|op| matches!(op, Op::Func { .. }));
+        let nonlinear = self.is_piecewise()
+            || self
+                .ops
+                .iter()
+                .any(|op| matches!(op, Op::Func { .. } | Op::Piece { .. }));
         let n = self.n_states;
         let sources: Vec<(u32, u32)> = self
             .ops
@@ -470,7 +523,7 @@ impl Program {
             })
             .collect();
         let cols = n + sources.len() + 1;
-        if smooth || cols > KERNEL_MAX + 1 || self.n_slots > 4096 {
+        if nonlinear || cols > KERNEL_MAX + 1 || self.n_slots > 4096 {
             return self.build_sparse_kernel(sources);
         }
         let mut rows = vec![0.0; self.n_slots * cols];
@@ -499,7 +552,7 @@ impl Program {
                     rows[r..r + cols].fill(0.0);
                     rows[r + cols - 1] = value;
                 }
-                Op::Func { .. } | Op::Piece { .. } => return None,
+                Op::Func { .. } | Op::Piece { .. } => unreachable!("a nonlinear program"),
                 Op::Source { out, source } => {
                     let k = sources.iter().position(|&s| s.0 == source)?;
                     let r = out as usize * cols;
@@ -572,6 +625,21 @@ impl Program {
         for (j, row) in rows.iter_mut().enumerate().take(n) {
             row.push((j as u32, 1.0));
         }
+        // Delay outputs and discrete slots are written by the solver only: columns, frozen
+        // within a stage like the states. (A piece's `y` may be such a slot, a held value.)
+        let mut frozen = vec![false; self.n_slots];
+        for &s in self.delays.iter().map(|d| &d.out).chain(&self.discrete) {
+            let s = s as usize;
+            *frozen.get_mut(s)? = true;
+            rows[s] = vec![(s as u32, 1.0)];
+        }
+        // A column is one op's output: an out written twice (a clipped loop's sweeps) would
+        // overwrite a value the rows still read.
+        let mut column = frozen.clone();
+        let mut new_column = |out: u32| -> Option<()> {
+            let c = column.get_mut(out as usize)?;
+            (!std::mem::replace(c, true)).then_some(())
+        };
         // Scratch accumulator over slots, with the list of columns touched.
         let mut acc = vec![0.0; self.n_slots];
         let mut touched: Vec<u32> = Vec::new();
@@ -638,17 +706,48 @@ impl Program {
                         true => input(y)?,
                         false => xi,
                     };
-                    funcs.push(KernelFunc {
+                    new_column(out)?;
+                    funcs.push(KernelOp::Func(KernelFunc {
                         out,
                         f,
                         x: xi,
                         y: yi,
-                    });
+                    }));
                     (out, vec![(out, 1.0)], 0.0)
                 }
-                Op::Piece { .. } => return None,
+                Op::Piece {
+                    out,
+                    piece,
+                    x,
+                    y,
+                    mode,
+                } => {
+                    let mut input = |slot: u32| {
+                        let r = rows.get(slot as usize)?;
+                        nnz += r.len();
+                        push(&mut inputs, r, konst[slot as usize]);
+                        Some(inputs.konst.len() as u32 - 1)
+                    };
+                    let x_row = input(x)?;
+                    let y_row = match y == NO_SLOT || frozen.get(y as usize) == Some(&true) {
+                        true => None,
+                        false => Some(input(y)?),
+                    };
+                    new_column(out)?;
+                    funcs.push(KernelOp::Piece(KernelPiece {
+                        out,
+                        piece,
+                        x,
+                        x_row,
+                        y,
+                        y_row,
+                        mode,
+                    }));
+                    (out, vec![(out, 1.0)], 0.0)
+                }
                 Op::Source { out, source } => {
                     sources.iter().position(|&s| s.0 == source)?;
+                    new_column(out)?;
                     (out, vec![(out, 1.0)], 0.0)
                 }
                 Op::Loop { block } => {
@@ -720,20 +819,33 @@ impl Program {
     ) -> bool {
         let Some(k) = &self.kernel else { return false };
         self.kernel_sources(k, t, t_left, slots);
-        k.eval(slots, deriv, Some(watched));
+        k.eval((&self.pieces, &self.tables), slots, deriv, Some(watched));
+        self.hold_clamped(slots, deriv);
         true
     }
 
     /// The derivatives only, at `t` in a step interval starting at `t_left`, from the states in
-    /// `slots[..n_states]`. Signal slots other than the sources are left stale when the kernel
-    /// is used: call `eval` where signal values are needed.
+    /// `slots[..n_states]` (and the delay outputs and discrete slots, which only the solver
+    /// writes). Signal slots other than the sources are left stale when the kernel is used:
+    /// call `eval` where signal values are needed.
     #[inline]
     pub fn eval_derivs(&self, t: f64, t_left: f64, slots: &mut [f64], deriv: &mut [f64]) {
         let Some(k) = &self.kernel else {
             return self.eval(t, t_left, slots, deriv);
         };
         self.kernel_sources(k, t, t_left, slots);
-        k.eval(slots, deriv, None);
+        k.eval((&self.pieces, &self.tables), slots, deriv, None);
+        self.hold_clamped(slots, deriv);
+    }
+
+    /// A held (clamped) integrator's derivative is 0.
+    #[inline(always)]
+    fn hold_clamped(&self, slots: &[f64], deriv: &mut [f64]) {
+        for c in &self.clamps {
+            if slots[c.mode as usize] != 0.0 {
+                deriv[c.state as usize] = 0.0;
+            }
+        }
     }
 
     /// Computes every signal slot from the states in `slots[..n_states]`, then the
@@ -782,11 +894,7 @@ impl Program {
         for (d, &(s, e)) in deriv.iter_mut().zip(&self.derivs) {
             *d = self.dot(s, e, slots);
         }
-        for c in &self.clamps {
-            if slots[c.mode as usize] != 0.0 {
-                deriv[c.state as usize] = 0.0;
-            }
-        }
+        self.hold_clamped(slots, deriv);
     }
 
     /// The raw derivative of state `i` (before any clamp), from the current slots.

@@ -2,7 +2,8 @@
 //! policy other than `warn`. Modes are frozen during a step; after a trial step whose guards
 //! went negative, the earliest crossing is located by root-finding on the step length
 //! (re-integrating from the step start), the step is taken to the crossing, the modes switch,
-//! and the rest of the interval follows. Linear programs never come here.
+//! and the rest of the interval follows. Linear programs never come here. A trial step's stages
+//! 2–4 run on the program's kernel when it has one; stage 1 and the end point evaluate every slot.
 
 use super::grid::Grid;
 use super::{observe, Outcome, Overload, RunConfig, RunReport, State, DIVERGED};
@@ -94,8 +95,11 @@ impl EventState<'_> {
             ..
         } = self;
         scratch.copy_from_slice(y0);
+        // Stages 2–4 need only the derivatives (the kernel's, when there is one); the end
+        // point below evaluates every slot, for the guards.
         method.advance(t, h, scratch, slots, &mut k[..4], |at, slots, k| {
-            eval_at(p, history, start, at, t, slots, k)
+            write_delays(p, history, start, at, slots);
+            p.eval_derivs(at, t, slots, k)
         });
         self.slots[..n].copy_from_slice(&self.scratch[..n]);
         self.eval(t + h, t, 4);
@@ -147,10 +151,21 @@ fn eval_at(
     slots: &mut [f64],
     deriv: &mut [f64],
 ) {
+    write_delays(p, history, start, t, slots);
+    p.eval(t, t_left, slots, deriv);
+}
+
+/// Every delay output at `t`, from the history.
+fn write_delays(
+    p: &Program,
+    history: &[VecDeque<(f64, f64)>],
+    start: &[f64],
+    t: f64,
+    slots: &mut [f64],
+) {
     for (d, line) in p.delays.iter().enumerate() {
         slots[line.out as usize] = delayed(&history[d], start[d], t - line.time);
     }
-    p.eval(t, t_left, slots, deriv);
 }
 
 /// `x(tq)` by cubic Lagrange interpolation through the history points around `tq`; `start`
