@@ -139,9 +139,10 @@ pub struct Program {
     pub(crate) discrete: Vec<u32>,
 }
 
-/// The derivatives and the monitored amplifier outputs of a program without piecewise ops as
-/// sparse linear forms over the state slots, the source slots and the output slots of its
-/// smooth functions: `row_i = konst_i + Σ val · slots[col]`. Each function's inputs are such
+/// The derivatives and the monitored amplifier outputs of a program as sparse linear forms
+/// over the state slots, the source slots, the output slots of its smooth functions and
+/// piecewise ops, and the slots only the solver writes (delay outputs, modes, held values):
+/// `row_i = konst_i + Σ val · slots[col]`. Each function's inputs are such
 /// forms too, over the functions before it; a stage writes the sources, then the functions in
 /// op order, then evaluates the rows.
 ///

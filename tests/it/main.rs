@@ -29,6 +29,7 @@ mod panel_api;
 mod panel_browser;
 mod params;
 mod parser;
+mod pw_kernel;
 mod plot;
 mod plot_views;
 mod pots_rounding;
