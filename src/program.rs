@@ -272,11 +272,11 @@ impl Kernel {
 
     /// The functions' and the pieces' outputs into `slots`, then `deriv` (and `watched`, if
     /// given), from the states, source outputs and frozen columns (delay outputs, discrete
-    /// slots) in `slots`. `pieces` and `tables` are the program's.
+    /// slots) in `slots`; the pieces and their tables are `program`'s.
     #[inline(always)]
     fn eval(
         &self,
-        (pieces, tables): (&[Piece], &[Vec<(f64, f64)>]),
+        program: &Program,
         slots: &mut [f64],
         deriv: &mut [f64],
         watched: Option<&mut [f64]>,
@@ -305,8 +305,8 @@ impl Kernel {
                                 self.inputs.row(r as usize, slots);
                         }
                     }
-                    let at = piece::At::new(slots, p.x, p.y, p.mode, tables);
-                    slots[p.out as usize] = pieces[p.piece as usize].value(&at);
+                    let at = piece::At::new(slots, p.x, p.y, p.mode, &program.tables);
+                    slots[p.out as usize] = program.pieces[p.piece as usize].value(&at);
                 }
             }
         }
@@ -820,7 +820,7 @@ impl Program {
     ) -> bool {
         let Some(k) = &self.kernel else { return false };
         self.kernel_sources(k, t, t_left, slots);
-        k.eval((&self.pieces, &self.tables), slots, deriv, Some(watched));
+        k.eval(self, slots, deriv, Some(watched));
         self.hold_clamped(slots, deriv);
         true
     }
@@ -835,7 +835,7 @@ impl Program {
             return self.eval(t, t_left, slots, deriv);
         };
         self.kernel_sources(k, t, t_left, slots);
-        k.eval((&self.pieces, &self.tables), slots, deriv, None);
+        k.eval(self, slots, deriv, None);
         self.hold_clamped(slots, deriv);
     }
 

@@ -6,9 +6,9 @@
 //! `cargo test --test it pw_kernel:: -- --nocapture` prints the measured differences.
 
 use analog::compiler::compile;
-use analog::Program;
 use analog::solver::{self, Method, Outcome, RunConfig, Sink};
 use analog::source::SourceFile;
+use analog::Program;
 
 /// Collects the recorded samples.
 #[derive(Default)]
@@ -161,7 +161,10 @@ fn a_track_hold_holds_its_value_through_the_kernel() {
 
 #[test]
 fn the_bouncing_ball_example_agrees_with_its_op_list() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/patches/examples/bouncing_ball.patch");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/patches/examples/bouncing_ball.patch"
+    );
     let text = SourceFile::load(std::path::Path::new(path)).unwrap().text;
     agree(&program(&text), 3.0, 1e-4);
 }
