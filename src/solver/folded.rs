@@ -6,8 +6,8 @@
 
 use super::exact;
 use super::grid::Grid;
-use super::lamps::Lamps;
-use super::{observe, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED};
+use super::lamps::{beyond, Lamps};
+use super::{Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED};
 use crate::program::{DenseMaps, Kernel, Program, Source};
 
 /// Which of the monitor values come for free: a monitor whose row is ±(a state) or ±(another
@@ -459,24 +459,21 @@ pub(super) fn solve(
                 f.observe(&z, &mut obs);
                 obs.len()
             };
-            let mut bad = z[..n].iter().fold(0.0, |a, v| a + v * 0.0) != 0.0;
-            for o in &obs[..seen] {
-                // Negated on purpose: NaN must count as bad, and `>` would let it pass.
-                #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                let out = !(o.abs() <= blowup);
-                bad |= out;
-            }
-            if bad {
+            if beyond(&z[..n], &obs[..seen], blowup) {
                 // The rows were skipped under a quiet bound: compute them for the report.
                 if quiet_rows {
                     f.observe(&z, &mut obs);
                 }
-                let mut amps = lamps.stats(&f.obs_of);
-                for (w, &o) in watched.iter_mut().zip(&f.obs_of) {
-                    *w = obs[o];
-                }
-                let diverged = observe(&watched, &z[..n], &mut amps, t, h.max(0.0), limit, blowup);
-                lamps = Lamps::from_stats(&amps, &f.obs_of, obs.len());
+                let diverged = lamps.observe_each(
+                    &obs,
+                    &f.obs_of,
+                    &mut watched,
+                    &z[..n],
+                    t,
+                    h.max(0.0),
+                    limit,
+                    blowup,
+                );
                 if let Some(m) = diverged {
                     outcome = Outcome::Diverged { monitor: m, t };
                     break 'grid;
@@ -728,13 +725,7 @@ impl Stretch {
                 // The general loop's point with the rows computed (its order: the recorder, then
                 // the lamps); a value beyond any physical one is left to it, untouched.
                 f.observe(z, w.obs);
-                let mut bad = z[..n].iter().fold(0.0, |a, v| a + v * 0.0) != 0.0;
-                for o in w.obs.iter() {
-                    #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                    let out = !(o.abs() <= w.blowup);
-                    bad |= out;
-                }
-                if bad {
+                if beyond(&z[..n], w.obs, w.blowup) {
                     return;
                 }
                 if sampled && record(f, at.t, z, w) {

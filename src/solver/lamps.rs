@@ -1,7 +1,20 @@
 //! The lamps' statistics of the folded loops, kept per distinct monitor value as columns and
 //! updated branch-free (shared by `folded` and `sparse`).
 
-use super::AmpStats;
+use super::{observe, AmpStats};
+
+/// Whether a state is non-finite or a value beyond `blowup` (NaN counts): the point where a
+/// folded loop leaves its selects for the per-amplifier path, which names the first monitor.
+#[inline(always)]
+pub(super) fn beyond(states: &[f64], values: &[f64], blowup: f64) -> bool {
+    // Negated on purpose: NaN must count, and `>` would let it pass. (Or-ed comparisons, not a
+    // sum: the loops vectorise.)
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let states = states.iter().fold(false, |b, v| b | !(v.abs() <= f64::MAX));
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let values = values.iter().fold(false, |b, v| b | !(v.abs() <= blowup));
+    states | values
+}
 
 /// The lamps' statistics per distinct monitor value, as columns (what `AmpStats::observe` does
 /// to one amplifier, done to all of them by selects). Monitors sharing a value share its stats.
@@ -42,6 +55,30 @@ impl Lamps {
             };
             over[i] += if lit { h } else { 0.0 };
         }
+    }
+
+    /// The per-amplifier path at a point `beyond` found: every monitor through
+    /// `AmpStats::observe` (its value `obs[obs_of[m]]`, into the scratch `watched`); the first
+    /// monitor that diverged, in monitor order.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn observe_each(
+        &mut self,
+        obs: &[f64],
+        obs_of: &[usize],
+        watched: &mut [f64],
+        states: &[f64],
+        t: f64,
+        h: f64,
+        limit: f64,
+        blowup: f64,
+    ) -> Option<usize> {
+        let mut amps = self.stats(obs_of);
+        for (w, &o) in watched.iter_mut().zip(obs_of) {
+            *w = obs[o];
+        }
+        let diverged = observe(watched, states, &mut amps, t, h, limit, blowup);
+        *self = Lamps::from_stats(&amps, obs_of, self.peak.len());
+        diverged
     }
 
     pub(super) fn stats(&self, obs_of: &[usize]) -> Vec<AmpStats> {

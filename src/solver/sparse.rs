@@ -11,8 +11,8 @@
 //! chain) and per source column.
 
 use super::grid::Grid;
-use super::lamps::Lamps;
-use super::{observe, Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED};
+use super::lamps::{beyond, Lamps};
+use super::{Method, Outcome, RunConfig, RunReport, Sink, State, DIVERGED};
 use crate::program::{Kernel, Program};
 use std::collections::HashMap;
 
@@ -592,22 +592,17 @@ pub(super) fn solve(
             // `<=`) or state takes the per-amplifier path, which names the first one in
             // monitor order as the plain loop does.
             let seen = f.observe(&z, &mut obs);
-            // Negated on purpose: NaN must count as bad, and `>` would let it pass. (Or-ed
-            // comparisons, not a sum: this loop vectorises.)
-            #[allow(clippy::neg_cmp_op_on_partial_ord)]
-            let mut bad = z[..n].iter().fold(false, |b, v| b | !(v.abs() <= f64::MAX));
-            for o in seen {
-                #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                let out = !(o.abs() <= blowup);
-                bad |= out;
-            }
-            if bad {
-                let mut amps = lamps.stats(&f.obs_of);
-                for (w, &o) in watched.iter_mut().zip(&f.obs_of) {
-                    *w = seen[o];
-                }
-                let diverged = observe(&watched, &z[..n], &mut amps, t, h.max(0.0), limit, blowup);
-                lamps = Lamps::from_stats(&amps, &f.obs_of, obs.len());
+            if beyond(&z[..n], seen, blowup) {
+                let diverged = lamps.observe_each(
+                    seen,
+                    &f.obs_of,
+                    &mut watched,
+                    &z[..n],
+                    t,
+                    h.max(0.0),
+                    limit,
+                    blowup,
+                );
                 if let Some(m) = diverged {
                     outcome = Outcome::Diverged { monitor: m, t };
                     break 'grid;
